@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.20)
+project(hopperdem VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HOPPERDEM_BUILD_TESTS "Build the test suite" ON)
+
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(fmt REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+# The engine: everything but the command line.
+add_library(hopperdem_core
+  src/hopperdem/io/atomic_file.cpp
+  src/hopperdem/io/particle_csv.cpp
+  src/hopperdem/io/vtk.cpp
+  src/hopperdem/io/settings.cpp
+  src/hopperdem/io/scenario.cpp
+  src/hopperdem/geometry/hopper.cpp
+  src/hopperdem/sim/simulation.cpp
+  src/hopperdem/sim/run.cpp
+)
+target_include_directories(hopperdem_core PUBLIC src)
+target_compile_definitions(hopperdem_core PUBLIC
+  HOPPERDEM_VERSION="${PROJECT_VERSION}" HOPPERDEM_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
+
+add_executable(hopperdem app/main.cpp)
+target_link_libraries(hopperdem PRIVATE hopperdem_core CLI11::CLI11)
+
+if(HOPPERDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

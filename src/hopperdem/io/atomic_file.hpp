@@ -1,0 +1,15 @@
+#pragma once
+// Outputs are written to a temporary file beside the target and renamed over it, so a crash
+// never leaves a half-written file under the final name.
+#include <filesystem>
+#include <string_view>
+
+namespace hopperdem::io {
+
+// Writes `contents` to `path` atomically; throws OutputError naming the path on failure.
+void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
+
+// Creates `dir` (and parents) and checks that a file can be written in it; throws OutputError.
+void prepare_output_directory(const std::filesystem::path& dir);
+
+}  // namespace hopperdem::io

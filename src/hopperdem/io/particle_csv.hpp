@@ -1,0 +1,23 @@
+#pragma once
+// Initial particles from a CSV file: header line, then one particle per line.
+// 2D columns: id,x,y,vx,vy,omega,diameter        3D: id,x,y,z,vx,vy,vz,wx,wy,wz,diameter
+// Columns are matched by header name (any order); all listed columns are required.
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+namespace hopperdem::io {
+
+struct ParticleRecord {
+  std::uint64_t id = 0;
+  double position[3] = {0, 0, 0};          // first `dimension` entries used
+  double velocity[3] = {0, 0, 0};          // first `dimension` entries used
+  double angular_velocity[3] = {0, 0, 0};  // 2D: [0] is the scalar spin about z
+  double diameter = 1.0;
+};
+
+// Throws InputError naming the file, line, column and value for: unreadable file, missing
+// column, unparsable or non-finite number, diameter outside (0, 1], duplicate id, no rows.
+std::vector<ParticleRecord> read_particle_csv(const std::filesystem::path& path, int dimension);
+
+}  // namespace hopperdem::io

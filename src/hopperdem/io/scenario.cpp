@@ -1,0 +1,383 @@
+// Loading a scenario: TOML → checked against the registry → resolved values → Settings.
+#include "hopperdem/io/scenario.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "hopperdem/io/errors.hpp"
+#include "hopperdem/sim/simulation.hpp"
+
+namespace hopperdem::io {
+
+namespace {
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string closest_key(std::string_view key) {
+  std::string best;
+  std::size_t best_distance = ~std::size_t{0};
+  auto last = [](std::string_view k) { return k.substr(k.rfind('.') + 1); };
+  for (const auto& spec : setting_registry()) {
+    // A key put in the wrong table should still find its name: weigh the last part too.
+    const std::size_t d = std::min(edit_distance(key, spec.key), edit_distance(last(key), last(spec.key)) + 1);
+    if (d < best_distance) {
+      best_distance = d;
+      best = spec.key;
+    }
+  }
+  return best;
+}
+
+const SettingSpec* find_spec(std::string_view key) {
+  for (const auto& spec : setting_registry())
+    if (spec.key == key) return &spec;
+  return nullptr;
+}
+
+bool is_table_prefix(std::string_view prefix) {
+  const std::string with_dot = std::string(prefix) + ".";
+  return std::any_of(setting_registry().begin(), setting_registry().end(),
+                     [&](const SettingSpec& s) { return s.key.rfind(with_dot, 0) == 0; });
+}
+
+std::string describe(const toml::node& node) {
+  std::ostringstream out;
+  node.visit([&](const auto& value) { out << value; });
+  return out.str();
+}
+
+std::string where(const std::string& source, const toml::node& node) {
+  const auto& at = node.source().begin;
+  return at.line ? fmt::format("{}:{}:{}", source, at.line, at.column) : source;
+}
+
+// Collects every leaf key path of the table, rejecting unknown keys.
+void collect(const toml::table& table, const std::string& prefix, const std::string& source,
+             std::map<std::string, const toml::node*>& leaves) {
+  for (const auto& [name, node] : table) {
+    const std::string key = prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
+    if (find_spec(key)) {
+      leaves[key] = &node;
+    } else if (node.is_table() && is_table_prefix(key)) {
+      collect(*node.as_table(), key, source, leaves);
+    } else {
+      throw InputError(fmt::format("{}: unknown setting '{}'; did you mean '{}'? (`hopperdem check` lists them all)",
+                                   where(source, node), key, closest_key(key)));
+    }
+  }
+}
+
+SettingValue convert(const SettingSpec& spec, const toml::node& node, const std::string& source) {
+  auto wrong = [&](const std::string& why) {
+    return InputError(fmt::format("{}: setting '{}' = {} is not allowed: {} (allowed: {})", where(source, node),
+                                  spec.key, describe(node), why, spec.allowed()));
+  };
+  auto check_range = [&](double v) {
+    const bool low_ok = spec.minimum_inclusive ? v >= spec.minimum : v > spec.minimum;
+    const bool high_ok = spec.maximum_inclusive ? v <= spec.maximum : v < spec.maximum;
+    if (!std::isfinite(v) || !low_ok || !high_ok) throw wrong("out of range");
+  };
+  switch (spec.kind) {
+    case ValueKind::integer: {
+      std::int64_t v = 0;
+      if (auto i = node.value_exact<std::int64_t>()) v = *i;
+      else if (auto f = node.value_exact<double>(); f && std::floor(*f) == *f && std::abs(*f) < 9e18)
+        v = static_cast<std::int64_t>(*f);
+      else throw wrong("expected an integer");
+      check_range(static_cast<double>(v));
+      return v;
+    }
+    case ValueKind::real: {
+      double v = 0;
+      if (auto f = node.value_exact<double>()) v = *f;
+      else if (auto i = node.value_exact<std::int64_t>()) v = static_cast<double>(*i);
+      else throw wrong("expected a number");
+      check_range(v);
+      return v;
+    }
+    case ValueKind::boolean:
+      if (auto b = node.value_exact<bool>()) return *b;
+      throw wrong("expected true or false");
+    case ValueKind::text: {
+      auto s = node.value_exact<std::string>();
+      if (!s) throw wrong("expected a string");
+      if (!spec.choices.empty() && std::find(spec.choices.begin(), spec.choices.end(), *s) == spec.choices.end())
+        throw wrong("not a known choice");
+      return *s;
+    }
+    case ValueKind::real_list: {
+      const toml::array* array = node.as_array();
+      if (!array) throw wrong("expected an array of numbers");
+      std::vector<double> values;
+      for (const auto& element : *array) {
+        auto f = element.value<double>();
+        if (!f || !std::isfinite(*f)) throw wrong("expected an array of numbers");
+        values.push_back(*f);
+      }
+      return values;
+    }
+  }
+  throw wrong("unsupported");
+}
+
+// "a.b.c=value": the value is read as TOML, and taken as a string if that fails (so
+// `--set contact.law=hertz` needs no quotes).
+void apply_override(toml::table& root, const std::string& assignment) {
+  const auto equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0)
+    throw InputError(fmt::format("--set '{}': expected key.path=value", assignment));
+  const std::string key = assignment.substr(0, equals);
+  const std::string value = assignment.substr(equals + 1);
+  if (!find_spec(key))
+    throw InputError(fmt::format("--set '{}': unknown setting '{}'; did you mean '{}'?", assignment, key,
+                                 closest_key(key)));
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    parsed.insert_or_assign("v", value);
+  }
+  toml::table* table = &root;
+  std::size_t start = 0;
+  for (auto dot = key.find('.'); dot != std::string::npos; start = dot + 1, dot = key.find('.', start)) {
+    const std::string part = key.substr(start, dot - start);
+    if (!table->contains(part) || !(*table)[part].is_table()) table->insert_or_assign(part, toml::table{});
+    table = (*table)[part].as_table();
+  }
+  table->insert_or_assign(key.substr(start), std::move(*parsed.get("v")));
+}
+
+template <class T>
+const T& get(const std::map<std::string, SettingValue>& values, const std::string& key) {
+  return std::get<T>(values.at(key));
+}
+
+void fail(const std::string& source, const std::string& message) {
+  throw InputError(fmt::format("{}: {}", source, message));
+}
+
+Settings build_settings(const std::map<std::string, SettingValue>& v, const std::string& source,
+                        const std::filesystem::path& base_directory) {
+  auto real = [&](const char* key) { return get<double>(v, key); };
+  auto text = [&](const char* key) { return get<std::string>(v, key); };
+  Settings s;
+  s.dimension = static_cast<int>(get<std::int64_t>(v, "simulation.dimension"));
+  s.seed = static_cast<std::uint64_t>(get<std::int64_t>(v, "simulation.seed"));
+  s.gravity = get<std::vector<double>>(v, "simulation.gravity");
+  if (!s.gravity.empty() && static_cast<int>(s.gravity.size()) != s.dimension)
+    fail(source, fmt::format("setting 'simulation.gravity' has {} components; a {}D run needs {}", s.gravity.size(),
+                             s.dimension, s.dimension));
+  s.max_speed = real("simulation.max_speed");
+  s.count = static_cast<int>(get<std::int64_t>(v, "particles.count"));
+  s.polydispersity = real("particles.polydispersity");
+
+  s.container = text("container.kind") == "box" ? ContainerKind::box : ContainerKind::hopper;
+  s.hopper = {real("hopper.diameter"), real("hopper.orifice"), real("hopper.half_angle"), real("hopper.height")};
+  s.box = {real("box.width"), real("box.depth"), real("box.height")};
+  if (s.container == ContainerKind::hopper) {
+    if (s.hopper.orifice >= s.hopper.diameter)
+      fail(source, fmt::format("hopper.orifice = {} must be smaller than hopper.diameter = {} (B < D)",
+                               s.hopper.orifice, s.hopper.diameter));
+    Container<3> probe = build_hopper<3>(s.hopper);
+    if (probe.transition_height() >= s.hopper.height)
+      fail(source, fmt::format("hopper.height = {} must exceed the converging section's height {:.4g} "
+                               "((D - B)/2 / tan(alpha))",
+                               s.hopper.height, probe.transition_height()));
+  }
+
+  const std::string law = text("contact.law");
+  if (law == "hertz") s.law = HertzLaw{real("contact.hertz.modulus")};
+  else if (law == "hooke") s.law = HookeLaw{real("contact.hooke.stiffness")};
+  else {
+    const double n = real("contact.ci.exponent");
+    const double ratio = text("contact.ci.cutoff") == "force"
+                             ? ContinuousLaw::ratio_for_cutoff_force(n, real("contact.ci.cutoff_force"))
+                             : real("contact.ci.cutoff_separation");
+    s.law = ContinuousLaw{n, ratio};
+  }
+  s.particle_pair = {real("contact.friction"), real("contact.displacement_ratio"), real("contact.normal_damping"),
+                     real("contact.tangential_damping")};
+  s.wall_pair = {real("contact.wall_friction"), real("contact.wall_displacement_ratio"),
+                 real("contact.wall_normal_damping"), real("contact.wall_tangential_damping")};
+
+  s.step = real("time.step");
+  s.open = real("time.open");
+  s.stop = real("time.stop");
+  if (s.stop <= s.open)
+    fail(source, fmt::format("time.stop = {} must be later than time.open = {}", s.stop, s.open));
+  s.stability_factor = real("time.stability_factor");
+  s.design_load = real("time.design_load");
+
+  const std::string method = text("fill.method");
+  s.fill.method = method == "lattice" ? FillMethod::lattice : method == "file" ? FillMethod::file : FillMethod::gradual;
+  s.fill.rate = real("fill.rate");
+  s.fill.interval = real("fill.interval");
+  s.fill.gap = real("fill.gap");
+  s.fill.thickness = real("fill.thickness");
+  s.fill.random_speed = real("fill.random_speed");
+  s.fill.initial_speed = real("fill.initial_speed");
+  s.fill.max_tries = static_cast<int>(get<std::int64_t>(v, "fill.max_tries"));
+  s.fill.bed_speed = real("fill.bed_speed");
+  s.fill.lattice_spacing = real("fill.lattice_spacing");
+  s.fill.lattice_bottom = real("fill.lattice_bottom");
+  const double reach = cutoff_ratio(s.law);
+  if (s.fill.method == FillMethod::lattice && s.fill.lattice_spacing < reach)
+    fail(source, fmt::format("fill.lattice_spacing = {} must be at least the contact cut-off {:.4g} sigma",
+                             s.fill.lattice_spacing, reach));
+  const std::string file = text("particles.file");
+  if (s.fill.method == FillMethod::file) {
+    if (file.empty()) fail(source, "fill.method = \"file\" needs particles.file");
+    const std::filesystem::path path = std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : base_directory / file;
+    s.fill.file = path.string();
+  } else if (!file.empty()) {
+    fail(source, fmt::format("particles.file = \"{}\" is only read with fill.method = \"file\"", file));
+  }
+
+  s.removal_depth = real("discharge.removal_depth");
+  s.rate_skip = real("discharge.rate_skip");
+  s.rate_end_fraction = real("discharge.rate_end_fraction");
+  s.skin = real("neighbor.skin");
+  s.timeseries_interval = real("output.timeseries_interval");
+  s.snapshot_times = get<std::vector<double>>(v, "output.snapshot_times");
+  s.snapshot_interval = real("output.snapshot_interval");
+  s.snapshot_csv = get<bool>(v, "output.snapshot_csv");
+  s.progress_interval = real("output.progress_interval");
+  return s;
+}
+
+toml::table as_toml(const Scenario& scenario) {
+  toml::table root;
+  for (const auto& [key, value] : scenario.resolved) {
+    toml::table* table = &root;
+    std::size_t start = 0;
+    for (auto dot = key.find('.'); dot != std::string::npos; start = dot + 1, dot = key.find('.', start)) {
+      const std::string part = key.substr(start, dot - start);
+      if (!table->contains(part)) table->insert(part, toml::table{});
+      table = (*table)[part].as_table();
+    }
+    const std::string leaf = key.substr(start);
+    std::visit(
+        [&](const auto& x) {
+          using T = std::decay_t<decltype(x)>;
+          if constexpr (std::is_same_v<T, std::vector<double>>) {
+            toml::array array;
+            for (double e : x) array.push_back(e);
+            table->insert(leaf, std::move(array));
+          } else {
+            table->insert(leaf, x);
+          }
+        },
+        value);
+  }
+  return root;
+}
+
+}  // namespace
+
+Scenario parse_scenario(std::string_view text, const std::string& source, const std::vector<std::string>& overrides,
+                        const std::filesystem::path& base_directory) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", source, e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+  for (const auto& assignment : overrides) apply_override(root, assignment);
+
+  std::map<std::string, const toml::node*> leaves;
+  collect(root, "", source, leaves);
+
+  // The dimension picks the defaults of everything else, so it is read first.
+  int dimension = 3;
+  if (auto it = leaves.find("simulation.dimension"); it != leaves.end())
+    dimension = static_cast<int>(std::get<std::int64_t>(convert(*find_spec(it->first), *it->second, source)));
+
+  Scenario scenario;
+  scenario.source = source;
+  std::map<std::string, SettingValue> values;
+  for (const auto& spec : setting_registry()) {
+    auto it = leaves.find(spec.key);
+    SettingValue value = it != leaves.end() ? convert(spec, *it->second, source)
+                                            : (dimension == 2 ? spec.default_2d : spec.default_3d);
+    values[spec.key] = value;
+    scenario.resolved.emplace_back(spec.key, std::move(value));
+  }
+  scenario.settings = build_settings(values, source, base_directory);
+
+  scenario.time_step_limit = time_step_limit(scenario.settings, &scenario.time_step_detail);
+  if (scenario.settings.step > scenario.time_step_limit)
+    fail(source, fmt::format("time.step = {} is too large for the stiffest contact this run can reach; allowed: "
+                             "time.step <= {:.4g} ({})",
+                             scenario.settings.step, scenario.time_step_limit, scenario.time_step_detail));
+  return scenario;
+}
+
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in || std::filesystem::is_directory(file))
+    throw InputError(fmt::format("cannot read scenario file '{}': {}", file.string(),
+                                 std::filesystem::exists(file) ? "not a readable file" : "no such file"));
+  std::ostringstream contents;
+  contents << in.rdbuf();
+  return parse_scenario(contents.str(), file.string(), overrides, file.parent_path());
+}
+
+std::string resolved_as_toml(const Scenario& scenario) {
+  std::ostringstream out;
+  out << as_toml(scenario) << '\n';
+  return out.str();
+}
+
+std::string resolved_as_json(const Scenario& scenario) {
+  std::ostringstream out;
+  out << toml::json_formatter{as_toml(scenario)};
+  return out.str();
+}
+
+std::string settings_reference_markdown() {
+  std::string out =
+      "# Scenario settings\n\nGenerated by `hopperdem settings` from the registry in "
+      "`src/hopperdem/io/settings.cpp`. Units are the reduced units of SPEC §1 (σ, m, g). Where 2D and 3D "
+      "defaults differ both are given (2D / 3D); defaults follow the paper's Table 1.\n\n"
+      "| key | unit | default | allowed | meaning |\n|---|---|---|---|---|\n";
+  auto show = [](const SettingValue& value) {
+    return std::visit(
+        [](const auto& x) -> std::string {
+          using T = std::decay_t<decltype(x)>;
+          if constexpr (std::is_same_v<T, std::string>) return x.empty() ? "\"\"" : "\"" + x + "\"";
+          else if constexpr (std::is_same_v<T, bool>) return x ? "true" : "false";
+          else if constexpr (std::is_same_v<T, std::vector<double>>) return fmt::format("[{}]", fmt::join(x, ", "));
+          else return fmt::format("{}", x);
+        },
+        value);
+  };
+  for (const auto& spec : setting_registry()) {
+    const std::string d2 = show(spec.default_2d), d3 = show(spec.default_3d);
+    out += fmt::format("| `{}` | {} | {} | {} | {} |\n", spec.key, spec.unit, d2 == d3 ? d2 : d2 + " / " + d3,
+                       spec.allowed(), spec.meaning);
+  }
+  return out;
+}
+
+}  // namespace hopperdem::io

@@ -1,0 +1,55 @@
+#pragma once
+// Scenario files (TOML): every setting has one entry in a registry holding its key path,
+// type, unit, meaning, default (the paper's Table 1, per dimension where they differ) and
+// allowed values. Loading checks the file against it and produces plain Settings.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "hopperdem/sim/settings.hpp"
+
+namespace hopperdem::io {
+
+using SettingValue = std::variant<std::int64_t, double, bool, std::string, std::vector<double>>;
+enum class ValueKind { integer, real, boolean, text, real_list };
+
+struct SettingSpec {
+  std::string key;
+  ValueKind kind;
+  std::string unit;
+  std::string meaning;
+  SettingValue default_2d, default_3d;
+  // numbers: allowed interval; text: allowed choices (empty: any)
+  double minimum = -1e300, maximum = 1e300;
+  bool minimum_inclusive = true, maximum_inclusive = true;
+  std::vector<std::string> choices;
+  std::string allowed() const;  // "> 0", "in (0, 90]", "one of: a, b"
+};
+
+const std::vector<SettingSpec>& setting_registry();
+
+struct Scenario {
+  Settings settings;
+  std::vector<std::pair<std::string, SettingValue>> resolved;  // every key, in registry order
+  std::string source;                                          // file name, for messages
+  double time_step_limit = 0;
+  std::string time_step_detail;
+};
+
+// Reads, overrides ("key.path=value", value in TOML syntax; bare words are strings) and
+// validates. Throws InputError naming file, key path, value and what is allowed.
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+Scenario parse_scenario(std::string_view text, const std::string& source,
+                        const std::vector<std::string>& overrides = {},
+                        const std::filesystem::path& base_directory = ".");
+
+// The resolved settings as TOML text (for `hopperdem check`) and as JSON text (for run.json).
+std::string resolved_as_toml(const Scenario& scenario);
+std::string resolved_as_json(const Scenario& scenario);
+// Markdown reference of every setting, generated from the registry (docs/settings.md).
+std::string settings_reference_markdown();
+
+}  // namespace hopperdem::io

@@ -1,0 +1,202 @@
+// The registry of every scenario setting: key path, type, unit, meaning, default and the
+// allowed values. Defaults are the paper's Table 1 (Langston, Tüzün & Heyes 1995) and the
+// conventions of SPEC.md; where 2D and 3D differ, both are given.
+#include <fmt/format.h>
+
+#include "hopperdem/io/scenario.hpp"
+
+namespace hopperdem::io {
+
+namespace {
+
+constexpr double kInf = 1e300;
+using List = std::vector<double>;
+
+SettingSpec integer(std::string key, std::int64_t d2, std::int64_t d3, double lo, double hi,
+                    std::string unit, std::string meaning) {
+  return {std::move(key), ValueKind::integer, std::move(unit), std::move(meaning), d2, d3, lo, hi, true, true, {}};
+}
+SettingSpec real(std::string key, double d2, double d3, double lo, bool lo_in, double hi,
+                 bool hi_in, std::string unit, std::string meaning) {
+  return {
+      std::move(key), ValueKind::real, std::move(unit), std::move(meaning), d2, d3, lo, hi, lo_in,
+      hi_in, {}};
+}
+SettingSpec positive(std::string key, double d2, double d3, std::string unit, std::string meaning) {
+  return real(std::move(key), d2, d3, 0.0, false, kInf, true, std::move(unit), std::move(meaning));
+}
+SettingSpec non_negative(std::string key, double d2, double d3, std::string unit,
+                         std::string meaning) {
+  return real(std::move(key), d2, d3, 0.0, true, kInf, true, std::move(unit), std::move(meaning));
+}
+SettingSpec choice(std::string key, std::string d, std::vector<std::string> choices,
+                   std::string meaning) {
+  return {std::move(key), ValueKind::text, "", std::move(meaning), d, d, -kInf, kInf, true, true, std::move(choices)};
+}
+SettingSpec text(std::string key, std::string d, std::string meaning) {
+  return {std::move(key), ValueKind::text, "", std::move(meaning), d, d, -kInf, kInf, true, true, {}};
+}
+SettingSpec boolean(std::string key, bool d, std::string meaning) {
+  return {std::move(key), ValueKind::boolean, "", std::move(meaning), d, d, -kInf, kInf, true, true, {}};
+}
+SettingSpec list(std::string key, List d2, List d3, std::string unit, std::string meaning) {
+  return {std::move(key),     ValueKind::real_list, std::move(unit),
+          std::move(meaning), std::move(d2),        std::move(d3), -kInf, kInf, true, true, {}};
+}
+
+std::vector<SettingSpec> make_registry() {
+  return {
+      integer("simulation.dimension", 3, 3, 2, 3, "", "2 for discs, 3 for spheres"),
+      integer("simulation.seed", 1, 1, 0, 9.2e18, "",
+              "seed of the random generator (insertion, velocities, sizes)"),
+      list("simulation.gravity", {}, {}, "g",
+           "gravity vector (2 or 3 components); empty: g = 1 along -y (2D) or -z (3D)"),
+      positive("simulation.max_speed", 100, 100, "sqrt(g sigma)",
+               "a particle faster than this stops the run with a diagnosis (blow-up guard)"),
+
+      integer("particles.count", 2000, 8000, 1, 2e9, "",
+              "N, particles to insert (fill.method = file: taken from the file)"),
+      real("particles.polydispersity", 0.1, 0.1, 0.0, true, 1.0, false, "",
+           "delta: diameters uniform in [(1 - delta) sigma, sigma]"),
+      text("particles.file", "",
+           "CSV of initial particles for fill.method = \"file\" "
+           "(id,x,y[,z],vx,vy[,vz],omega|wx,wy,wz,diameter); "
+           "relative to the scenario file"),
+
+      choice("container.kind", "hopper", {"hopper", "box"},
+             "a hopper (SPEC section 5) or a plain rectangular box"),
+      positive("hopper.diameter", 17, 14, "sigma",
+               "D, width (2D) or diameter (3D) of the vertical section"),
+      positive("hopper.orifice", 10, 9, "sigma",
+               "B, orifice slot width (2D) or diameter (3D), at height 0"),
+      real("hopper.half_angle", 90, 90, 0.0, false, 90.0, true, "degree",
+           "alpha, half-angle of the converging section from the vertical; 90 = flat bottom "
+           "(funnel flow)"),
+      positive("hopper.height", 115, 50, "sigma",
+               "height of the top of the vertical walls above the outlet"),
+      positive("box.width", 10, 10, "sigma", "box extent along x (centred on x = 0)"),
+      positive("box.depth", 10, 10, "sigma", "box extent along y, 3D only (centred on y = 0)"),
+      positive("box.height", 10, 10, "sigma", "box wall height above the floor at height 0"),
+
+      choice(
+          "contact.law", "ci", {"hertz", "ci", "hooke"},
+          "elastic normal force: Hertz (eq. 1), continuous inverse power (eq. 2), Hooke (eq. 3)"),
+      non_negative("contact.friction", 0.6, 0.6, "",
+                   "mu, particle-particle coefficient of friction"),
+      non_negative("contact.wall_friction", 0.3, 0.3, "",
+                   "mu_w, particle-wall coefficient of friction"),
+      positive("contact.displacement_ratio", 0.73, 0.73, "",
+               "delta_R particle-particle: gross sliding at |delta_t| = delta_R delta_n (eq. 13)"),
+      positive("contact.wall_displacement_ratio", 0.37, 0.37, "", "delta_R particle-wall"),
+      non_negative("contact.normal_damping", 0.5, 0.5, "",
+                   "c_n, normal damping as a fraction of critical (eq. 9)"),
+      non_negative("contact.tangential_damping", 0.5, 0.5, "",
+                   "c_t, tangential damping fraction (eq. 11)"),
+      non_negative("contact.wall_normal_damping", 0.5, 0.5, "", "c_n for particle-wall contacts"),
+      non_negative("contact.wall_tangential_damping", 0.5, 0.5, "",
+                   "c_t for particle-wall contacts"),
+      positive("contact.hertz.modulus", 50000, 50000, "mg/sigma^2",
+               "E*, Hertz reduced modulus (eq. 1)"),
+      positive("contact.ci.exponent", 36, 36, "",
+               "n, continuous-interaction index (eq. 2): 36, 72, 144 in the paper"),
+      choice("contact.ci.cutoff", "separation", {"separation", "force"},
+             "continuous-interaction cut-off: at a separation ratio or where the force falls to a "
+             "value"),
+      real("contact.ci.cutoff_separation", 1.2, 1.2, 1.0, false, 3.0, true, "sigma_ij",
+           "sigma_c/sigma_ij for contact.ci.cutoff = separation"),
+      real("contact.ci.cutoff_force", 0.1, 0.1, 0.0, false, 1.0, false, "mg",
+           "F_N at the cut-off for contact.ci.cutoff = force"),
+      positive("contact.hooke.stiffness", 500, 500, "mg/sigma", "k, Hooke spring constant (eq. 3)"),
+
+      positive("time.step", 0.001, 0.001, "sqrt(sigma/g)", "Delta t, the integration time step"),
+      non_negative("time.open", 150, 50, "sqrt(sigma/g)",
+                   "t_open, when the gate is removed (from the start of filling)"),
+      positive("time.stop", 200, 75, "sqrt(sigma/g)", "t_stop, end of the run"),
+      real("time.stability_factor", 0.3, 0.3, 0.0, false, 2.0, true, "",
+           "time.step must not exceed this times sqrt(m_eff/k_max) for the stiffest contact the "
+           "run can reach"),
+      positive("time.design_load", 200, 200, "mg",
+               "largest static contact load the time-step check allows for (the paper's loads "
+               "reach ~200 mg)"),
+
+      choice("fill.method", "gradual", {"gradual", "lattice", "file"},
+             "gradual filling (the paper's method), en-masse lattice release, or particles.file"),
+      positive("fill.rate", 20, 200, "particles per sqrt(sigma/g)",
+               "insertion rate of gradual filling"),
+      positive("fill.interval", 0.5, 0.25, "sqrt(sigma/g)", "time between insertion bursts"),
+      non_negative("fill.gap", 1, 1, "sigma",
+                   "insertion slab bottom above the bed top (the slab follows the surface)"),
+      positive("fill.thickness", 3, 4, "sigma", "insertion slab thickness"),
+      non_negative("fill.random_speed", 0.3, 0.3, "sqrt(g sigma)",
+                   "granular temperature: each velocity component uniform in [-s, s] at insertion"),
+      non_negative("fill.initial_speed", 2, 4, "sqrt(g sigma)",
+                   "downward speed given at insertion (a feed stream); the flux a slab can take is about its "
+                   "density times the fall speed, so high fill rates need it"),
+      integer("fill.max_tries", 50, 50, 1, 1e6, "",
+              "placement attempts per particle before it is put off"),
+      positive("fill.bed_speed", 0.5, 0.5, "sqrt(g sigma)",
+               "particles slower than this form the bed whose top the slab follows"),
+      positive("fill.lattice_spacing", 1.25, 1.25, "sigma",
+               "lattice constant of the en-masse release"),
+      non_negative("fill.lattice_bottom", 20, 10, "sigma", "height of the lowest lattice layer"),
+
+      positive("discharge.removal_depth", 3, 3, "sigma",
+               "particles are removed this far below the outlet plane"),
+      non_negative(
+          "discharge.rate_skip", 2, 2, "sqrt(sigma/g)",
+          "the mean-rate window starts this long after t_open (skips the opening transient)"),
+      real("discharge.rate_end_fraction", 0.85, 0.85, 0.0, false, 1.0, true, "",
+           "the mean-rate window ends when this fraction of the mass inside at t_open has left (or "
+           "at t_stop)"),
+
+      positive("neighbor.skin", 0.3, 0.3, "sigma",
+               "Verlet-list skin; lists are rebuilt when a particle moves skin/2"),
+
+      positive("output.timeseries_interval", 0.1, 0.1, "sqrt(sigma/g)",
+               "time between rows of timeseries.csv"),
+      list("output.snapshot_times", {}, {}, "sqrt(sigma/g)", "extra snapshot times"),
+      non_negative("output.snapshot_interval", 10, 5, "sqrt(sigma/g)",
+                   "time between snapshots; 0 = only the listed times"),
+      boolean("output.snapshot_csv", false,
+              "also write each snapshot as CSV (readable by fill.method = file)"),
+      positive("output.progress_interval", 0.5, 0.5, "s (wall clock)",
+               "time between progress-line updates on a terminal"),
+  };
+}
+
+}  // namespace
+
+const std::vector<SettingSpec>& setting_registry() {
+  static const std::vector<SettingSpec> registry = make_registry();
+  return registry;
+}
+
+std::string SettingSpec::allowed() const {
+  auto number = [](double v) { return fmt::format("{}", v); };
+  switch (kind) {
+    case ValueKind::boolean: return "true or false";
+    case ValueKind::real_list: return "an array of numbers";
+    case ValueKind::text: {
+      if (choices.empty()) return "a string";
+      std::string s = "one of: ";
+      for (std::size_t k = 0; k < choices.size(); ++k) s += (k ? ", " : "") + choices[k];
+      return s;
+    }
+    case ValueKind::integer:
+    case ValueKind::real: {
+      const char* type = kind == ValueKind::integer ? "an integer" : "a number";
+      const bool has_lo = minimum > -kInf, has_hi = maximum < kInf;
+      if (has_lo && has_hi)
+        return fmt::format("{} in {}{}, {}{}", type, minimum_inclusive ? "[" : "(", number(minimum),
+                           number(maximum), maximum_inclusive ? "]" : ")");
+      if (has_lo)
+        return fmt::format("{} {} {}", type, minimum_inclusive ? ">=" : ">", number(minimum));
+      if (has_hi)
+        return fmt::format("{} {} {}", type, maximum_inclusive ? "<=" : "<", number(maximum));
+      return type;
+    }
+  }
+  return "";
+}
+
+}  // namespace hopperdem::io

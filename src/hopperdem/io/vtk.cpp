@@ -1,0 +1,200 @@
+#include "hopperdem/io/vtk.hpp"
+
+#include <bit>
+#include <iterator>
+#include <stdexcept>
+#include <string_view>
+
+#include <fmt/format.h>
+
+#include "hopperdem/io/atomic_file.hpp"
+
+namespace hopperdem::io {
+namespace {
+
+std::string base64_encode(std::string_view bytes) {
+  constexpr std::string_view alphabet =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  const auto byte = [&](std::size_t index) -> std::uint32_t {
+    return index < bytes.size() ? static_cast<unsigned char>(bytes[index]) : 0;
+  };
+  std::string encoded;
+  encoded.reserve((bytes.size() + 2) / 3 * 4);
+  for (std::size_t index = 0; index < bytes.size(); index += 3) {
+    const std::uint32_t group = byte(index) << 16 | byte(index + 1) << 8 | byte(index + 2);
+    const std::size_t present = bytes.size() - index;  // 1 or 2 in a padded last group
+    encoded += alphabet[group >> 18 & 63];
+    encoded += alphabet[group >> 12 & 63];
+    encoded += present > 1 ? alphabet[group >> 6 & 63] : '=';
+    encoded += present > 2 ? alphabet[group & 63] : '=';
+  }
+  return encoded;
+}
+
+// Every array written here has 8-byte values (UInt64, Int64, Float64), so each is collected as
+// 64-bit patterns and serialised byte by byte: little-endian as declared, whatever the host.
+using Words = std::vector<std::uint64_t>;
+
+void append_little_endian(std::string& bytes, std::uint64_t word) {
+  for (int shift = 0; shift < 64; shift += 8) bytes += static_cast<char>(word >> shift & 0xff);
+}
+
+// One inline binary DataArray: base64 of the UInt64 byte count followed by the data.
+void append_data_array(std::string& xml, std::string_view type, std::string_view name,
+                       int components, const Words& words) {
+  std::string bytes;
+  bytes.reserve(8 * (words.size() + 1));
+  append_little_endian(bytes, 8 * words.size());
+  for (const std::uint64_t word : words) append_little_endian(bytes, word);
+  fmt::format_to(std::back_inserter(xml),
+                 "        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" "
+                 "format=\"binary\">{}</DataArray>\n",
+                 type, name, components, base64_encode(bytes));
+}
+
+std::size_t spin_components(int dimension) { return dimension == 2 ? 1 : 3; }
+
+void check_view(const SnapshotView& snapshot) {
+  if (snapshot.dimension != 2 && snapshot.dimension != 3) {
+    throw std::invalid_argument(
+        fmt::format("SnapshotView: dimension {} is not 2 or 3", snapshot.dimension));
+  }
+  const std::size_t count = snapshot.count;
+  const std::size_t dimension = static_cast<std::size_t>(snapshot.dimension);
+  if (snapshot.id.size() != count || snapshot.diameter.size() != count ||
+      snapshot.position.size() != count * dimension ||
+      snapshot.velocity.size() != count * dimension ||
+      snapshot.angular_velocity.size() != count * spin_components(snapshot.dimension)) {
+    throw std::invalid_argument("SnapshotView: array sizes do not match count and dimension");
+  }
+}
+
+// Pads 2D vectors with z = 0, since VTK points and vectors always have three components.
+Words vectors_3d(std::span<const double> packed, std::size_t count, std::size_t dimension) {
+  Words words;
+  words.reserve(3 * count);
+  for (std::size_t particle = 0; particle < count; ++particle) {
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+      words.push_back(std::bit_cast<std::uint64_t>(
+          axis < dimension ? packed[particle * dimension + axis] : 0.0));
+    }
+  }
+  return words;
+}
+
+Words doubles(std::span<const double> values, double scale) {
+  Words words;
+  words.reserve(values.size());
+  for (const double value : values) words.push_back(std::bit_cast<std::uint64_t>(value * scale));
+  return words;
+}
+
+std::string xml_escape(std::string_view text) {
+  std::string escaped;
+  for (const char character : text) {
+    switch (character) {
+      case '&': escaped += "&amp;"; break;
+      case '<': escaped += "&lt;"; break;
+      case '>': escaped += "&gt;"; break;
+      case '"': escaped += "&quot;"; break;
+      default: escaped += character;
+    }
+  }
+  return escaped;
+}
+
+}  // namespace
+
+void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) {
+  check_view(snapshot);
+  const std::size_t count = snapshot.count;
+  const std::size_t dimension = static_cast<std::size_t>(snapshot.dimension);
+
+  Words angular_velocity;
+  if (snapshot.dimension == 2) {
+    // A 2D spin is about z, so it becomes (0, 0, omega) for ParaView.
+    angular_velocity.reserve(3 * count);
+    for (const double omega : snapshot.angular_velocity) {
+      angular_velocity.insert(angular_velocity.end(), {0, 0, std::bit_cast<std::uint64_t>(omega)});
+    }
+  } else {
+    angular_velocity = doubles(snapshot.angular_velocity, 1.0);
+  }
+  // One vertex cell per point: without cells ParaView loads the points but draws nothing.
+  Words connectivity(count);
+  Words offsets(count);
+  for (std::size_t particle = 0; particle < count; ++particle) {
+    connectivity[particle] = particle;
+    offsets[particle] = particle + 1;
+  }
+
+  std::string xml;
+  fmt::format_to(std::back_inserter(xml),
+                 "<?xml version=\"1.0\"?>\n"
+                 "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+                 "header_type=\"UInt64\">\n"
+                 "  <PolyData>\n"
+                 "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
+                 "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+                 "      <PointData>\n",
+                 count);
+  append_data_array(xml, "UInt64", "id", 1, Words(snapshot.id.begin(), snapshot.id.end()));
+  append_data_array(xml, "Float64", "diameter", 1, doubles(snapshot.diameter, 1.0));
+  // The radius is redundant but lets the Glyph filter scale spheres without a Calculator.
+  append_data_array(xml, "Float64", "radius", 1, doubles(snapshot.diameter, 0.5));
+  append_data_array(xml, "Float64", "velocity", 3, vectors_3d(snapshot.velocity, count, dimension));
+  append_data_array(xml, "Float64", "angular_velocity", 3, angular_velocity);
+  xml += "      </PointData>\n      <Points>\n";
+  append_data_array(xml, "Float64", "Points", 3, vectors_3d(snapshot.position, count, dimension));
+  xml += "      </Points>\n      <Verts>\n";
+  append_data_array(xml, "Int64", "connectivity", 1, connectivity);
+  append_data_array(xml, "Int64", "offsets", 1, offsets);
+  xml += "      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  write_file_atomically(path, xml);
+}
+
+void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& snapshot) {
+  check_view(snapshot);
+  // "{}" prints the shortest text that parses back to the same double, so a snapshot can be
+  // used as the initial particle file of another run without drift.
+  std::string csv;
+  const auto out = std::back_inserter(csv);
+  if (snapshot.dimension == 2) {
+    csv += "id,x,y,vx,vy,omega,diameter\n";
+    for (std::size_t particle = 0; particle < snapshot.count; ++particle) {
+      const auto position = snapshot.position.subspan(2 * particle, 2);
+      const auto velocity = snapshot.velocity.subspan(2 * particle, 2);
+      fmt::format_to(out, "{},{},{},{},{},{},{}\n", snapshot.id[particle], position[0], position[1],
+                     velocity[0], velocity[1], snapshot.angular_velocity[particle],
+                     snapshot.diameter[particle]);
+    }
+  } else {
+    csv += "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter\n";
+    for (std::size_t particle = 0; particle < snapshot.count; ++particle) {
+      const auto position = snapshot.position.subspan(3 * particle, 3);
+      const auto velocity = snapshot.velocity.subspan(3 * particle, 3);
+      const auto spin = snapshot.angular_velocity.subspan(3 * particle, 3);
+      fmt::format_to(out, "{},{},{},{},{},{},{},{},{},{},{}\n", snapshot.id[particle], position[0],
+                     position[1], position[2], velocity[0], velocity[1], velocity[2], spin[0],
+                     spin[1], spin[2], snapshot.diameter[particle]);
+    }
+  }
+  write_file_atomically(path, csv);
+}
+
+void PvdIndex::add(double time, const std::string& relative_file) {
+  entries_.emplace_back(time, relative_file);
+  std::string xml =
+      "<?xml version=\"1.0\"?>\n"
+      "<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
+      "  <Collection>\n";
+  for (const auto& [entry_time, file] : entries_) {
+    fmt::format_to(std::back_inserter(xml),
+                   "    <DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>\n", entry_time,
+                   xml_escape(file));
+  }
+  xml += "  </Collection>\n</VTKFile>\n";
+  write_file_atomically(path_, xml);
+}
+
+}  // namespace hopperdem::io

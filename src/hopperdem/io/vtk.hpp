@@ -1,0 +1,39 @@
+#pragma once
+// Particle snapshots as VTK XML PolyData (.vtp, binary, base64-inlined) and a .pvd index
+// that ParaView opens as a time series. Also a plain CSV snapshot.
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace hopperdem::io {
+
+// A read-only view of the particle arrays. Vectors are packed per particle:
+// position/velocity have count*dimension doubles; angular_velocity has count*1 (2D) or
+// count*3 (3D) doubles. 2D points are written with z = 0.
+struct SnapshotView {
+  int dimension = 3;
+  std::size_t count = 0;
+  std::span<const std::uint64_t> id;
+  std::span<const double> position;
+  std::span<const double> velocity;
+  std::span<const double> angular_velocity;
+  std::span<const double> diameter;
+};
+
+void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot);
+void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& snapshot);
+
+// Collects (time, file) pairs and rewrites the .pvd after each addition, so a crashed run
+// still leaves an index of the snapshots it wrote.
+class PvdIndex {
+public:
+  explicit PvdIndex(std::filesystem::path path) : path_(std::move(path)) {}
+  void add(double time, const std::string& relative_file);
+private:
+  std::filesystem::path path_;
+  std::vector<std::pair<double, std::string>> entries_;
+};
+
+}  // namespace hopperdem::io

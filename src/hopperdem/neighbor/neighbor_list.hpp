@@ -1,0 +1,194 @@
+#pragma once
+// Cell binning plus a Verlet pair list with a skin (SPEC via issue: rebuilt when a particle
+// has moved more than half the skin, and after insertion or removal).
+//
+// The list is a flat array of pairs, each oriented so that id[i] < id[j], with the pair's
+// tangential history stored beside it in list order: the force loop reads its history with
+// no lookup. Each pair also stores its id key, so a rebuild carries the history over by a
+// sorted merge on permanent ids — valid even after particles were removed or re-ordered
+// (and, later, migrated between processes).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "hopperdem/particles/particles.hpp"
+
+namespace hopperdem {
+
+struct PairKey {
+  ParticleId lo, hi;
+  friend bool operator<(const PairKey& a, const PairKey& b) { return a.lo < b.lo || (a.lo == b.lo && a.hi < b.hi); }
+  friend bool operator==(const PairKey&, const PairKey&) = default;
+};
+
+template <int D>
+class NeighborList {
+public:
+  struct Pair {
+    std::uint32_t i, j;
+  };
+
+  // The grid covers [lower, upper]; particles outside are clamped into the border cells
+  // (the simulation stops runs whose particles escape long before that matters).
+  // cell_size must be at least the largest cut-off plus the skin.
+  void configure(const Vec<D>& lower, const Vec<D>& upper, double largest_cutoff, double skin) {
+    lower_ = lower;
+    skin_ = skin;
+    cell_size_ = largest_cutoff + skin;
+    cell_count_total_ = 1;
+    for (int k = 0; k < D; ++k) {
+      cells_[k] = std::max(1, static_cast<int>(std::floor((upper[k] - lower[k]) / cell_size_)));
+      cell_count_total_ *= cells_[k];
+    }
+    invalidate();
+  }
+
+  // Forces the next `update` to rebuild (insertion, removal, re-ordering).
+  void invalidate() { valid_ = false; }
+
+  // Rebuilds if needed; returns true if it did.
+  bool update(const Particles<D>& p, double cutoff_ratio) {
+    if (valid_ && !moved_past_half_skin(p)) return false;
+    rebuild(p, cutoff_ratio);
+    return true;
+  }
+
+  const std::vector<Pair>& pairs() const { return pairs_; }
+  std::vector<Vec<D>>& history() { return history_; }
+  const std::vector<Vec<D>>& history() const { return history_; }
+  const std::vector<PairKey>& keys() const { return keys_; }
+  std::uint64_t rebuilds() const { return rebuilds_; }
+  double skin() const { return skin_; }
+
+  // Looks up the stored δ_t of a pair of ids (zero if none); for tests and measurements.
+  Vec<D> history_of(ParticleId a, ParticleId b) const {
+    const PairKey key{std::min(a, b), std::max(a, b)};
+    for (std::size_t k = 0; k < keys_.size(); ++k)
+      if (keys_[k] == key) return a < b ? history_[k] : -history_[k];
+    return {};
+  }
+
+private:
+  bool moved_past_half_skin(const Particles<D>& p) const {
+    const double limit = 0.25 * skin_ * skin_;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (norm2(p.position[i] - reference_[i]) > limit) return true;
+    return false;
+  }
+
+  int cell_of(const Vec<D>& x) const {
+    int index = 0;
+    for (int k = D - 1; k >= 0; --k) {
+      const int c = std::clamp(static_cast<int>(std::floor((x[k] - lower_[k]) / cell_size_)), 0, cells_[k] - 1);
+      index = index * cells_[k] + c;
+    }
+    return index;
+  }
+
+  void rebuild(const Particles<D>& p, double cutoff_ratio) {
+    // Keep the live histories, sorted by key, for the merge below.
+    carried_.clear();
+    for (std::size_t k = 0; k < keys_.size(); ++k)
+      if (norm2(history_[k]) > 0.0) carried_.push_back({keys_[k], history_[k]});
+    std::sort(carried_.begin(), carried_.end(), [](const auto& a, const auto& b) { return a.key < b.key; });
+
+    // Counting sort of particles into cells.
+    const std::size_t n = p.size();
+    cell_start_.assign(cell_count_total_ + 1, 0);
+    particle_cell_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      particle_cell_[i] = cell_of(p.position[i]);
+      ++cell_start_[particle_cell_[i] + 1];
+    }
+    for (int c = 0; c < cell_count_total_; ++c) cell_start_[c + 1] += cell_start_[c];
+    cell_members_.resize(n);
+    fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) cell_members_[fill_[particle_cell_[i]]++] = static_cast<std::uint32_t>(i);
+
+    pairs_.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      int coords[3] = {0, 0, 0};
+      int rest = particle_cell_[i];
+      for (int k = 0; k < D; ++k) {
+        coords[k] = rest % cells_[k];
+        rest /= cells_[k];
+      }
+      visit_stencil(coords, [&](int cell) {
+        for (int m = cell_start_[cell]; m < cell_start_[cell + 1]; ++m) {
+          const std::uint32_t j = cell_members_[m];
+          if (j <= i) continue;
+          const double reach = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]) + skin_;
+          if (norm2(p.position[j] - p.position[i]) >= reach * reach) continue;
+          if (p.id[i] < p.id[j]) pairs_.push_back({static_cast<std::uint32_t>(i), j});
+          else pairs_.push_back({j, static_cast<std::uint32_t>(i)});
+        }
+      });
+    }
+
+    keys_.resize(pairs_.size());
+    history_.assign(pairs_.size(), Vec<D>{});
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      keys_[k] = {p.id[pairs_[k].i], p.id[pairs_[k].j]};
+      const auto found = std::lower_bound(carried_.begin(), carried_.end(), keys_[k],
+                                          [](const auto& entry, const PairKey& key) { return entry.key < key; });
+      if (found != carried_.end() && found->key == keys_[k]) history_[k] = found->displacement;
+    }
+    reference_ = p.position;
+    valid_ = true;
+    ++rebuilds_;
+  }
+
+  template <class Visit>
+  void visit_stencil(const int* coords, Visit&& visit) const {
+    if constexpr (D == 2) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = coords[1] + dy;
+        if (y < 0 || y >= cells_[1]) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = coords[0] + dx;
+          if (x < 0 || x >= cells_[0]) continue;
+          visit(y * cells_[0] + x);
+        }
+      }
+    } else {
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int z = coords[2] + dz;
+        if (z < 0 || z >= cells_[2]) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int y = coords[1] + dy;
+          if (y < 0 || y >= cells_[1]) continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int x = coords[0] + dx;
+            if (x < 0 || x >= cells_[0]) continue;
+            visit((z * cells_[1] + y) * cells_[0] + x);
+          }
+        }
+      }
+    }
+  }
+
+  struct Carried {
+    PairKey key;
+    Vec<D> displacement;
+  };
+
+  Vec<D> lower_{};
+  int cells_[3] = {1, 1, 1};
+  int cell_count_total_ = 1;
+  double cell_size_ = 1.0;
+  double skin_ = 0.3;
+  bool valid_ = false;
+  std::uint64_t rebuilds_ = 0;
+
+  std::vector<Pair> pairs_;
+  std::vector<PairKey> keys_;
+  std::vector<Vec<D>> history_;
+  std::vector<Vec<D>> reference_;
+  // scratch kept between rebuilds to avoid reallocation
+  std::vector<Carried> carried_;
+  std::vector<int> cell_start_, fill_, particle_cell_;
+  std::vector<std::uint32_t> cell_members_;
+};
+
+}  // namespace hopperdem

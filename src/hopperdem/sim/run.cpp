@@ -1,0 +1,264 @@
+#include "hopperdem/sim/run.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "hopperdem/io/atomic_file.hpp"
+#include "hopperdem/io/errors.hpp"
+#include "hopperdem/io/vtk.hpp"
+#include "hopperdem/sim/simulation.hpp"
+
+namespace hopperdem {
+
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+
+DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::vector<double>& masses, double open,
+                                  double skip, double end_fraction, double mass_at_open) {
+  DischargeRate result;
+  result.window_start = open + skip;
+  double cumulative = 0, sum_t = 0, sum_m = 0, sum_tt = 0, sum_tm = 0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    cumulative += masses[k];
+    if (times[k] < result.window_start) continue;
+    ++n;
+    sum_t += times[k];
+    sum_m += cumulative;
+    sum_tt += times[k] * times[k];
+    sum_tm += times[k] * cumulative;
+    result.window_end = times[k];
+    if (cumulative >= end_fraction * mass_at_open) break;
+  }
+  result.events = n;
+  const double denominator = n * sum_tt - sum_t * sum_t;
+  if (n >= 10 && denominator > 0) {
+    result.valid = true;
+    result.rate = (n * sum_tm - sum_t * sum_m) / denominator;
+  }
+  return result;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string format_duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  const long s = static_cast<long>(seconds + 0.5);
+  if (s >= 3600) return fmt::format("{}h{:02}m", s / 3600, (s % 3600) / 60);
+  if (s >= 60) return fmt::format("{}m{:02}s", s / 60, s % 60);
+  return fmt::format("{}s", s);
+}
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return buffer;
+}
+
+// Appends rows to a CSV file, flushing each so a crashed run keeps what it wrote.
+class CsvStream {
+public:
+  CsvStream(const fs::path& path, const std::string& header) : path_(path), out_(path) {
+    if (!out_) throw OutputError(fmt::format("cannot write '{}'", path.string()));
+    out_ << header << '\n';
+  }
+  void row(const std::string& line) {
+    out_ << line << '\n';
+    out_.flush();
+    if (!out_) throw OutputError(fmt::format("cannot write '{}' (disk full?)", path_.string()));
+  }
+private:
+  fs::path path_;
+  std::ofstream out_;
+};
+
+template <int D>
+class Runner {
+public:
+  Runner(const io::Scenario& scenario, const RunOptions& options)
+      : scenario_(scenario), options_(options), sim_(scenario.settings),
+        directory_(options.output_directory),
+        timeseries_(directory_ / "timeseries.csv",
+                    "time,phase,particles_inside,discharged_mass,kinetic_energy_translational,"
+                    "kinetic_energy_rotational,contacts,largest_overlap"),
+        discharge_(directory_ / "discharge.csv", "id,time,mass"),
+        pvd_(directory_ / "particles.pvd") {
+    const Settings& s = scenario.settings;
+    std::set<double> times(s.snapshot_times.begin(), s.snapshot_times.end());
+    if (s.snapshot_interval > 0)
+      for (double t = s.snapshot_interval; t < s.stop + 1e-9; t += s.snapshot_interval) times.insert(t);
+    times.insert(s.open);
+    for (double t : times)
+      if (t > 0 && t <= s.stop + 1e-9) snapshot_times_.push_back(t);
+    fs::create_directories(directory_ / "snapshots");
+    show_progress_ = options.progress && isatty(fileno(stderr));
+  }
+
+  void run() {
+    const Settings& s = scenario_.settings;
+    start_ = Clock::now();
+    write_timeseries_row();
+    snapshot();  // the initial state (empty for gradual filling)
+    double next_row = s.timeseries_interval;
+    std::size_t next_snapshot = 0;
+    std::size_t events_written = 0;
+    auto last_progress = start_;
+    while (sim_.phase() != Phase::done) {
+      sim_.step();
+      const double t = sim_.time() + 0.5 * s.step;
+      for (; events_written < sim_.discharge_events().size(); ++events_written) {
+        const auto& e = sim_.discharge_events()[events_written];
+        discharge_.row(fmt::format("{},{},{}", e.id, e.time, e.mass));
+      }
+      if (t >= next_row) {
+        write_timeseries_row();
+        next_row += s.timeseries_interval;
+      }
+      while (next_snapshot < snapshot_times_.size() && t >= snapshot_times_[next_snapshot]) {
+        snapshot();
+        ++next_snapshot;
+      }
+      if (show_progress_ && std::chrono::duration<double>(Clock::now() - last_progress).count() >= s.progress_interval) {
+        print_progress();
+        last_progress = Clock::now();
+      }
+    }
+    if (show_progress_) std::fputs("\n", stderr);
+    write_timeseries_row();
+    snapshot();
+    write_summary();
+  }
+
+private:
+  void write_timeseries_row() {
+    const auto& c = sim_.counters();
+    timeseries_.row(fmt::format("{:.6g},{},{},{:.8g},{:.8g},{:.8g},{},{:.6g}", sim_.time(), phase_name(sim_.phase()),
+                                sim_.particles_inside(), sim_.discharged_mass(), sim_.translational_kinetic_energy(),
+                                sim_.rotational_kinetic_energy(), c.contacts, c.largest_overlap));
+  }
+
+  void snapshot() {
+    const Particles<D>& p = sim_.particles();
+    const double* spin = nullptr;
+    if constexpr (D == 2) spin = p.angular_velocity.data();
+    else spin = p.angular_velocity.data()->c.data();
+    const io::SnapshotView view{D,
+                                p.size(),
+                                p.id,
+                                {p.position.empty() ? nullptr : p.position.data()->c.data(), p.size() * D},
+                                {p.velocity.empty() ? nullptr : p.velocity.data()->c.data(), p.size() * D},
+                                {p.empty() ? nullptr : spin, p.size() * (D == 2 ? 1 : 3)},
+                                p.diameter};
+    const std::string name = fmt::format("snapshot_{:05}", snapshot_index_++);
+    io::write_vtp(directory_ / "snapshots" / (name + ".vtp"), view);
+    if (scenario_.settings.snapshot_csv) io::write_snapshot_csv(directory_ / "snapshots" / (name + ".csv"), view);
+    pvd_.add(sim_.time(), "snapshots/" + name + ".vtp");
+  }
+
+  double elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+
+  void print_progress() const {
+    const double wall = elapsed();
+    const double fraction = sim_.time() / scenario_.settings.stop;
+    std::fprintf(stderr, "\r%-9s t = %8.2f / %.2f  inside %7zu  discharged %7zu  %.3g particle-steps/s  left %s   ",
+                 phase_name(sim_.phase()), sim_.time(), scenario_.settings.stop, sim_.particles_inside(),
+                 sim_.discharge_events().size(), sim_.particle_steps() / std::max(wall, 1e-9),
+                 format_duration(wall * (1 - fraction) / std::max(fraction, 1e-9)).c_str());
+    std::fflush(stderr);
+  }
+
+  void write_summary() const {
+    const Settings& s = scenario_.settings;
+    std::vector<double> times, masses;
+    for (const auto& e : sim_.discharge_events()) {
+      times.push_back(e.time);
+      masses.push_back(e.mass);
+    }
+    const DischargeRate rate =
+        mean_discharge_rate(times, masses, s.open, s.rate_skip, s.rate_end_fraction, sim_.inside_mass_at_open());
+    const double wall = elapsed();
+    const StageTimes& st = sim_.stage_times();
+    json summary;
+    summary["status"] = "finished";
+    summary["discharge"] = {
+        {"mean_rate", rate.valid ? json(rate.rate) : json(nullptr)},
+        {"rate_unit", "m per sqrt(sigma/g)"},
+        {"window", {{"start", rate.window_start}, {"end", rate.window_end}, {"events", rate.events},
+                    {"rule", fmt::format("least-squares slope of discharged mass from t_open + {} until {} of the "
+                                         "mass inside at t_open has left",
+                                         s.rate_skip, s.rate_end_fraction)}}},
+        {"discharged_mass", sim_.discharged_mass()},
+        {"mass_inside_at_open", sim_.inside_mass_at_open()}};
+    summary["particles"] = {{"inserted", sim_.inserted()},
+                            {"discharged", sim_.discharge_events().size()},
+                            {"remaining", sim_.particles_inside()},
+                            {"insertion_shortfall", sim_.insertion_shortfall()}};
+    summary["phases"] = {{"fill_end", sim_.fill_end_time()},
+                         {"open", s.open},
+                         {"stop", s.stop},
+                         {"end", sim_.time()}};
+    summary["contacts"] = {{"damping_limited", sim_.damping_limited_total()}};
+    summary["performance"] = {{"particle_steps_per_second", sim_.particle_steps() / std::max(wall, 1e-9)},
+                              {"wall_seconds", wall},
+                              {"steps", sim_.step_count()},
+                              {"particle_steps", sim_.particle_steps()},
+                              {"neighbor_rebuilds", sim_.neighbors().rebuilds()},
+                              {"stage_seconds",
+                               {{"neighbors", st.neighbors},
+                                {"pair_forces", st.pair_forces},
+                                {"wall_forces", st.wall_forces},
+                                {"integration", st.integration},
+                                {"bookkeeping", st.bookkeeping}}}};
+    summary["log"] = sim_.log();
+    io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
+  }
+
+  const io::Scenario& scenario_;
+  const RunOptions& options_;
+  Simulation<D> sim_;
+  fs::path directory_;
+  CsvStream timeseries_, discharge_;
+  io::PvdIndex pvd_;
+  std::vector<double> snapshot_times_;
+  int snapshot_index_ = 0;
+  bool show_progress_ = false;
+  Clock::time_point start_;
+};
+
+void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
+  json record;
+  record["program"] = "hopperdem";
+  record["version"] = HOPPERDEM_VERSION;
+  record["build_type"] = HOPPERDEM_BUILD_TYPE;
+  record["scenario"] = scenario.source;
+  record["overrides"] = options.overrides;
+  record["seed"] = scenario.settings.seed;
+  record["started"] = utc_now();
+  record["derived"] = {{"cutoff_ratio", cutoff_ratio(scenario.settings.law)},
+                       {"time_step_limit", scenario.time_step_limit},
+                       {"time_step_check", scenario.time_step_detail}};
+  record["settings"] = json::parse(io::resolved_as_json(scenario));
+  io::write_file_atomically(options.output_directory / "run.json", record.dump(2) + "\n");
+}
+
+}  // namespace
+
+void run_scenario(const io::Scenario& scenario, const RunOptions& options) {
+  io::prepare_output_directory(options.output_directory);
+  fs::remove(options.output_directory / "summary.json");  // a stale summary must not pass for this run's
+  write_run_record(scenario, options);
+  if (scenario.settings.dimension == 2) Runner<2>(scenario, options).run();
+  else Runner<3>(scenario, options).run();
+}
+
+}  // namespace hopperdem

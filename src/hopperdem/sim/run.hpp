@@ -1,0 +1,32 @@
+#pragma once
+// Running a scenario end to end with its outputs: run.json, timeseries.csv, discharge.csv,
+// snapshots (.vtp + .pvd, optionally CSV) and summary.json, with a live progress line.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "hopperdem/io/scenario.hpp"
+
+namespace hopperdem {
+
+struct RunOptions {
+  std::filesystem::path output_directory = "results";
+  std::vector<std::string> overrides;  // recorded in run.json
+  bool progress = true;                // shown only when stderr is a terminal
+};
+
+// Mean discharge rate over the quasi-steady window (SPEC §6): least-squares slope of the
+// discharged mass against time, from t_open + skip until `end_fraction` of the mass inside at
+// t_open has left (or the last event).
+struct DischargeRate {
+  bool valid = false;
+  double rate = 0, window_start = 0, window_end = 0;
+  std::size_t events = 0;
+};
+DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::vector<double>& masses, double open,
+                                  double skip, double end_fraction, double mass_at_open);
+
+// Throws SimulationError (blow-up) or OutputError; returns normally when the run finished.
+void run_scenario(const io::Scenario& scenario, const RunOptions& options);
+
+}  // namespace hopperdem

@@ -1,0 +1,79 @@
+#pragma once
+// Everything a run needs, as plain data. Filled and validated from a scenario file by
+// io/scenario (whose registry holds each setting's key path, unit, meaning and default);
+// tests and benchmarks may fill it directly.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hopperdem/contact/contact_force.hpp"
+#include "hopperdem/contact/normal_laws.hpp"
+#include "hopperdem/geometry/container.hpp"
+
+namespace hopperdem {
+
+enum class FillMethod { gradual, lattice, file };
+
+struct FillSettings {
+  FillMethod method = FillMethod::gradual;
+  double rate = 200.0;        // particles per unit time
+  double interval = 0.25;      // time between insertion bursts
+  double gap = 1.0;           // slab bottom above the bed top
+  double thickness = 4.0;     // slab thickness
+  double random_speed = 0.3;  // each velocity component uniform in [−s, s]
+  double initial_speed = 4.0; // downward speed at insertion, added to the random part
+  int max_tries = 50;         // placement attempts per particle and burst
+  double bed_speed = 0.5;     // a particle slower than this counts as part of the bed
+  double lattice_spacing = 1.1;
+  double lattice_bottom = 10.0;  // height of the lowest lattice layer
+  std::string file;              // initial particles (FillMethod::file)
+};
+
+struct Settings {
+  int dimension = 3;
+  std::uint64_t seed = 1;
+  std::vector<double> gravity;  // resolved to dimension components
+
+  // particles
+  int count = 8000;
+  double polydispersity = 0.1;  // δ: diameters uniform in [(1 − δ), 1]
+
+  // container
+  ContainerKind container = ContainerKind::hopper;
+  HopperShape hopper;
+  BoxShape box;
+
+  // contact
+  NormalLaw law = ContinuousLaw{};
+  MaterialPair particle_pair;
+  MaterialPair wall_pair{0.3, 0.37, 0.5, 0.5};
+
+  // time
+  double step = 0.001;
+  double open = 50.0;
+  double stop = 75.0;
+  double stability_factor = 0.3;  // Δt ≤ factor·√(m_eff/k_max)
+  double design_load = 250.0;     // largest static contact load the step check allows for, mg
+
+  FillSettings fill;
+
+  // outlet
+  double removal_depth = 3.0;
+
+  // neighbour search
+  double skin = 0.3;
+
+  // run control
+  double max_speed = 100.0;  // a particle faster than this stops the run
+
+  // output
+  double timeseries_interval = 0.1;
+  std::vector<double> snapshot_times;
+  double snapshot_interval = 0.0;  // 0: only the listed times
+  bool snapshot_csv = false;
+  double rate_skip = 2.0;          // discharge-rate window starts this long after t_open
+  double rate_end_fraction = 0.85; // ... and ends when this fraction of the mass has left
+  double progress_interval = 0.5;  // wall seconds between progress lines
+};
+
+}  // namespace hopperdem

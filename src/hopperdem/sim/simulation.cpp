@@ -1,0 +1,620 @@
+#include "hopperdem/sim/simulation.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "hopperdem/io/errors.hpp"
+#include "hopperdem/io/particle_csv.hpp"
+
+namespace hopperdem {
+
+const char* phase_name(Phase phase) {
+  switch (phase) {
+    case Phase::fill: return "fill";
+    case Phase::settle: return "settle";
+    case Phase::discharge: return "discharge";
+    case Phase::done: return "done";
+  }
+  return "?";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Height of the top layer of the en-masse lattice (fill.method = "lattice"), roughly.
+double lattice_top_height(const Settings& s) {
+  const double width = s.container == ContainerKind::hopper ? s.hopper.diameter : s.box.width;
+  const double per_layer = std::pow(std::max(1.0, std::floor(width / s.fill.lattice_spacing)), s.dimension - 1);
+  return s.fill.lattice_bottom + s.fill.lattice_spacing * (s.count / per_layer + 2);
+}
+
+template <int D>
+Container<D> build_container(const Settings& s) {
+  return s.container == ContainerKind::hopper ? build_hopper<D>(s.hopper) : build_box<D>(s.box);
+}
+
+}  // namespace
+
+template <int D>
+Simulation<D>::Simulation(const Settings& settings)
+    : settings_(settings), container_(build_container<D>(settings)), random_(settings.seed) {
+  for (int k = 0; k < D; ++k) gravity_[k] = settings.gravity.size() == D ? settings.gravity[k] : 0.0;
+  if (settings.gravity.size() != D) gravity_[D - 1] = -1.0;
+  cutoff_ratio_ = hopperdem::cutoff_ratio(settings.law);
+  if (container_.patches.size() > kMaxPatches) throw InputError("too many wall patches");
+
+  // The grid covers the container, the fall to the removal depth and room above the top
+  // (lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
+  Vec<D> lower = container_.lower, upper = container_.upper;
+  for (int k = 0; k < D - 1; ++k) {
+    lower[k] -= 1.0;
+    upper[k] += 1.0;
+  }
+  lower[D - 1] = -settings.removal_depth - 2.0;
+  const double lattice_top = settings.fill.method == FillMethod::lattice ? lattice_top_height(settings) : 0.0;
+  upper[D - 1] = std::max(container_.top(), lattice_top) + 10.0;
+  neighbors_.configure(lower, upper, cutoff_ratio_, settings.skin);
+
+  if (settings.fill.method == FillMethod::lattice) place_lattice();
+  if (settings.fill.method == FillMethod::file) place_from_file();
+  compute_forces();
+  advance_phase();
+}
+
+template <int D>
+void Simulation<D>::note(std::string message) {
+  log_.push_back(fmt::format("t={:.3f}: {}", time_, message));
+}
+
+template <int D>
+ParticleId Simulation<D>::add_particle(const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
+                                       double diameter, ParticleId id) {
+  if (id == kNextId) id = next_id_;
+  next_id_ = std::max(next_id_, id + 1);
+  particles_.add(id, position, velocity, angular_velocity, diameter);
+  // Inserted away from every contact, so gravity is the whole force of its first half-kick.
+  particles_.force.back() = particles_.mass.back() * gravity_;
+  neighbors_.invalidate();
+  ++inserted_;
+  return id;
+}
+
+// ---------------------------------------------------------------- the time step
+template <int D>
+void Simulation<D>::step() {
+  const double dt = settings_.step;
+  auto t0 = Clock::now();
+  half_kick();
+  drift();
+  stage_times_.integration += seconds_since(t0);
+
+  t0 = Clock::now();
+  neighbors_.update(particles_, cutoff_ratio_);
+  stage_times_.neighbors += seconds_since(t0);
+
+  compute_forces();
+
+  t0 = Clock::now();
+  half_kick();
+  stage_times_.integration += seconds_since(t0);
+
+  time_ = static_cast<double>(++step_count_) * dt;
+  particle_steps_ += particles_.size();
+
+  t0 = Clock::now();
+  check_health();
+  count_and_remove_discharged();
+  advance_phase();
+  stage_times_.bookkeeping += seconds_since(t0);
+}
+
+template <int D>
+void Simulation<D>::run_until(double time) {
+  // Half a step of slack so round-off in the clock never costs or adds a step.
+  while (phase_ != Phase::done && time_ < time - 0.5 * settings_.step) step();
+}
+
+// Velocity Verlet half-kick for translation and rotation (SPEC §3.4, eqs 7–8).
+template <int D>
+void Simulation<D>::half_kick() {
+  const double half_dt = 0.5 * settings_.step;
+  Particles<D>& p = particles_;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.velocity[i] += (half_dt * p.inverse_mass[i]) * p.force[i];
+    p.angular_velocity[i] += (half_dt * p.inverse_inertia[i]) * p.torque[i];
+  }
+}
+
+template <int D>
+void Simulation<D>::drift() {
+  const double dt = settings_.step;
+  Particles<D>& p = particles_;
+  for (std::size_t i = 0; i < p.size(); ++i) p.position[i] += dt * p.velocity[i];
+}
+
+template <int D>
+void Simulation<D>::compute_forces() {
+  Particles<D>& p = particles_;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.force[i] = p.mass[i] * gravity_;
+    p.torque[i] = Spin<D>{};
+  }
+  counters_ = {};
+  // Dispatch on the law once per force pass, not per contact.
+  std::visit(
+      [&](const auto& law) {
+        auto t0 = Clock::now();
+        pair_forces(law);
+        stage_times_.pair_forces += seconds_since(t0);
+        t0 = Clock::now();
+        wall_forces(law);
+        stage_times_.wall_forces += seconds_since(t0);
+      },
+      settings_.law);
+  damping_limited_total_ += counters_.damping_limited;
+}
+
+template <int D>
+template <class Law>
+void Simulation<D>::pair_forces(const Law& law) {
+  Particles<D>& p = particles_;
+  const auto& pairs = neighbors_.pairs();
+  auto& history = neighbors_.history();
+  const MaterialPair& material = settings_.particle_pair;
+  const double dt = settings_.step;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const std::uint32_t i = pairs[k].i, j = pairs[k].j;
+    const Vec<D> separation_vector = p.position[j] - p.position[i];
+    const double r2 = norm2(separation_vector);
+    const double sigma = 0.5 * (p.diameter[i] + p.diameter[j]);  // σ_ij (SPEC §2)
+    const double cutoff = cutoff_ratio_ * sigma;
+    if (r2 >= cutoff * cutoff) {
+      history[k] = {};  // the contact has ended: its history is deleted (SPEC §3.3)
+      continue;
+    }
+    const double r = std::sqrt(r2);
+    const Vec<D> normal = separation_vector * (1.0 / r);
+    const double radius_i = 0.5 * p.diameter[i], radius_j = 0.5 * p.diameter[j];
+    // Lever arms divide the centre line in the ratio of the diameters (SPEC §3.3.1).
+    const double lever_i = r * p.diameter[i] / (p.diameter[i] + p.diameter[j]);
+    const double lever_j = r - lever_i;
+    const Vec<D> velocity_i = p.velocity[i] + cross(p.angular_velocity[i], lever_i * normal);
+    const Vec<D> velocity_j = p.velocity[j] - cross(p.angular_velocity[j], lever_j * normal);
+    const ContactGeometry<D> geometry{normal,
+                                      r,
+                                      {sigma, radius_i * radius_j / (radius_i + radius_j)},
+                                      cutoff,
+                                      1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
+                                      velocity_i - velocity_j};
+    const ContactResult<D> f = contact_force(law, geometry, history[k], material, dt, counters_);
+    p.force[i] += f.force_on_i;
+    p.force[j] -= f.force_on_i;
+    p.torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
+    p.torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
+  }
+}
+
+// Particle–wall contacts: the mirror-image particle of SPEC §4, one history per
+// (particle, patch), one contact where two patches of a surface meet at the same point,
+// and the history handed on when the nearest point moves to the neighbouring patch.
+template <int D>
+template <class Law>
+void Simulation<D>::wall_forces(const Law& law) {
+  struct Candidate {
+    int patch;
+    Vec<D> point;
+    double distance2;
+  };
+  Particles<D>& p = particles_;
+  const auto& patches = container_.patches;
+  const MaterialPair& material = settings_.wall_pair;
+  const double dt = settings_.step;
+  const std::uint64_t stamp = step_count_ + 1;  // distinguishes this pass from the last
+  std::array<Candidate, kMaxPatches> candidates;
+
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
+    int found = 0;
+    for (std::size_t w = 0; w < patches.size(); ++w) {
+      if (!patches[w].active) continue;
+      const Vec<D> point = patches[w].nearest(p.position[i]);
+      const double distance2 = norm2(point - p.position[i]);
+      if (distance2 >= reach * reach) continue;
+      bool shared_edge = false;  // same point as an earlier patch of the same surface
+      for (int c = 0; c < found; ++c)
+        shared_edge |= patches[candidates[c].patch].surface == patches[w].surface &&
+                       norm2(candidates[c].point - point) < 1e-20;
+      if (!shared_edge) candidates[found++] = {static_cast<int>(w), point, distance2};
+    }
+    for (int c = 0; c < found; ++c) {
+      const Candidate& contact = candidates[c];
+      const std::uint64_t key = p.id[i] * kMaxPatches + static_cast<std::uint64_t>(contact.patch);
+      auto it = wall_contacts_.find(key);
+      if (it == wall_contacts_.end()) {
+        WallContactHistory<D> inherited{};
+        for (std::size_t w = 0; w < patches.size(); ++w) {
+          if (static_cast<int>(w) == contact.patch || patches[w].surface != patches[contact.patch].surface) continue;
+          const bool still_touching = std::any_of(candidates.begin(), candidates.begin() + found,
+                                                  [&](const Candidate& o) { return o.patch == static_cast<int>(w); });
+          if (still_touching) continue;
+          auto old = wall_contacts_.find(p.id[i] * kMaxPatches + w);
+          if (old != wall_contacts_.end() && old->second.last_step != stamp) {
+            inherited = old->second;
+            wall_contacts_.erase(old);
+            break;
+          }
+        }
+        it = wall_contacts_.emplace(key, inherited).first;
+      }
+      it->second.last_step = stamp;
+      const double h = std::sqrt(contact.distance2);
+      const Vec<D> normal = (contact.point - p.position[i]) * (1.0 / h);
+      const double radius = 0.5 * p.diameter[i];
+      const ContactGeometry<D> geometry{normal,
+                                        2.0 * h,                      // mirror image: r = 2h
+                                        {p.diameter[i], 0.5 * radius},  // σ_ij = d_i, R* = R_i/2
+                                        cutoff_ratio_ * p.diameter[i],
+                                        p.mass[i],  // m_eff = m_i (SPEC §4)
+                                        p.velocity[i] + cross(p.angular_velocity[i], h * normal)};
+      const ContactResult<D> f = contact_force(law, geometry, it->second.displacement, material, dt, counters_);
+      p.force[i] += f.force_on_i;
+      p.torque[i] += cross(h * normal, f.tangential);  // lever arm a_i = h
+    }
+  }
+  std::erase_if(wall_contacts_, [&](const auto& entry) { return entry.second.last_step != stamp; });
+}
+
+// ---------------------------------------------------------------- run health
+template <int D>
+void Simulation<D>::check_health() const {
+  const Particles<D>& p = particles_;
+  const double limit2 = settings_.max_speed * settings_.max_speed;
+  const bool check_walls = step_count_ % 16 == 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double speed2 = norm2(p.velocity[i]);
+    const bool finite = std::isfinite(speed2) && std::isfinite(norm2(p.position[i]));
+    if (!finite || speed2 > limit2) {
+      throw SimulationError(fmt::format(
+          "run stopped at t = {:.4f} (step {}): particle {} {} (speed {:.4g}, limit simulation.max_speed = {}). "
+          "The integration has blown up; the usual cause is a time step too large for the contact stiffness "
+          "reached (time.step = {}, limit {:.3g}); try a smaller time.step or a softer law.",
+          time_, step_count_, p.id[i], finite ? "moves absurdly fast" : "has a non-finite position or velocity",
+          std::sqrt(speed2), settings_.max_speed, settings_.step, time_step_limit(settings_)));
+    }
+    if (check_walls && !container_.contains(p.position[i], 0.25)) {
+      std::string where;
+      for (int k = 0; k < D; ++k) where += fmt::format("{}{:.3f}", k ? ", " : "", p.position[i][k]);
+      throw SimulationError(fmt::format(
+          "run stopped at t = {:.4f} (step {}): particle {} escaped the walls at ({}). The contact forces were too "
+          "weak or the time step too large to hold it (time.step = {}, limit {:.3g}).",
+          time_, step_count_, p.id[i], where, settings_.step, time_step_limit(settings_)));
+    }
+  }
+}
+
+// ---------------------------------------------------------------- the experiment
+template <int D>
+void Simulation<D>::count_and_remove_discharged() {
+  if (!container_.has_outlet() || phase_ != Phase::discharge) return;
+  Particles<D>& p = particles_;
+  bool any_removed = false;
+  removal_flags_.assign(p.size(), 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double h = p.position[i][D - 1];
+    if (!p.discharged[i] && h < 0.0) {  // first crossing of the outlet plane (SPEC §5.3)
+      p.discharged[i] = 1;
+      ++discharged_not_removed_;
+      discharged_mass_ += p.mass[i];
+      discharge_events_.push_back({p.id[i], time_, p.mass[i]});
+    }
+    if (h < -settings_.removal_depth) {
+      removal_flags_[i] = 1;
+      any_removed = true;
+      if (p.discharged[i]) --discharged_not_removed_;
+    }
+  }
+  if (any_removed) {
+    p.remove_flagged(removal_flags_);
+    neighbors_.invalidate();
+  }
+}
+
+template <int D>
+void Simulation<D>::advance_phase() {
+  const Phase before = phase_;
+  if (phase_ == Phase::fill) {
+    if (settings_.fill.method == FillMethod::gradual && inserted_ < static_cast<std::uint64_t>(settings_.count) &&
+        time_ + 0.5 * settings_.step >= next_burst_time_ && time_ < settings_.open)
+      insert_burst();
+    if (inserted_ >= static_cast<std::uint64_t>(settings_.count)) {
+      phase_ = Phase::settle;
+      fill_end_time_ = time_;
+      note(fmt::format("filling complete: {} particles inserted", inserted_));
+    } else if (time_ + 0.5 * settings_.step >= settings_.open) {
+      phase_ = Phase::settle;
+      fill_end_time_ = time_;
+      note(fmt::format("warning: filling incomplete at t_open: {} of {} particles inserted; raise fill.rate or "
+                       "time.open",
+                       inserted_, settings_.count));
+    }
+  }
+  if (phase_ == Phase::settle && time_ + 0.5 * settings_.step >= settings_.open) {
+    phase_ = Phase::discharge;
+    const int gate = container_.gate();
+    if (gate >= 0) container_.patches[gate].active = false;
+    for (double m : particles_.mass) inside_mass_at_open_ += m;
+    const double per_particle = particles_.empty() ? 0.0 : translational_kinetic_energy() / particles_.size();
+    note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3", gate >= 0 ? "gate opened" : "t_open reached",
+                     per_particle));
+    if (per_particle > 0.01)
+      note("warning: the bed is not near-static at t_open (kinetic energy per particle > 0.01 mg\u03c3); "
+           "consider a later time.open");
+  }
+  if (phase_ == Phase::discharge) {
+    if (time_ + 0.5 * settings_.step >= settings_.stop) {
+      phase_ = Phase::done;
+      note("t_stop reached");
+    } else if (container_.has_outlet() && particles_inside() == 0) {
+      phase_ = Phase::done;
+      note("hopper empty");
+    }
+  }
+  if (phase_ != before && before == Phase::fill && insertion_shortfall_ > 0)
+    note(fmt::format("warning: {} insertions could not be placed without overlap at the requested fill.rate",
+                     insertion_shortfall_));
+}
+
+// Highest centre among the particles that have come to rest on the bed.
+template <int D>
+double Simulation<D>::bed_top() const {
+  const double slow2 = settings_.fill.bed_speed * settings_.fill.bed_speed;
+  double top = 0.0;
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    if (norm2(particles_.velocity[i]) < slow2) top = std::max(top, particles_.position[i][D - 1]);
+  return top;
+}
+
+template <int D>
+Vec<D> Simulation<D>::random_velocity() {
+  std::uniform_real_distribution<double> component(-settings_.fill.random_speed, settings_.fill.random_speed);
+  Vec<D> v;
+  for (int k = 0; k < D; ++k) v[k] = component(random_);
+  if (const double g = norm(gravity_); g > 0.0) v += settings_.fill.initial_speed / g * gravity_;
+  return v;
+}
+
+template <int D>
+bool Simulation<D>::random_point_in_slab(double low, double high, double diameter, Vec<D>& x) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double h = low + (high - low) * unit(random_);
+  const double margin = 0.5 * cutoff_ratio_ * diameter;  // clear of the walls' reach
+  if (container_.kind == ContainerKind::box) {
+    for (int k = 0; k < D - 1; ++k) {
+      const double half = 0.5 * (k == 0 ? container_.box.width : container_.box.depth) - margin;
+      if (half <= 0.0) return false;
+      x[k] = half * (2.0 * unit(random_) - 1.0);
+    }
+  } else {
+    const double half = container_.half_width_at(low) - margin;
+    if (half <= 0.0) return false;
+    if constexpr (D == 2) {
+      x[0] = half * (2.0 * unit(random_) - 1.0);
+    } else {  // uniform over the disc
+      const double radius = half * std::sqrt(unit(random_));
+      const double angle = 2.0 * std::numbers::pi * unit(random_);
+      x[0] = radius * std::cos(angle);
+      x[1] = radius * std::sin(angle);
+    }
+  }
+  x[D - 1] = h;
+  return true;
+}
+
+// Gradual filling (SPEC §5.1): a burst of particles at random non-overlapping positions in a
+// slab that follows the free surface, never above the hopper top.
+template <int D>
+void Simulation<D>::insert_burst() {
+  const FillSettings& fill = settings_.fill;
+  next_burst_time_ += fill.interval;
+  burst_carry_ += fill.rate * fill.interval;
+  const auto remaining = static_cast<std::uint64_t>(settings_.count) - inserted_;
+  const auto wanted = std::min<std::uint64_t>(static_cast<std::uint64_t>(burst_carry_), remaining);
+  burst_carry_ -= static_cast<double>(wanted);
+
+  const double ceiling = container_.top() - 0.5 * cutoff_ratio_;
+  const double high = std::min(bed_top() + fill.gap + fill.thickness, ceiling);
+  const double low = std::max(high - fill.thickness, 0.5 * cutoff_ratio_);
+
+  // Everything the new particles could touch: the slab and one reach around it.
+  std::vector<std::size_t> nearby;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    const double h = particles_.position[i][D - 1];
+    if (h > low - cutoff_ratio_ && h < high + cutoff_ratio_) nearby.push_back(i);
+  }
+  std::vector<std::pair<Vec<D>, double>> placed;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (std::uint64_t n = 0; n < wanted; ++n) {
+    const double diameter = 1.0 - settings_.polydispersity * unit(random_);
+    bool ok = false;
+    Vec<D> x{};
+    for (int attempt = 0; attempt < fill.max_tries && !ok; ++attempt) {
+      if (!random_point_in_slab(low, high, diameter, x)) break;
+      auto clear = [&](const Vec<D>& other, double other_diameter) {
+        const double reach = 0.5 * cutoff_ratio_ * (diameter + other_diameter);
+        return norm2(other - x) >= reach * reach;
+      };
+      ok = std::all_of(nearby.begin(), nearby.end(),
+                       [&](std::size_t i) { return clear(particles_.position[i], particles_.diameter[i]); }) &&
+           std::all_of(placed.begin(), placed.end(), [&](const auto& q) { return clear(q.first, q.second); });
+    }
+    if (!ok) {
+      ++insertion_shortfall_;
+      continue;
+    }
+    placed.push_back({x, diameter});
+  }
+  for (const auto& [x, diameter] : placed) add_particle(x, random_velocity(), Spin<D>{}, diameter);
+}
+
+// En-masse release (the paper's old method, Fig. 4a): a square/cubic lattice filling the
+// container's width from fill.lattice_bottom upwards, released at t = 0.
+template <int D>
+void Simulation<D>::place_lattice() {
+  const FillSettings& fill = settings_.fill;
+  const double spacing = fill.lattice_spacing;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double half = container_.half_width_at(fill.lattice_bottom) - 0.5 * cutoff_ratio_;
+  const int per_row = std::max(1, static_cast<int>(std::floor(2.0 * half / spacing)) + 1);
+  const double start = -0.5 * spacing * (per_row - 1);
+  int placed = 0;
+  for (int layer = 0; placed < settings_.count; ++layer) {
+    const int rows = D == 2 ? 1 : per_row;
+    for (int row = 0; row < rows && placed < settings_.count; ++row)
+      for (int col = 0; col < per_row && placed < settings_.count; ++col) {
+        Vec<D> x{};
+        x[0] = start + col * spacing;
+        if constexpr (D == 3) x[1] = start + row * spacing;
+        x[D - 1] = fill.lattice_bottom + layer * spacing;
+        if (!container_.contains(x, -0.5 * cutoff_ratio_)) continue;  // circular cross-section
+        add_particle(x, random_velocity(), Spin<D>{}, 1.0 - settings_.polydispersity * unit(random_));
+        ++placed;
+      }
+  }
+}
+
+template <int D>
+void Simulation<D>::place_from_file() {
+  for (const auto& record : io::read_particle_csv(settings_.fill.file, D)) {
+    Vec<D> x, v;
+    Spin<D> w{};
+    for (int k = 0; k < D; ++k) {
+      x[k] = record.position[k];
+      v[k] = record.velocity[k];
+    }
+    if constexpr (D == 2) w = record.angular_velocity[0];
+    else w = Vec3{{record.angular_velocity[0], record.angular_velocity[1], record.angular_velocity[2]}};
+    add_particle(x, v, w, record.diameter, record.id);
+  }
+  settings_.count = static_cast<int>(inserted_);  // the file decides how many
+}
+
+// ---------------------------------------------------------------- observers
+template <int D>
+double Simulation<D>::translational_kinetic_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) e += 0.5 * particles_.mass[i] * norm2(particles_.velocity[i]);
+  return e;
+}
+
+template <int D>
+double Simulation<D>::rotational_kinetic_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < particles_.size(); ++i)
+    e += 0.5 / particles_.inverse_inertia[i] * spin_norm2(particles_.angular_velocity[i]);
+  return e;
+}
+
+template <int D>
+double Simulation<D>::gravitational_potential_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) e -= particles_.mass[i] * dot(gravity_, particles_.position[i]);
+  return e;
+}
+
+template <int D>
+double Simulation<D>::elastic_energy() const {
+  return std::visit(
+      [&](const auto& law) {
+        double e = 0;
+        const Particles<D>& p = particles_;
+        for (const auto& pair : neighbors_.pairs()) {
+          const double sigma = 0.5 * (p.diameter[pair.i] + p.diameter[pair.j]);
+          const double r = norm(p.position[pair.j] - p.position[pair.i]);
+          if (r < cutoff_ratio_ * sigma) e += law.energy(r, {sigma, 0.25 * p.diameter[pair.i] * p.diameter[pair.j] / sigma});
+        }
+        // A wall moves r = 2h by twice the particle's displacement: its energy is half the pair's.
+        for (std::size_t i = 0; i < p.size(); ++i)
+          for (const auto& patch : container_.patches) {
+            if (!patch.active) continue;
+            const double r = 2.0 * norm(patch.nearest(p.position[i]) - p.position[i]);
+            if (r < cutoff_ratio_ * p.diameter[i]) e += 0.5 * law.energy(r, {p.diameter[i], 0.25 * p.diameter[i]});
+          }
+        return e;
+      },
+      settings_.law);
+}
+
+// ---------------------------------------------------------------- time-step check
+namespace {
+
+// Separation at which the law stores `energy`, by bisection between 0 and the cut-off.
+template <class Law>
+double separation_at_energy(const Law& law, const PairShape& shape, double cutoff, double energy) {
+  double inside = 1e-3 * cutoff, outside = cutoff;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (inside + outside);
+    (law.energy(mid, shape) > energy ? inside : outside) = mid;
+  }
+  return outside;
+}
+
+template <class Law>
+double separation_at_force(const Law& law, const PairShape& shape, double cutoff, double force) {
+  double inside = 1e-3 * cutoff, outside = cutoff;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (inside + outside);
+    (law.force(mid, shape) > force ? inside : outside) = mid;
+  }
+  return outside;
+}
+
+}  // namespace
+
+double time_step_limit(const Settings& s, std::string* detail) {
+  const int d = s.dimension;
+  const double smallest = 1.0 - s.polydispersity;
+  const double mass = d == 2 ? smallest * smallest : smallest * smallest * smallest;
+  const double effective_mass = 0.5 * mass;  // two of the smallest particles
+  const double random_speed = std::sqrt(static_cast<double>(d)) * s.fill.random_speed;
+  // The highest fall before the first impact: the insertion slab, the lattice's top layer,
+  // or (particles from a file) the container's height.
+  double drop = 0.0;
+  switch (s.fill.method) {
+    case FillMethod::gradual: drop = s.fill.gap + s.fill.thickness + 1.0; break;
+    case FillMethod::lattice: drop = lattice_top_height(s); break;
+    case FillMethod::file: drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height; break;
+  }
+  const double impact_speed = std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed;
+  const PairShape shape{smallest, 0.25 * smallest};
+  return std::visit(
+      [&](const auto& law) {
+        const double cutoff = law.cutoff_ratio() * shape.sigma;
+        const double r_impact =
+            separation_at_energy(law, shape, cutoff, 0.5 * effective_mass * impact_speed * impact_speed);
+        const double r_load = separation_at_force(law, shape, cutoff, s.design_load);
+        const double k_max = std::max(law.stiffness(r_impact, shape), law.stiffness(r_load, shape));
+        const double limit = s.stability_factor * std::sqrt(effective_mass / k_max);
+        if (detail)
+          *detail = fmt::format(
+              "stiffest contact: k_N = {:.4g} (impact at {:.3g} \u221a(g\u03c3) reaches k_N = {:.4g}; the design load "
+              "time.design_load = {} mg reaches k_N = {:.4g}), m_eff = {:.4g}; limit = time.stability_factor ({}) "
+              "\u00d7 \u221a(m_eff/k_N) = {:.4g}",
+              k_max, impact_speed, law.stiffness(r_impact, shape), s.design_load, law.stiffness(r_load, shape),
+              effective_mass, s.stability_factor, limit);
+        return limit;
+      },
+      s.law);
+}
+
+template class Simulation<2>;
+template class Simulation<3>;
+
+}  // namespace hopperdem

@@ -1,0 +1,147 @@
+#pragma once
+// The engine: one time step as a list of named stages (SPEC §3.4 velocity Verlet), and the
+// filling → settling → discharge experiment of SPEC §5 on one clock.
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "hopperdem/contact/contact_force.hpp"
+#include "hopperdem/geometry/container.hpp"
+#include "hopperdem/neighbor/neighbor_list.hpp"
+#include "hopperdem/particles/particles.hpp"
+#include "hopperdem/sim/settings.hpp"
+
+namespace hopperdem {
+
+enum class Phase { fill, settle, discharge, done };
+const char* phase_name(Phase phase);
+
+struct DischargeEvent {
+  ParticleId id;
+  double time;
+  double mass;
+};
+
+// Wall-clock seconds spent in each stage of the step (Box2D-style profile).
+struct StageTimes {
+  double neighbors = 0, pair_forces = 0, wall_forces = 0, integration = 0, bookkeeping = 0;
+};
+
+// Tangential history of one (particle, wall patch) contact (SPEC §4).
+template <int D>
+struct WallContactHistory {
+  Vec<D> displacement{};
+  std::uint64_t last_step = 0;  // the step in which the contact was last seen
+};
+
+template <int D>
+class Simulation {
+public:
+  explicit Simulation(const Settings& settings);
+
+  // Adds a particle with the next free id unless `id` is given; returns its id.
+  ParticleId add_particle(const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
+                          double diameter, ParticleId id = kNextId);
+
+  void step();
+  // Steps until `time` (or the experiment ends).
+  void run_until(double time);
+
+  // --- state ---
+  const Settings& settings() const { return settings_; }
+  const Particles<D>& particles() const { return particles_; }
+  Particles<D>& particles() { return particles_; }
+  const Container<D>& container() const { return container_; }
+  const NeighborList<D>& neighbors() const { return neighbors_; }
+  const std::unordered_map<std::uint64_t, WallContactHistory<D>>& wall_contacts() const { return wall_contacts_; }
+  Phase phase() const { return phase_; }
+  double time() const { return time_; }
+  std::uint64_t step_count() const { return step_count_; }
+  const Vec<D>& gravity() const { return gravity_; }
+
+  // --- bookkeeping ---
+  std::uint64_t inserted() const { return inserted_; }
+  std::uint64_t insertion_shortfall() const { return insertion_shortfall_; }
+  const std::vector<DischargeEvent>& discharge_events() const { return discharge_events_; }
+  double discharged_mass() const { return discharged_mass_; }
+  std::size_t particles_inside() const { return particles_.size() - discharged_not_removed_; }
+  double inside_mass_at_open() const { return inside_mass_at_open_; }
+  const ContactCounters& counters() const { return counters_; }
+  std::uint64_t damping_limited_total() const { return damping_limited_total_; }
+  std::uint64_t particle_steps() const { return particle_steps_; }
+  const StageTimes& stage_times() const { return stage_times_; }
+  const std::vector<std::string>& log() const { return log_; }
+  double fill_end_time() const { return fill_end_time_; }
+
+  // --- observers (read-only) ---
+  double translational_kinetic_energy() const;
+  double rotational_kinetic_energy() const;
+  double gravitational_potential_energy() const;  // relative to height 0
+  double elastic_energy() const;                  // stored in the normal springs
+
+  static constexpr ParticleId kNextId = ~ParticleId{0};
+  // Wall-contact keys pack (particle id, patch index); this bounds the patches per run.
+  static constexpr std::uint64_t kMaxPatches = 64;
+
+private:
+  void half_kick();
+  void drift();
+  void compute_forces();
+  template <class Law>
+  void pair_forces(const Law& law);
+  template <class Law>
+  void wall_forces(const Law& law);
+  void check_health() const;
+  void count_and_remove_discharged();
+  void advance_phase();
+  void insert_burst();
+  void place_lattice();
+  void place_from_file();
+  double bed_top() const;
+  bool random_point_in_slab(double low, double high, double diameter, Vec<D>& x);
+  Vec<D> random_velocity();
+  void note(std::string message);
+
+  Settings settings_;
+  Container<D> container_;
+  Particles<D> particles_;
+  NeighborList<D> neighbors_;
+  std::unordered_map<std::uint64_t, WallContactHistory<D>> wall_contacts_;
+  Vec<D> gravity_{};
+  double cutoff_ratio_ = 1.0;
+
+  Phase phase_ = Phase::fill;
+  double time_ = 0.0;
+  std::uint64_t step_count_ = 0;
+
+  std::mt19937_64 random_;
+  ParticleId next_id_ = 0;
+  std::uint64_t inserted_ = 0;
+  std::uint64_t insertion_shortfall_ = 0;
+  double next_burst_time_ = 0.0;
+  double burst_carry_ = 0.0;  // fractional particles owed by the rate
+  double fill_end_time_ = -1.0;
+
+  std::vector<DischargeEvent> discharge_events_;
+  double discharged_mass_ = 0.0;
+  std::size_t discharged_not_removed_ = 0;
+  double inside_mass_at_open_ = 0.0;
+  std::vector<char> removal_flags_;
+
+  ContactCounters counters_;
+  std::uint64_t damping_limited_total_ = 0;
+  std::uint64_t particle_steps_ = 0;
+  StageTimes stage_times_;
+  std::vector<std::string> log_;
+};
+
+// Largest stable Δt for these settings (SPEC §5 and PHYSICS §4): stability_factor ·
+// √(m_eff/k_max), with k_max the stiffness at the larger of the design load and the
+// overlap an impact at the fastest expected speed reaches. `detail` receives how.
+double time_step_limit(const Settings& settings, std::string* detail = nullptr);
+
+}  // namespace hopperdem
