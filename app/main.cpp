@@ -58,9 +58,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     hopperdem::RunOptions options{output_directory, overrides, !quiet};
-    hopperdem::run_scenario(scenario, options);
-    std::cerr << fmt::format("run finished: outputs in {}/ (summary.json, timeseries.csv, discharge.csv, "
-                             "particles.pvd)\n",
+    const auto summary = hopperdem::run_scenario(scenario, options);
+    std::cout << hopperdem::format_report(summary)
+              << fmt::format("outputs          {}/ (summary.json, timeseries.csv, discharge.csv, particles.pvd)\n",
                              output_directory);
     return 0;
   } catch (const hopperdem::InputError& e) {

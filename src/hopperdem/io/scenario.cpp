@@ -48,6 +48,19 @@ std::string closest_key(std::string_view key) {
   return best;
 }
 
+std::string closest_table(std::string_view table) {
+  std::string best;
+  std::size_t best_distance = ~std::size_t{0};
+  for (const auto& spec : setting_registry()) {
+    const std::string prefix = spec.key.substr(0, spec.key.rfind('.'));
+    if (const std::size_t d = edit_distance(table, prefix); d < best_distance) {
+      best_distance = d;
+      best = prefix;
+    }
+  }
+  return best;
+}
+
 const SettingSpec* find_spec(std::string_view key) {
   for (const auto& spec : setting_registry())
     if (spec.key == key) return &spec;
@@ -80,8 +93,11 @@ void collect(const toml::table& table, const std::string& prefix, const std::str
       leaves[key] = &node;
     } else if (node.is_table() && is_table_prefix(key)) {
       collect(*node.as_table(), key, source, leaves);
+    } else if (node.is_table()) {
+      throw InputError(fmt::format("{}: unknown table [{}]; did you mean [{}]? (`hopperdem settings` lists them all)",
+                                   where(source, node), key, closest_table(key)));
     } else {
-      throw InputError(fmt::format("{}: unknown setting '{}'; did you mean '{}'? (`hopperdem check` lists them all)",
+      throw InputError(fmt::format("{}: unknown setting '{}'; did you mean '{}'? (`hopperdem settings` lists them all)",
                                    where(source, node), key, closest_key(key)));
     }
   }

@@ -104,7 +104,7 @@ public:
     show_progress_ = options.progress && isatty(fileno(stderr));
   }
 
-  void run() {
+  json run() {
     const Settings& s = scenario_.settings;
     start_ = Clock::now();
     write_timeseries_row();
@@ -136,7 +136,7 @@ public:
     if (show_progress_) std::fputs("\n", stderr);
     write_timeseries_row();
     snapshot();
-    write_summary();
+    return write_summary();
   }
 
 private:
@@ -177,7 +177,7 @@ private:
     std::fflush(stderr);
   }
 
-  void write_summary() const {
+  json write_summary() const {
     const Settings& s = scenario_.settings;
     std::vector<double> times, masses;
     for (const auto& e : sim_.discharge_events()) {
@@ -221,6 +221,7 @@ private:
                                 {"bookkeeping", st.bookkeeping}}}};
     summary["log"] = sim_.log();
     io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
+    return summary;
   }
 
   const io::Scenario& scenario_;
@@ -253,12 +254,31 @@ void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
 
 }  // namespace
 
-void run_scenario(const io::Scenario& scenario, const RunOptions& options) {
+json run_scenario(const io::Scenario& scenario, const RunOptions& options) {
   io::prepare_output_directory(options.output_directory);
   fs::remove(options.output_directory / "summary.json");  // a stale summary must not pass for this run's
   write_run_record(scenario, options);
-  if (scenario.settings.dimension == 2) Runner<2>(scenario, options).run();
-  else Runner<3>(scenario, options).run();
+  if (scenario.settings.dimension == 2) return Runner<2>(scenario, options).run();
+  return Runner<3>(scenario, options).run();
+}
+
+std::string format_report(const json& summary) {
+  const auto& d = summary["discharge"];
+  const auto& p = summary["particles"];
+  std::string rate = d["mean_rate"].is_number()
+                         ? fmt::format("{:.4g} m/sqrt(sigma/g) over t = {:.2f} to {:.2f} ({} particles)",
+                                       d["mean_rate"].get<double>(), d["window"]["start"].get<double>(),
+                                       d["window"]["end"].get<double>(), d["window"]["events"].get<std::size_t>())
+                         : std::string("not measured (too few particles left in the window)");
+  std::string out = fmt::format(
+      "discharge rate   {}\nparticles        {} inserted, {} discharged, {} remaining\n"
+      "speed            {:.3g} particle-steps/s ({:.1f} s wall clock, {} steps)\n",
+      rate, p["inserted"].get<std::uint64_t>(), p["discharged"].get<std::uint64_t>(),
+      p["remaining"].get<std::uint64_t>(), summary["performance"]["particle_steps_per_second"].get<double>(),
+      summary["performance"]["wall_seconds"].get<double>(), summary["performance"]["steps"].get<std::uint64_t>());
+  for (const auto& line : summary["log"])
+    if (line.get<std::string>().find("warning") != std::string::npos) out += "note             " + line.get<std::string>() + "\n";
+  return out;
 }
 
 }  // namespace hopperdem

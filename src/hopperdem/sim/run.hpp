@@ -2,6 +2,7 @@
 // Running a scenario end to end with its outputs: run.json, timeseries.csv, discharge.csv,
 // snapshots (.vtp + .pvd, optionally CSV) and summary.json, with a live progress line.
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -26,7 +27,10 @@ struct DischargeRate {
 DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::vector<double>& masses, double open,
                                   double skip, double end_fraction, double mass_at_open);
 
-// Throws SimulationError (blow-up) or OutputError; returns normally when the run finished.
-void run_scenario(const io::Scenario& scenario, const RunOptions& options);
+// Throws SimulationError (blow-up) or OutputError; returns the contents of summary.json.
+nlohmann::ordered_json run_scenario(const io::Scenario& scenario, const RunOptions& options);
+
+// A few lines for a person: rate, particles, phases, speed.
+std::string format_report(const nlohmann::ordered_json& summary);
 
 }  // namespace hopperdem

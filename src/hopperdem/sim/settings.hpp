@@ -12,7 +12,8 @@
 
 namespace hopperdem {
 
-enum class FillMethod { gradual, lattice, file };
+// `none`: the caller adds every particle itself (tests, benchmarks, embedding programs).
+enum class FillMethod { gradual, lattice, file, none };
 
 struct FillSettings {
   FillMethod method = FillMethod::gradual;

@@ -590,7 +590,8 @@ double time_step_limit(const Settings& s, std::string* detail) {
   switch (s.fill.method) {
     case FillMethod::gradual: drop = s.fill.gap + s.fill.thickness + 1.0; break;
     case FillMethod::lattice: drop = lattice_top_height(s); break;
-    case FillMethod::file: drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height; break;
+    case FillMethod::file:
+    case FillMethod::none: drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height; break;
   }
   const double impact_speed = std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed;
   const PairShape shape{smallest, 0.25 * smallest};

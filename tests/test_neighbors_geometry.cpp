@@ -1,0 +1,217 @@
+// Neighbour lists against brute force, results independent of the skin, the hopper's
+// geometry, shared wall edges, and mass conservation through a whole experiment.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <set>
+
+#include "hopperdem/sim/simulation.hpp"
+#include "scenes.hpp"
+
+namespace hopperdem {
+namespace {
+
+template <int D>
+Particles<D> random_particles(std::size_t n, double extent, std::uint64_t seed) {
+  Particles<D> p;
+  std::mt19937_64 random(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec<D> x;
+    for (int k = 0; k < D; ++k) x[k] = extent * unit(random);
+    // ids deliberately not in slot order
+    p.add(1000 - i * 7 % 997, x, Vec<D>{}, Spin<D>{}, 0.9 + 0.1 * unit(random));
+  }
+  return p;
+}
+
+template <int D>
+void check_against_brute_force() {
+  const double ratio = 1.2, skin = 0.3, extent = 8.0;
+  const Particles<D> p = random_particles<D>(D == 2 ? 60 : 400, extent, 11);
+  NeighborList<D> list;
+  Vec<D> lower{}, upper{};
+  for (int k = 0; k < D; ++k) upper[k] = extent;
+  list.configure(lower, upper, ratio, skin);
+  list.update(p, ratio);
+  std::set<PairKey> listed(list.keys().begin(), list.keys().end());
+  EXPECT_EQ(listed.size(), list.pairs().size()) << "no pair twice";
+  std::size_t expected = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      const double reach = ratio * 0.5 * (p.diameter[i] + p.diameter[j]) + skin;
+      const PairKey key{std::min(p.id[i], p.id[j]), std::max(p.id[i], p.id[j])};
+      const bool near = norm2(p.position[i] - p.position[j]) < reach * reach;
+      EXPECT_EQ(near, listed.count(key) == 1) << i << " " << j;
+      expected += near;
+    }
+  EXPECT_EQ(expected, list.pairs().size());
+  EXPECT_GT(expected, 10u);
+  for (const auto& pair : list.pairs()) EXPECT_LT(p.id[pair.i], p.id[pair.j]);  // oriented by id
+}
+
+TEST(NeighborList, MatchesBruteForce2D) { check_against_brute_force<2>(); }
+TEST(NeighborList, MatchesBruteForce3D) { check_against_brute_force<3>(); }
+
+TEST(NeighborList, HistorySurvivesRebuildAndReordering) {
+  Particles<3> p = random_particles<3>(200, 6.0, 5);
+  NeighborList<3> list;
+  list.configure(Vec3{}, Vec3{{6, 6, 6}}, 1.2, 0.3);
+  list.update(p, 1.2);
+  ASSERT_FALSE(list.pairs().empty());
+  const PairKey key = list.keys()[0];
+  list.history()[0] = Vec3{{0.01, 0.02, 0.03}};
+  // Remove some particles (slots shift), then rebuild.
+  std::vector<char> remove(p.size(), 0);
+  for (std::size_t i = 0; i < p.size(); i += 3)
+    if (p.id[i] != key.lo && p.id[i] != key.hi) remove[i] = 1;
+  p.remove_flagged(remove);
+  list.invalidate();
+  list.update(p, 1.2);
+  EXPECT_EQ(list.history_of(key.lo, key.hi), (Vec3{{0.01, 0.02, 0.03}}));
+  EXPECT_EQ(list.history_of(key.hi, key.lo), (Vec3{{-0.01, -0.02, -0.03}}));
+}
+
+// A short, dense, frictional, damped settling run gives the same trajectories with any
+// skin: the skin only decides how often the list is rebuilt (differences: summation order).
+template <int D>
+void check_skin_independence() {
+  auto run = [](double skin) {
+    Settings s = scenes::small_hopper(D);
+    s.skin = skin;
+    s.open = 3.0;
+    s.stop = 4.0;
+    Simulation<D> sim(s);
+    sim.run_until(4.0);
+    return sim;
+  };
+  const Simulation<D> thin = run(0.1), thick = run(0.6);
+  ASSERT_EQ(thin.particles().size(), thick.particles().size());
+  ASSERT_GT(thin.particles().size(), 50u);
+  EXPECT_GT(thin.neighbors().rebuilds(), thick.neighbors().rebuilds());
+  double largest = 0;
+  for (std::size_t i = 0; i < thin.particles().size(); ++i) {
+    ASSERT_EQ(thin.particles().id[i], thick.particles().id[i]);
+    largest = std::max(largest, norm(thin.particles().position[i] - thick.particles().position[i]));
+  }
+  EXPECT_LT(largest, 1e-6);
+}
+TEST(NeighborList, ResultsIndependentOfSkin2D) { check_skin_independence<2>(); }
+TEST(NeighborList, ResultsIndependentOfSkin3D) { check_skin_independence<3>(); }
+
+// ------------------------------------------------------------------ hopper geometry
+TEST(HopperGeometry, FlatBottom3DOrificeIsBWide) {
+  const Container<3> c = build_hopper<3>({14.0, 9.0, 90.0, 50.0});
+  ASSERT_GE(c.gate(), 0);
+  // Directly above a point just inside the rim the nearest floor point is on the gate; just
+  // outside it, on the base; both at height 0.
+  const Vec3 inside{{4.4, 0, 0.4}}, outside{{4.6, 0, 0.4}};
+  const auto& gate = c.patches[c.gate()];
+  EXPECT_NEAR(norm(gate.nearest(inside) - Vec3{{4.4, 0, 0}}), 0.0, 1e-12);
+  EXPECT_NEAR(norm(gate.nearest(outside) - Vec3{{4.5, 0, 0}}), 0.0, 1e-12);  // the rim: B/2
+  for (const auto& patch : c.patches)
+    if (patch.name == "base") {
+      EXPECT_NEAR(norm(patch.nearest(inside) - Vec3{{4.5, 0, 0}}), 0.0, 1e-12);
+    }
+  EXPECT_DOUBLE_EQ(c.half_width_at(10.0), 7.0);
+}
+
+TEST(HopperGeometry, ConeMeetsCylinderAtTheTransition3D) {
+  const double alpha = 19.0;
+  const Container<3> c = build_hopper<3>({14.0, 9.0, alpha, 50.0});
+  const double transition = 2.5 / std::tan(alpha * std::numbers::pi / 180);
+  EXPECT_NEAR(c.transition_height(), transition, 1e-12);
+  // A point outside the junction: cone and cylinder give the same nearest point (the rim).
+  Vec3 corner_out{{8.0, 0, transition}};
+  Vec3 on_cone{}, on_cylinder{};
+  for (const auto& patch : c.patches) {
+    if (patch.name == "cone") on_cone = patch.nearest(corner_out);
+    if (patch.name == "cylinder") on_cylinder = patch.nearest(corner_out);
+  }
+  EXPECT_NEAR(norm(on_cone - on_cylinder), 0.0, 1e-12);
+  EXPECT_NEAR(on_cone[0], 7.0, 1e-12);
+  // The cone's radius grows from B/2 at the outlet at tan α per unit height.
+  EXPECT_NEAR(c.half_width_at(1.0), 4.5 + std::tan(alpha * std::numbers::pi / 180), 1e-12);
+}
+
+TEST(HopperGeometry, Wedge2DSlotIsBWideAndMeetsTheWalls) {
+  const Container<2> c = build_hopper<2>({17.0, 10.0, 19.0, 115.0});
+  const double transition = 3.5 / std::tan(19.0 * std::numbers::pi / 180);
+  Vec2 gate_a{}, gate_b{}, wedge_top{}, wall_bottom{};
+  for (const auto& patch : c.patches) {
+    const Segment& s = std::get<Segment>(patch.shape);
+    if (patch.is_gate) gate_a = s.a, gate_b = s.b;
+    if (patch.name == "wedge_right") wedge_top = s.b;
+    if (patch.name == "wall_right") wall_bottom = s.a;
+  }
+  EXPECT_NEAR(norm(gate_b - gate_a), 10.0, 1e-12);
+  EXPECT_NEAR(norm(wedge_top - wall_bottom), 0.0, 1e-12);
+  EXPECT_NEAR(wedge_top[1], transition, 1e-12);
+  EXPECT_NEAR(wedge_top[0], 8.5, 1e-12);
+}
+
+// A particle resting on the closed gate right over the orifice rim touches the gate and the
+// base at the same point: one contact, the same force as on a plain floor (SPEC §4).
+template <int D>
+void check_shared_edge_is_one_contact() {
+  Settings s = scenes::small_hopper(D);
+  s.fill.method = FillMethod::none;
+  s.count = 0;
+  s.open = 100;
+  s.stop = 200;
+  s.gravity.assign(D, 0.0);
+  auto force_at = [&](double lateral) {
+    Simulation<D> sim(s);
+    Vec<D> x{};
+    x[0] = lateral;
+    x[D - 1] = 0.45;
+    sim.add_particle(x, Vec<D>{}, Spin<D>{}, 1.0);
+    sim.step();
+    return sim.particles().force[0][D - 1];
+  };
+  const double rim = 0.5 * s.hopper.orifice;
+  const double on_floor = force_at(rim + 1.0), on_gate = force_at(rim - 1.0), on_rim = force_at(rim);
+  EXPECT_GT(on_floor, 0.0);
+  EXPECT_NEAR(on_gate, on_floor, 1e-9);
+  EXPECT_NEAR(on_rim, on_floor, 1e-9);
+}
+TEST(WallContacts, SharedEdgeIsOneContact2D) { check_shared_edge_is_one_contact<2>(); }
+TEST(WallContacts, SharedEdgeIsOneContact3D) { check_shared_edge_is_one_contact<3>(); }
+
+// ------------------------------------------------------------------ the experiment
+template <int D>
+void check_mass_conservation() {
+  Settings s = scenes::small_hopper(D);
+  Simulation<D> sim(s);
+  std::size_t checks = 0;
+  while (sim.phase() != Phase::done) {
+    sim.run_until(sim.time() + 0.5);
+    // Every particle inserted is inside or discharged, by count and by mass.
+    double inside = 0, inserted = 0;
+    std::set<ParticleId> present;
+    for (std::size_t i = 0; i < sim.particles().size(); ++i) {
+      present.insert(sim.particles().id[i]);
+      inserted += sim.particles().mass[i];
+      if (!sim.particles().discharged[i]) inside += sim.particles().mass[i];
+    }
+    for (const auto& e : sim.discharge_events())
+      if (!present.count(e.id)) inserted += e.mass;  // removed below the outlet
+    ASSERT_EQ(sim.inserted(), sim.particles_inside() + sim.discharge_events().size());
+    EXPECT_NEAR(inside + sim.discharged_mass(), inserted, 1e-9 * inserted);
+    ++checks;
+  }
+  EXPECT_EQ(sim.inserted(), static_cast<std::uint64_t>(s.count));
+  EXPECT_GT(sim.discharge_events().size(), static_cast<std::size_t>(s.count / 3)) << "the hopper discharges";
+  std::set<ParticleId> ids;
+  for (const auto& e : sim.discharge_events()) {
+    EXPECT_GE(e.time, s.open);
+    EXPECT_TRUE(ids.insert(e.id).second) << "particle " << e.id << " counted twice";
+  }
+  EXPECT_GT(checks, 5u);
+}
+TEST(Experiment, MassIsConserved2D) { check_mass_conservation<2>(); }
+TEST(Experiment, MassIsConserved3D) { check_mass_conservation<3>(); }
+
+}  // namespace
+}  // namespace hopperdem
