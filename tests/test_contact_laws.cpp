@@ -61,3 +61,25 @@ TEST(DisplacementRatio, HertzMindlinEstimateGivesPaperValue) {
 
 }  // namespace
 }  // namespace hopperdem
+
+namespace hopperdem {
+namespace {
+
+// The combined response the contact loop uses agrees with the separate formulas.
+template <class Law>
+void expect_response_matches(const Law& law, double r) {
+  const NormalResponse response = law.response(r, kShape);
+  EXPECT_NEAR(response.force, law.force(r, kShape), 1e-12 * std::abs(response.force));
+  EXPECT_NEAR(response.stiffness, law.stiffness(r, kShape), 1e-12 * std::abs(response.stiffness));
+}
+
+TEST(NormalResponse, MatchesForceAndStiffness) {
+  expect_response_matches(HertzLaw{50000}, 0.93);
+  expect_response_matches(HookeLaw{500}, 0.93);
+  expect_response_matches(ContinuousLaw{36, 1.2}, 0.93);
+  expect_response_matches(ContinuousLaw{72.5, 1.2}, 1.05);  // non-integral index: std::pow
+  EXPECT_NEAR(ContinuousLaw({144, 1.2}).force(0.98, {1.0, 0.25}), std::pow(1 / 0.98, 145), 1e-12 * std::pow(1 / 0.98, 145));
+}
+
+}  // namespace
+}  // namespace hopperdem

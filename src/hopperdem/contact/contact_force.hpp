@@ -115,8 +115,7 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
 template <int D, class Law>
 ContactResult<D> contact_force(const Law& law, const ContactGeometry<D>& g, Vec<D>& displacement,
                                const MaterialPair& material, double dt, ContactCounters& counters) {
-  const double elastic = law.force(g.separation, g.shape);           // F_N (eqs 1–3)
-  const double stiffness = law.stiffness(g.separation, g.shape);     // k_N (eqs 4–5)
+  const auto [elastic, stiffness] = law.response(g.separation, g.shape);  // F_N, k_N (eqs 1–5)
   const double approach_speed = dot(g.relative_velocity, g.normal);  // v_n > 0 approaching
   double damping = 2.0 * material.normal_damping * std::sqrt(g.effective_mass * stiffness);  // eq. 9
   if (damping > g.effective_mass / dt) {

@@ -15,6 +15,25 @@ struct PairShape {
   double reduced_radius;  // R* = R_i R_j/(R_i + R_j)
 };
 
+// Elastic force and local stiffness together: the contact loop needs both, and for the CI
+// law they share the expensive power.
+struct NormalResponse {
+  double force;      // F_N
+  double stiffness;  // k_N = −dF_N/dr
+};
+
+// x^n for a non-negative integer n by repeated squaring: several times faster than std::pow
+// for the paper's n + 1 = 37, 73, 145.
+inline double integer_power(double x, unsigned n) {
+  double result = 1.0;
+  while (n) {
+    if (n & 1u) result *= x;
+    x *= x;
+    n >>= 1u;
+  }
+  return result;
+}
+
 // Hertz (eq. 1): F_N = (4/3) E* √R* (σ_ij − r)^{3/2}, k_N = 2 E* √R* (σ_ij − r)^{1/2} (eq. 4).
 struct HertzLaw {
   static constexpr std::string_view name = "hertz";
@@ -32,6 +51,11 @@ struct HertzLaw {
     const double overlap = s.sigma - r;
     return 8.0 / 15.0 * modulus * std::sqrt(s.reduced_radius) * overlap * overlap * std::sqrt(overlap);
   }
+  NormalResponse response(double r, const PairShape& s) const {
+    const double overlap = s.sigma - r;
+    const double root = std::sqrt(s.reduced_radius * overlap);  // √(R* δ)
+    return {4.0 / 3.0 * modulus * root * overlap, 2.0 * modulus * root};
+  }
 };
 
 // Continuous interaction (eq. 2): F_N = (σ_ij/r)^{n+1} for r < σ_c = cutoff_ratio·σ_ij,
@@ -42,7 +66,15 @@ struct ContinuousLaw {
   double ratio = 1.2;      // σ_c/σ_ij, resolved from the cut-off mode (SPEC §3.1)
 
   double cutoff_ratio() const { return ratio; }
-  double force(double r, const PairShape& s) const { return std::pow(s.sigma / r, exponent + 1.0); }
+  double force(double r, const PairShape& s) const {
+    const double power = exponent + 1.0;
+    const bool integral = power == std::floor(power) && power <= 1024.0;
+    return integral ? integer_power(s.sigma / r, static_cast<unsigned>(power)) : std::pow(s.sigma / r, power);
+  }
+  NormalResponse response(double r, const PairShape& s) const {
+    const double f = force(r, s);
+    return {f, (exponent + 1.0) * f / r};
+  }
   double stiffness(double r, const PairShape& s) const { return (exponent + 1.0) * force(r, s) / r; }
   double energy(double r, const PairShape& s) const {  // φ(r) − φ(σ_c)
     return s.sigma / exponent * (std::pow(s.sigma / r, exponent) - std::pow(1.0 / ratio, exponent));
@@ -65,6 +97,7 @@ struct HookeLaw {
     const double overlap = s.sigma - r;
     return 0.5 * spring * overlap * overlap;
   }
+  NormalResponse response(double r, const PairShape& s) const { return {force(r, s), spring}; }
 };
 
 using NormalLaw = std::variant<HertzLaw, ContinuousLaw, HookeLaw>;
