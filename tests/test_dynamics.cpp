@@ -35,9 +35,10 @@ double clamped_restitution(double zeta) {
   return std::exp(-zeta * phase / root) * std::abs(std::cos(phase) - zeta / root * std::sin(phase));
 }
 
-double head_on_restitution(double zeta, double dt) {
+double head_on_restitution(double zeta, double dt, ContactConventions conventions = {}) {
   Settings s = scenes::quiet_box(3);
   s.particle_pair.normal_damping = zeta;
+  s.conventions = conventions;
   s.step = dt;
   Simulation<3> sim(s);
   const double speed = 0.5;
@@ -63,6 +64,23 @@ TEST_P(Restitution, HookeHeadOnMatchesDampingRatio) {
   }
 }
 INSTANTIATE_TEST_SUITE_P(DampingRatios, Restitution, ::testing::Values(0.02, 0.05, 0.1, 0.3, 0.5));
+
+// Conventions: with attraction allowed the contact lasts until the overlap is gone, and e is
+// exactly the linear formula; an absolute dashpot γ = c gives ζ = c/(2√(m_eff k)).
+TEST(Restitution, WithAttractionFollowsTheLinearFormula) {
+  ContactConventions attraction;
+  attraction.no_attraction = false;
+  for (double zeta : {0.1, 0.3, 0.5}) {
+    const double linear = std::exp(-std::numbers::pi * zeta / std::sqrt(1 - zeta * zeta));
+    EXPECT_NEAR(head_on_restitution(zeta, 2e-5, attraction), linear, 5e-4 * linear) << "zeta = " << zeta;
+  }
+}
+TEST(Restitution, AbsoluteDampingCoefficient) {
+  ContactConventions absolute;
+  absolute.damping = DampingModel::absolute;
+  const double zeta = 0.3, coefficient = zeta * 2 * std::sqrt(0.5 * 500.0);  // m_eff = 1/2, k = 500
+  EXPECT_NEAR(head_on_restitution(coefficient, 2e-5, absolute), clamped_restitution(zeta), 5e-4);
+}
 
 TEST(Restitution, UndampedCollisionIsElastic) {
   Settings s = scenes::quiet_box(2);
@@ -125,11 +143,23 @@ TEST(RestingParticle, HookeOverlapCarriesTheWeight) {
   EXPECT_NEAR(sim.particles().velocity[0][2], 0.0, 1e-9);
 }
 
+// The plane wall convention: r = h, σ_ij = R, so for Hooke R − h = mg/k.
+TEST(RestingParticle, PlaneWallOverlapCarriesTheWeight) {
+  Settings s = scenes::quiet_box(2);
+  s.gravity = {0, -1};
+  s.wall_pair.normal_damping = 0.5;
+  s.conventions.wall = WallModel::plane;
+  Simulation<2> sim(s);
+  sim.add_particle(at<2>(0, 0, 0.46), Vec2{}, 0.0, 0.9);
+  sim.run_until(20.0);
+  EXPECT_NEAR(0.45 - sim.particles().position[0][1], 0.81 / 500.0, 1e-9);
+}
+
 // A particle released on an incline (gravity tilted by θ over a flat floor): it rolls without
 // slipping at (5/7) g sin θ (sphere) or (2/3) g sin θ (disc) while tan θ < (7/2) μ_w (sphere)
 // or 3 μ_w (disc), and slides at g (sin θ − μ_w cos θ) above that (PHYSICS §4).
 template <int D>
-double incline_acceleration(double degrees, double wall_friction) {
+double incline_acceleration(double degrees, double wall_friction, LeverArm lever = LeverArm::diameter_ratio) {
   Settings s = scenes::quiet_box(D, HookeLaw{2000.0});
   s.box = {400.0, 10.0, 10.0};
   const double theta = degrees * std::numbers::pi / 180.0;
@@ -137,6 +167,7 @@ double incline_acceleration(double degrees, double wall_friction) {
   s.gravity[0] = std::sin(theta);
   s.gravity[D - 1] = -std::cos(theta);
   s.wall_pair = {wall_friction, 0.37, 0.5, 0.5};
+  s.conventions.lever_arm = lever;
   Simulation<D> sim(s);
   Vec<D> start{};
   start[0] = -150.0;
@@ -151,6 +182,10 @@ double incline_acceleration(double degrees, double wall_friction) {
 TEST(Incline, SphereRollsAtFiveSevenths) {
   const double theta = 30 * std::numbers::pi / 180;  // tan 30° = 0.58 < 3.5 · 0.3
   EXPECT_NEAR(incline_acceleration<3>(30, 0.3), 5.0 / 7.0 * std::sin(theta), 0.01 * std::sin(theta));
+}
+TEST(Incline, SphereRollsAtFiveSeventhsWithRadiusLever) {
+  const double theta = 30 * std::numbers::pi / 180;
+  EXPECT_NEAR(incline_acceleration<3>(30, 0.3, LeverArm::radius), 5.0 / 7.0 * std::sin(theta), 0.01 * std::sin(theta));
 }
 TEST(Incline, DiscRollsAtTwoThirds) {
   const double theta = 30 * std::numbers::pi / 180;  // tan 30° < 3 · 0.3

@@ -74,6 +74,21 @@ TEST(MindlinFriction, DampingAndCoulombCapOnTheTotal) {
   EXPECT_NEAR(norm(capped), 0.5 * elastic, 1e-12);
 }
 
+TEST(MindlinFriction, CoulombCapOnTheElasticPartConvention) {
+  const MaterialPair material{0.5, 0.5, 0.0, 0.2};
+  ContactConventions elastic_cap;
+  elastic_cap.coulomb_cap = CoulombCap::elastic;
+  ContactCounters counters;
+  Vec2 a{}, b{};
+  // Total normal force 3 (damped), elastic 1: the cap is μ·3 by default, μ·1 with the convention.
+  const Vec2 fast{{100.0, 0}};
+  EXPECT_NEAR(norm(mindlin_tangential_force(a, Vec2{{0, 1}}, fast, 1.0, 3.0, 0.1, 0.5, material, kDt, counters)), 1.5,
+              1e-12);
+  EXPECT_NEAR(norm(mindlin_tangential_force(b, Vec2{{0, 1}}, fast, 1.0, 3.0, 0.1, 0.5, material, kDt, counters,
+                                            elastic_cap)),
+              0.5, 1e-12);
+}
+
 TEST(MindlinFriction, NoFrictionWithoutOverlapOrWithoutMu) {
   ContactCounters counters;
   Vec3 displacement{{0.01, 0, 0}};

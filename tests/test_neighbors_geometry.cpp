@@ -4,7 +4,11 @@
 
 #include <algorithm>
 #include <random>
+#include <filesystem>
+#include <fstream>
 #include <set>
+
+#include "hopperdem/io/errors.hpp"
 
 #include "hopperdem/sim/simulation.hpp"
 #include "scenes.hpp"
@@ -212,6 +216,50 @@ void check_mass_conservation() {
 }
 TEST(Experiment, MassIsConserved2D) { check_mass_conservation<2>(); }
 TEST(Experiment, MassIsConserved3D) { check_mass_conservation<3>(); }
+
+}  // namespace
+}  // namespace hopperdem
+
+namespace hopperdem {
+namespace {
+
+// The other ways to start: en-masse lattice release, particles from a file, the fixed slab.
+TEST(Experiment, LatticeReleasePlacesEveryParticleAtOnce) {
+  Settings s = scenes::small_hopper(3);
+  s.fill.method = FillMethod::lattice;
+  s.fill.lattice_spacing = 1.25;
+  s.fill.lattice_bottom = 5.0;
+  Simulation<3> sim(s);
+  EXPECT_EQ(sim.inserted(), static_cast<std::uint64_t>(s.count));
+  EXPECT_EQ(sim.phase(), Phase::settle);
+  for (std::size_t i = 0; i < sim.particles().size(); ++i)
+    for (std::size_t j = i + 1; j < sim.particles().size(); ++j)
+      ASSERT_GE(norm(sim.particles().position[i] - sim.particles().position[j]), 1.25 - 1e-9);
+  sim.run_until(2.0);  // falls without blowing up
+}
+
+TEST(Experiment, FixedSlabInsertsAtTheTop) {
+  Settings s = scenes::small_hopper(2);
+  s.fill.slab = SlabPlacement::top;
+  Simulation<2> sim(s);
+  ASSERT_GT(sim.particles().size(), 0u);
+  for (const auto& x : sim.particles().position) EXPECT_GT(x[1], s.hopper.height - s.fill.thickness - 1.0);
+}
+
+TEST(Experiment, ParticlesFromFileOutsideTheContainerAreRejected) {
+  const auto path = std::filesystem::temp_directory_path() / "hopperdem_outside.csv";
+  std::ofstream(path) << "id,x,y,vx,vy,omega,diameter\n1,0,5,0,0,0,1\n2,40,5,0,0,0,1\n";
+  Settings s = scenes::small_hopper(2);
+  s.fill.method = FillMethod::file;
+  s.fill.file = path.string();
+  try {
+    Simulation<2> sim(s);
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 2"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
 
 }  // namespace
 }  // namespace hopperdem

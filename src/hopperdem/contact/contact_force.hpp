@@ -20,6 +20,23 @@ struct MaterialPair {
   double tangential_damping = 0.5;  // c_t (eq. 11)
 };
 
+// The choices SPEC leaves open ("conventions"), each a setting; the defaults are SPEC's.
+enum class DampingModel { critical_fraction, absolute };  // γ = 2c√(m_eff k) (SPEC) or γ = c
+enum class DampingSlope { initial, current };   // tangential dashpot from k_T0 (SPEC) or the local slope
+enum class CoulombCap { total, elastic };       // |F_t| ≤ μ F_n with damping (SPEC) or ≤ μ F_N
+enum class LeverArm { diameter_ratio, radius }; // a_i = r d_i/(d_i + d_j), wall: h (SPEC); or a_i = R_i
+enum class WallModel { mirror, plane };         // mirror-image particle (SPEC) or sphere/disc–plane
+
+struct ContactConventions {
+  DampingModel damping = DampingModel::critical_fraction;
+  DampingSlope tangential_slope = DampingSlope::initial;
+  CoulombCap coulomb_cap = CoulombCap::total;
+  LeverArm lever_arm = LeverArm::diameter_ratio;
+  WallModel wall = WallModel::mirror;
+  bool no_attraction = true;  // F_n ← max(F_n, 0)
+  bool limit_damping = true;  // γ ≤ m_eff/Δt (SPEC §3.3.6 guard)
+};
+
 // Hertz–Mindlin estimate of δ_R (paper eq. 14 / A10): δ_R = μ (2 − ν)/(2 (1 − ν)).
 inline double displacement_ratio_from_hertz_mindlin(double friction, double poisson_ratio) {
   return friction * (2.0 - poisson_ratio) / (2.0 * (1.0 - poisson_ratio));
@@ -61,12 +78,28 @@ struct ContactResult {
   double elastic_normal = 0;
 };
 
+namespace detail {
+// A dashpot coefficient: a fraction of critical damping 2c√(m k) or c itself, limited to
+// m/Δt, the largest an explicit step integrates stably.
+inline double dashpot(double fraction, double mass, double stiffness, double dt, const ContactConventions& conventions,
+                      ContactCounters& counters) {
+  double gamma = conventions.damping == DampingModel::critical_fraction ? 2.0 * fraction * std::sqrt(mass * stiffness)
+                                                                        : fraction;
+  if (conventions.limit_damping && gamma > mass / dt) {
+    gamma = mass / dt;
+    ++counters.damping_limited;
+  }
+  return gamma;
+}
+}  // namespace detail
+
 // Mindlin-type friction with memory (SPEC §3.3, eqs 10–14, 17–18). Updates δ_t in place and
 // returns the tangential force on i, F_t.
 template <int D>
 Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, const Vec<D>& tangential_velocity,
                                 double elastic_normal, double total_normal, double overlap, double effective_mass,
-                                const MaterialPair& material, double dt, ContactCounters& counters) {
+                                const MaterialPair& material, double dt, ContactCounters& counters,
+                                const ContactConventions& conventions = {}) {
   // 3: rotate the stored δ_t onto the current tangent plane, keeping its magnitude (eq. 18).
   const double stored = norm2(displacement);
   if (stored > 0.0) {
@@ -78,11 +111,11 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
 
   // 4: gross sliding at δ_max = δ_R δ_n (eq. 13).
   const double limit = material.displacement_ratio * overlap;
-  const double magnitude = norm(displacement);
   if (limit <= 0.0 || material.friction <= 0.0) {
     if (limit <= 0.0) displacement = {};
     return {};
   }
+  const double magnitude = norm(displacement);
   double used = magnitude;
   if (magnitude > limit) {
     displacement *= limit / magnitude;
@@ -90,22 +123,19 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
     ++counters.sliding;
   }
   // 5: F_T = −μ F_N [1 − (1 − |δ_t|/δ_max)^{3/2}] δ_t/|δ_t| (eq. 10).
+  const double remaining = 1.0 - used / limit;
+  const double root = std::sqrt(remaining);
   Vec<D> force{};
-  if (used > 0.0) {
-    const double remaining = 1.0 - used / limit;
-    const double mobilised = material.friction * elastic_normal * (1.0 - remaining * std::sqrt(remaining));
-    force = displacement * (-mobilised / used);
-  }
-  // 6: damping with the initial Mindlin slope k_T0 = 3 μ F_N / (2 δ_max) (eq. 11).
+  if (used > 0.0) force = displacement * (-material.friction * elastic_normal * (1.0 - remaining * root) / used);
+  // 6: damping (eq. 11) with the Mindlin slope: initially k_T0 = 3 μ F_N / (2 δ_max).
   const double initial_stiffness = 1.5 * material.friction * elastic_normal / limit;
-  double damping = 2.0 * material.tangential_damping * std::sqrt(effective_mass * initial_stiffness);
-  if (damping > effective_mass / dt) {
-    damping = effective_mass / dt;
-    ++counters.damping_limited;
-  }
-  force -= tangential_velocity * damping;
-  // Coulomb cap on the total tangential force: |F_t| ≤ μ F_n.
-  const double cap = material.friction * total_normal;
+  const double stiffness =
+      conventions.tangential_slope == DampingSlope::initial ? initial_stiffness : initial_stiffness * root;
+  force -= tangential_velocity *
+           detail::dashpot(material.tangential_damping, effective_mass, stiffness, dt, conventions, counters);
+  // Coulomb cap (convention: on the total tangential force, against μ F_n).
+  const double cap =
+      material.friction * std::max(conventions.coulomb_cap == CoulombCap::total ? total_normal : elastic_normal, 0.0);
   const double force_magnitude2 = norm2(force);
   if (force_magnitude2 > cap * cap) force *= cap / std::sqrt(force_magnitude2);
   return force;
@@ -114,19 +144,19 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
 // The whole contact (SPEC §3.1–3.4). `displacement` is this contact's stored δ_t.
 template <int D, class Law>
 ContactResult<D> contact_force(const Law& law, const ContactGeometry<D>& g, Vec<D>& displacement,
-                               const MaterialPair& material, double dt, ContactCounters& counters) {
+                               const MaterialPair& material, double dt, ContactCounters& counters,
+                               const ContactConventions& conventions = {}) {
   const auto [elastic, stiffness] = law.response(g.separation, g.shape);  // F_N, k_N (eqs 1–5)
-  const double approach_speed = dot(g.relative_velocity, g.normal);  // v_n > 0 approaching
-  double damping = 2.0 * material.normal_damping * std::sqrt(g.effective_mass * stiffness);  // eq. 9
-  if (damping > g.effective_mass / dt) {
-    damping = g.effective_mass / dt;
-    ++counters.damping_limited;
-  }
-  const double total_normal = std::max(elastic + damping * approach_speed, 0.0);  // never attractive
+  const double approach_speed = dot(g.relative_velocity, g.normal);      // v_n > 0 approaching
+  const double damping =
+      detail::dashpot(material.normal_damping, g.effective_mass, stiffness, dt, conventions, counters);  // eq. 9
+  double total_normal = elastic + damping * approach_speed;
+  if (conventions.no_attraction) total_normal = std::max(total_normal, 0.0);
   const Vec<D> tangential_velocity = g.relative_velocity - approach_speed * g.normal;
   const double overlap = g.cutoff - g.separation;  // δ_n measured from the cut-off
-  const Vec<D> tangential = mindlin_tangential_force(displacement, g.normal, tangential_velocity, elastic,
-                                                     total_normal, overlap, g.effective_mass, material, dt, counters);
+  const Vec<D> tangential =
+      mindlin_tangential_force(displacement, g.normal, tangential_velocity, elastic, total_normal, overlap,
+                               g.effective_mass, material, dt, counters, conventions);
   ++counters.contacts;
   counters.largest_overlap = std::max(counters.largest_overlap, (g.shape.sigma - g.separation) / g.shape.sigma);
   counters.largest_normal_force = std::max(counters.largest_normal_force, elastic);

@@ -236,6 +236,16 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.wall_pair = {real("contact.wall_friction"), real("contact.wall_displacement_ratio"),
                  real("contact.wall_normal_damping"), real("contact.wall_tangential_damping")};
 
+  ContactConventions& c = s.conventions;
+  c.damping = text("contact.damping_model") == "absolute" ? DampingModel::absolute : DampingModel::critical_fraction;
+  c.tangential_slope =
+      text("contact.tangential_damping_slope") == "current" ? DampingSlope::current : DampingSlope::initial;
+  c.coulomb_cap = text("contact.coulomb_cap") == "elastic" ? CoulombCap::elastic : CoulombCap::total;
+  c.lever_arm = text("contact.lever_arm") == "radius" ? LeverArm::radius : LeverArm::diameter_ratio;
+  c.wall = text("contact.wall_model") == "plane" ? WallModel::plane : WallModel::mirror;
+  c.no_attraction = get<bool>(v, "contact.no_attraction");
+  c.limit_damping = get<bool>(v, "contact.damping_limit");
+
   s.step = real("time.step");
   s.open = real("time.open");
   s.stop = real("time.stop");
@@ -246,6 +256,7 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
 
   const std::string method = text("fill.method");
   s.fill.method = method == "lattice" ? FillMethod::lattice : method == "file" ? FillMethod::file : FillMethod::gradual;
+  s.fill.slab = text("fill.slab") == "top" ? SlabPlacement::top : SlabPlacement::surface;
   s.fill.rate = real("fill.rate");
   s.fill.interval = real("fill.interval");
   s.fill.gap = real("fill.gap");

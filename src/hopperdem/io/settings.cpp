@@ -95,6 +95,24 @@ std::vector<SettingSpec> make_registry() {
       non_negative("contact.wall_normal_damping", 0.5, 0.5, "", "c_n for particle-wall contacts"),
       non_negative("contact.wall_tangential_damping", 0.5, 0.5, "",
                    "c_t for particle-wall contacts"),
+      choice("contact.damping_model", "critical_fraction", {"critical_fraction", "absolute"},
+             "convention: damping coefficients are fractions of critical damping, gamma = 2c sqrt(m_eff k) (SPEC), "
+             "or absolute, gamma = c"),
+      choice("contact.tangential_damping_slope", "initial", {"initial", "current"},
+             "convention: the tangential dashpot uses the Mindlin curve's initial slope k_T0 = 3 mu F_N/(2 "
+             "delta_max) (SPEC) or its current slope"),
+      choice("contact.coulomb_cap", "total", {"total", "elastic"},
+             "convention: |F_t| <= mu F_n with the damped normal force (SPEC) or <= mu F_N, the elastic part"),
+      choice("contact.lever_arm", "diameter_ratio", {"diameter_ratio", "radius"},
+             "convention: the contact point divides the centre line in the ratio of the diameters (wall: at h) "
+             "(SPEC), or lies at the particle radius"),
+      choice("contact.wall_model", "mirror", {"mirror", "plane"},
+             "convention: a wall acts as a mirror-image particle, r = 2h, sigma_ij = d (SPEC), or as a true "
+             "sphere/disc-plane contact, r = h, sigma_ij = d/2"),
+      boolean("contact.no_attraction", true, "convention: the total normal force is never attractive (SPEC)"),
+      boolean("contact.damping_limit", true,
+              "convention: dashpots are limited to m_eff/time.step, the stable explicit limit (SPEC); the count "
+              "is in summary.json"),
       positive("contact.hertz.modulus", 50000, 50000, "mg/sigma^2",
                "E*, Hertz reduced modulus (eq. 1)"),
       positive("contact.ci.exponent", 36, 36, "",
@@ -121,6 +139,8 @@ std::vector<SettingSpec> make_registry() {
 
       choice("fill.method", "gradual", {"gradual", "lattice", "file"},
              "gradual filling (the paper's method), en-masse lattice release, or particles.file"),
+      choice("fill.slab", "surface", {"surface", "top"},
+             "convention: the insertion slab follows the free surface (SPEC) or stays at the hopper top"),
       positive("fill.rate", 20, 200, "particles per sqrt(sigma/g)",
                "insertion rate of gradual filling"),
       positive("fill.interval", 0.5, 0.25, "sqrt(sigma/g)", "time between insertion bursts"),

@@ -14,9 +14,13 @@ namespace hopperdem {
 
 // `none`: the caller adds every particle itself (tests, benchmarks, embedding programs).
 enum class FillMethod { gradual, lattice, file, none };
+// Where the gradual-filling slab sits: following the free surface (SPEC convention) or fixed
+// at the top of the hopper.
+enum class SlabPlacement { surface, top };
 
 struct FillSettings {
   FillMethod method = FillMethod::gradual;
+  SlabPlacement slab = SlabPlacement::surface;
   double rate = 200.0;        // particles per unit time
   double interval = 0.25;      // time between insertion bursts
   double gap = 1.0;           // slab bottom above the bed top
@@ -48,6 +52,7 @@ struct Settings {
   NormalLaw law = ContinuousLaw{};
   MaterialPair particle_pair;
   MaterialPair wall_pair{0.3, 0.37, 0.5, 0.5};
+  ContactConventions conventions;
 
   // time
   double step = 0.001;

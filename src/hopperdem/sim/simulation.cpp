@@ -169,6 +169,7 @@ void Simulation<D>::pair_forces(const Law& law) {
   const auto& pairs = neighbors_.pairs();
   auto& history = neighbors_.history();
   const MaterialPair& material = settings_.particle_pair;
+  const ContactConventions& conventions = settings_.conventions;
   const double dt = settings_.step;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const std::uint32_t i = pairs[k].i, j = pairs[k].j;
@@ -184,8 +185,9 @@ void Simulation<D>::pair_forces(const Law& law) {
     const Vec<D> normal = separation_vector * (1.0 / r);
     const double radius_i = 0.5 * p.diameter[i], radius_j = 0.5 * p.diameter[j];
     // Lever arms divide the centre line in the ratio of the diameters (SPEC §3.3.1).
-    const double lever_i = r * p.diameter[i] / (p.diameter[i] + p.diameter[j]);
-    const double lever_j = r - lever_i;
+    const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
+    const double lever_i = by_ratio ? r * p.diameter[i] / (p.diameter[i] + p.diameter[j]) : radius_i;
+    const double lever_j = by_ratio ? r - lever_i : radius_j;
     const Vec<D> velocity_i = p.velocity[i] + cross(p.angular_velocity[i], lever_i * normal);
     const Vec<D> velocity_j = p.velocity[j] - cross(p.angular_velocity[j], lever_j * normal);
     const ContactGeometry<D> geometry{normal,
@@ -194,7 +196,7 @@ void Simulation<D>::pair_forces(const Law& law) {
                                       cutoff,
                                       1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
                                       velocity_i - velocity_j};
-    const ContactResult<D> f = contact_force(law, geometry, history[k], material, dt, counters_);
+    const ContactResult<D> f = contact_force(law, geometry, history[k], material, dt, counters_, conventions);
     p.force[i] += f.force_on_i;
     p.force[j] -= f.force_on_i;
     p.torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
@@ -216,6 +218,8 @@ void Simulation<D>::wall_forces(const Law& law) {
   Particles<D>& p = particles_;
   const auto& patches = container_.patches;
   const MaterialPair& material = settings_.wall_pair;
+  const ContactConventions& conventions = settings_.conventions;
+  const bool mirror = conventions.wall == WallModel::mirror;
   const double dt = settings_.step;
   const std::uint64_t stamp = step_count_ + 1;  // distinguishes this pass from the last
   std::array<Candidate, kMaxPatches> candidates;
@@ -258,15 +262,20 @@ void Simulation<D>::wall_forces(const Law& law) {
       const double h = std::sqrt(contact.distance2);
       const Vec<D> normal = (contact.point - p.position[i]) * (1.0 / h);
       const double radius = 0.5 * p.diameter[i];
+      // Mirror image (SPEC §4): r = 2h, σ_ij = d_i, R* = R_i/2. Plane: r = h, σ_ij = R* = R_i.
+      const double separation = mirror ? 2.0 * h : h;
+      const PairShape shape = mirror ? PairShape{p.diameter[i], 0.5 * radius} : PairShape{radius, radius};
+      const double lever = conventions.lever_arm == LeverArm::diameter_ratio ? h : radius;
       const ContactGeometry<D> geometry{normal,
-                                        2.0 * h,                      // mirror image: r = 2h
-                                        {p.diameter[i], 0.5 * radius},  // σ_ij = d_i, R* = R_i/2
-                                        cutoff_ratio_ * p.diameter[i],
+                                        separation,
+                                        shape,
+                                        cutoff_ratio_ * shape.sigma,
                                         p.mass[i],  // m_eff = m_i (SPEC §4)
-                                        p.velocity[i] + cross(p.angular_velocity[i], h * normal)};
-      const ContactResult<D> f = contact_force(law, geometry, it->second.displacement, material, dt, counters_);
+                                        p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
+      const ContactResult<D> f =
+          contact_force(law, geometry, it->second.displacement, material, dt, counters_, conventions);
       p.force[i] += f.force_on_i;
-      p.torque[i] += cross(h * normal, f.tangential);  // lever arm a_i = h
+      p.torque[i] += cross(lever * normal, f.tangential);
     }
   }
   std::erase_if(wall_contacts_, [&](const auto& entry) { return entry.second.last_step != stamp; });
@@ -430,7 +439,8 @@ void Simulation<D>::insert_burst() {
   burst_carry_ -= static_cast<double>(wanted);
 
   const double ceiling = container_.top() - 0.5 * cutoff_ratio_;
-  const double high = std::min(bed_top() + fill.gap + fill.thickness, ceiling);
+  const double high = fill.slab == SlabPlacement::surface ? std::min(bed_top() + fill.gap + fill.thickness, ceiling)
+                                                          : ceiling;
   const double low = std::max(high - fill.thickness, 0.5 * cutoff_ratio_);
 
   // Everything the new particles could touch: the slab and one reach around it.
@@ -501,6 +511,9 @@ void Simulation<D>::place_from_file() {
     }
     if constexpr (D == 2) w = record.angular_velocity[0];
     else w = Vec3{{record.angular_velocity[0], record.angular_velocity[1], record.angular_velocity[2]}};
+    if (!container_.contains(x, 0.0) || x[D - 1] < 0.0)
+      throw InputError(fmt::format("{}: particle {} at ({}) lies outside the container", settings_.fill.file,
+                                   record.id, fmt::join(x.c, ", ")));
     add_particle(x, v, w, record.diameter, record.id);
   }
   settings_.count = static_cast<int>(inserted_);  // the file decides how many
@@ -540,12 +553,16 @@ double Simulation<D>::elastic_energy() const {
           const double r = norm(p.position[pair.j] - p.position[pair.i]);
           if (r < cutoff_ratio_ * sigma) e += law.energy(r, {sigma, 0.25 * p.diameter[pair.i] * p.diameter[pair.j] / sigma});
         }
-        // A wall moves r = 2h by twice the particle's displacement: its energy is half the pair's.
+        // A mirror wall moves r = 2h by twice the particle's displacement: half the pair's energy.
+        const bool mirror = settings_.conventions.wall == WallModel::mirror;
         for (std::size_t i = 0; i < p.size(); ++i)
           for (const auto& patch : container_.patches) {
             if (!patch.active) continue;
-            const double r = 2.0 * norm(patch.nearest(p.position[i]) - p.position[i]);
-            if (r < cutoff_ratio_ * p.diameter[i]) e += 0.5 * law.energy(r, {p.diameter[i], 0.25 * p.diameter[i]});
+            const double h = norm(patch.nearest(p.position[i]) - p.position[i]);
+            const double radius = 0.5 * p.diameter[i];
+            const PairShape shape = mirror ? PairShape{p.diameter[i], 0.5 * radius} : PairShape{radius, radius};
+            const double r = mirror ? 2.0 * h : h;
+            if (r < cutoff_ratio_ * shape.sigma) e += (mirror ? 0.5 : 1.0) * law.energy(r, shape);
           }
         return e;
       },
@@ -588,7 +605,11 @@ double time_step_limit(const Settings& s, std::string* detail) {
   // or (particles from a file) the container's height.
   double drop = 0.0;
   switch (s.fill.method) {
-    case FillMethod::gradual: drop = s.fill.gap + s.fill.thickness + 1.0; break;
+    case FillMethod::gradual:
+      drop = s.fill.slab == SlabPlacement::surface ? s.fill.gap + s.fill.thickness + 1.0
+                                                   : (s.container == ContainerKind::hopper ? s.hopper.height
+                                                                                          : s.box.height);
+      break;
     case FillMethod::lattice: drop = lattice_top_height(s); break;
     case FillMethod::file:
     case FillMethod::none: drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height; break;
