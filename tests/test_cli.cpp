@@ -142,8 +142,20 @@ TEST_F(CommandLine, CheckPrintsResolvedSettings) {
   const Result r = run("check " + scenario("").string() + " --set contact.law=hertz");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("law = 'hertz'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stability_factor = 0.3\n"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("modulus = 50000"), std::string::npos) << r.output;  // a default, resolved
   EXPECT_NE(r.output.find("time-step limit"), std::string::npos) << r.output;
+}
+
+TEST_F(CommandLine, ResolvedSettingsAreAValidScenarioThatResolvesTheSame) {
+  const Result first = run("check " + scenario("").string() + " --set contact.law=hooke");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const fs::path resolved = dir_ / "resolved.toml";
+  std::ofstream(resolved) << first.output.substr(0, first.output.find("\n# derived"));
+  const Result second = run("check " + resolved.string());
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  auto body = [](const std::string& s) { return s.substr(s.find('\n')); };  // drop the file-name line
+  EXPECT_EQ(body(first.output), body(second.output));
 }
 
 TEST_F(CommandLine, RunWritesEveryOutput) {

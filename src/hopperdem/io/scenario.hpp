@@ -49,6 +49,8 @@ Scenario parse_scenario(std::string_view text, const std::string& source,
 // The resolved settings as TOML text (for `hopperdem check`) and as JSON text (for run.json).
 std::string resolved_as_toml(const Scenario& scenario);
 std::string resolved_as_json(const Scenario& scenario);
+// A value as TOML source text ("ci", 0.3, [1, 2]).
+std::string format_value(const SettingValue& value);
 // Markdown reference of every setting, generated from the registry (docs/settings.md).
 std::string settings_reference_markdown();
 
