@@ -49,7 +49,8 @@ struct ContactCounters {
   std::uint64_t damping_limited = 0;  // a dashpot clipped to m_eff/Δt (SPEC §3.3.6 guard)
   double largest_overlap = 0.0;       // largest geometric overlap (σ_ij − r)/σ_ij
   double largest_normal_force = 0.0;  // largest elastic F_N
-  double largest_tangential_force = 0.0;
+  double largest_tangential_force2 = 0.0;  // squared: see contact_force
+  double largest_tangential_force() const { return std::sqrt(largest_tangential_force2); }
 
   void merge(const ContactCounters& o) {
     contacts += o.contacts;
@@ -57,7 +58,7 @@ struct ContactCounters {
     damping_limited += o.damping_limited;
     largest_overlap = std::max(largest_overlap, o.largest_overlap);
     largest_normal_force = std::max(largest_normal_force, o.largest_normal_force);
-    largest_tangential_force = std::max(largest_tangential_force, o.largest_tangential_force);
+    largest_tangential_force2 = std::max(largest_tangential_force2, o.largest_tangential_force2);
   }
 };
 
@@ -160,7 +161,8 @@ ContactResult<D> contact_force(const Law& law, const ContactGeometry<D>& g, Vec<
   ++counters.contacts;
   counters.largest_overlap = std::max(counters.largest_overlap, (g.shape.sigma - g.separation) / g.shape.sigma);
   counters.largest_normal_force = std::max(counters.largest_normal_force, elastic);
-  counters.largest_tangential_force = std::max(counters.largest_tangential_force, norm(tangential));
+  // Squared here, rooted once per pass by the caller (no extra square root per contact).
+  counters.largest_tangential_force2 = std::max(counters.largest_tangential_force2, norm2(tangential));
   return {tangential - total_normal * g.normal, tangential, elastic};
 }
 

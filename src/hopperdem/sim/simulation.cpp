@@ -65,7 +65,8 @@ Simulation<D>::Simulation(const Settings& settings)
 
   if (settings.fill.method == FillMethod::lattice) place_lattice();
   if (settings.fill.method == FillMethod::file) place_from_file();
-  compute_forces();
+  neighbors_.update(particles_, cutoff_ratio_);
+  compute_forces();  // the first half-kick needs the forces of the starting configuration
   advance_phase();
 }
 
