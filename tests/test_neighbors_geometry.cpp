@@ -263,3 +263,37 @@ TEST(Experiment, ParticlesFromFileOutsideTheContainerAreRejected) {
 
 }  // namespace
 }  // namespace hopperdem
+
+namespace hopperdem {
+namespace {
+
+// The bounding test never rejects a patch that is within reach (checked against the exact
+// nearest point over random points around every patch of both hoppers and both boxes).
+template <int D>
+void check_may_touch_is_conservative(const Container<D>& c) {
+  std::mt19937_64 random(17);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::size_t near = 0;
+  for (int n = 0; n < 20000; ++n) {
+    Vec<D> x;
+    for (int k = 0; k < D; ++k) x[k] = 0.5 * (c.upper[k] + c.lower[k]) + 0.6 * (c.upper[k] - c.lower[k]) * unit(random);
+    for (const auto& patch : c.patches) {
+      const double reach = 0.6, distance = norm(patch.nearest(x) - x);
+      if (distance < reach) {
+        ++near;
+        ASSERT_TRUE(patch.may_touch(x, reach)) << patch.name;
+      }
+    }
+  }
+  EXPECT_GT(near, 100u);
+}
+TEST(WallContacts, BoundingTestIsConservative) {
+  check_may_touch_is_conservative(build_hopper<2>({17, 10, 19, 30}));
+  check_may_touch_is_conservative(build_hopper<3>({14, 9, 19, 20}));
+  check_may_touch_is_conservative(build_hopper<3>({14, 9, 90, 20}));
+  check_may_touch_is_conservative(build_box<2>({10, 10, 10}));
+  check_may_touch_is_conservative(build_box<3>({6, 8, 10}));
+}
+
+}  // namespace
+}  // namespace hopperdem

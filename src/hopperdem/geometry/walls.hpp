@@ -22,9 +22,20 @@ Vec<D> nearest_on_segment(const Vec<D>& a, const Vec<D>& b, const Vec<D>& x) {
   return a + t * ab;
 }
 
+// Each primitive also answers `may_touch(x, reach)`: a cheap bounding test, false only when
+// the patch is certainly farther than `reach` from x, so the wall loop skips most patches
+// without computing a nearest point.
+template <int D>
+bool within_box(const Vec<D>& x, const Vec<D>& a, const Vec<D>& b, double reach) {
+  for (int k = 0; k < D; ++k)
+    if (x[k] < std::min(a[k], b[k]) - reach || x[k] > std::max(a[k], b[k]) + reach) return false;
+  return true;
+}
+
 struct Segment {
   Vec2 a, b;
   Vec2 nearest(const Vec2& x) const { return nearest_on_segment(a, b, x); }
+  bool may_touch(const Vec2& x, double reach) const { return within_box(x, a, b, reach); }
 };
 
 // Surface of revolution about the z axis of the meridian segment (ρ0, z0)–(ρ1, z1), ρ ≥ 0.
@@ -38,6 +49,12 @@ struct RevolvedSegment {
     const double sin_phi = rho > 0.0 ? x[1] / rho : 0.0;
     return {{q[0] * cos_phi, q[0] * sin_phi, q[1]}};
   }
+  bool may_touch(const Vec3& x, double reach) const {
+    if (x[2] < std::min(z0, z1) - reach || x[2] > std::max(z0, z1) + reach) return false;
+    const double inner = std::max(std::min(rho0, rho1) - reach, 0.0), outer = std::max(rho0, rho1) + reach;
+    const double rho2 = x[0] * x[0] + x[1] * x[1];
+    return rho2 >= inner * inner && rho2 <= outer * outer;
+  }
 };
 
 // Rectangle centred at `center` spanned by unit vectors u, v with half-extents.
@@ -47,6 +64,12 @@ struct Rectangle {
   Vec3 nearest(const Vec3& x) const {
     const Vec3 d = x - center;
     return center + std::clamp(dot(d, u), -half_u, half_u) * u + std::clamp(dot(d, v), -half_v, half_v) * v;
+  }
+  bool may_touch(const Vec3& x, double reach) const {
+    const Vec3 d = x - center;
+    const Vec3 normal = cross(u, v);
+    return std::abs(dot(d, normal)) <= reach && std::abs(dot(d, u)) <= half_u + reach &&
+           std::abs(dot(d, v)) <= half_v + reach;
   }
 };
 
@@ -63,6 +86,9 @@ struct WallPatch {
 
   Vec<D> nearest(const Vec<D>& x) const {
     return std::visit([&](const auto& s) { return s.nearest(x); }, shape);
+  }
+  bool may_touch(const Vec<D>& x, double reach) const {
+    return std::visit([&](const auto& s) { return s.may_touch(x, reach); }, shape);
   }
 };
 

@@ -229,7 +229,7 @@ void Simulation<D>::wall_forces(const Law& law) {
     const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
     int found = 0;
     for (std::size_t w = 0; w < patches.size(); ++w) {
-      if (!patches[w].active) continue;
+      if (!patches[w].active || !patches[w].may_touch(p.position[i], reach)) continue;
       const Vec<D> point = patches[w].nearest(p.position[i]);
       const double distance2 = norm2(point - p.position[i]);
       if (distance2 >= reach * reach) continue;
