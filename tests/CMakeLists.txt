@@ -7,6 +7,7 @@ add_executable(hopperdem_tests
   test_friction.cpp
   test_dynamics.cpp
   test_neighbors_geometry.cpp
+  test_theory.cpp
 )
 target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)
 gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60)

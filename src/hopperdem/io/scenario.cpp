@@ -289,6 +289,26 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.snapshot_interval = real("output.snapshot_interval");
   s.snapshot_csv = get<bool>(v, "output.snapshot_csv");
   s.progress_interval = real("output.progress_interval");
+  s.contact_csv = get<bool>(v, "output.contact_csv");
+  s.wall_element = real("measure.wall_element");
+  auto window = [&](const char* key) {
+    const auto& w = get<std::vector<double>>(v, key);
+    if (w.size() != 2 || w[1] <= w[0])
+      fail(source, fmt::format("setting '{}' = [{}] must be [start, end] with end > start", key, fmt::join(w, ", ")));
+    return w;
+  };
+  s.static_window = window("measure.static_window");
+  s.dynamic_window = window("measure.dynamic_window");
+  s.slice_thickness = real("measure.slice_thickness");
+  s.region_lateral = real("measure.region_lateral");
+  s.region_bottom = real("measure.region_bottom");
+  s.region_top = real("measure.region_top");
+  if (s.region_top <= s.region_bottom)
+    fail(source, fmt::format("measure.region_top = {} must exceed measure.region_bottom = {}", s.region_top,
+                             s.region_bottom));
+  s.beverloo_coefficient = real("theory.beverloo_coefficient");
+  s.beverloo_k = real("theory.beverloo_k");
+  s.rose_tanaka_beta = real("theory.rose_tanaka_beta");
   return s;
 }
 

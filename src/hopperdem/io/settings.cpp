@@ -169,6 +169,23 @@ std::vector<SettingSpec> make_registry() {
            "the mean-rate window ends when this fraction of the mass inside at t_open has left (or "
            "at t_stop)"),
 
+      positive("measure.wall_element", 2, 2, "sigma", "length of a wall element along the wall (SPEC section 6)"),
+      list("measure.static_window", {-2, 0}, {-2, 0}, "sqrt(sigma/g)",
+           "[start, end] of the static wall-stress window, relative to time.open"),
+      list("measure.dynamic_window", {1, 3}, {1, 3}, "sqrt(sigma/g)",
+           "[start, end] of the dynamic (discharging) wall-stress window, relative to time.open"),
+      positive("measure.slice_thickness", 2, 2, "sigma", "thickness of the horizontal slices (load per slice, Fig. 11)"),
+      positive("measure.region_lateral", 5, 4, "sigma",
+               "packing and delta_t histogram region: lateral distance from the axis up to this"),
+      non_negative("measure.region_bottom", 2, 2, "sigma", "packing region: lowest height"),
+      positive("measure.region_top", 10, 9, "sigma", "packing region: highest height"),
+      positive("theory.beverloo_coefficient", 1.03, 0.58, "",
+               "C of Beverloo's law; 3D 0.58 (PHYSICS section 1); 2D 1.03, the value behind the paper's own "
+               "2D prediction (W = 28 at solid fraction 0.83, k = 1.4)"),
+      non_negative("theory.beverloo_k", 1.4, 1.4, "", "k of Beverloo's law (B - k d)"),
+      real("theory.rose_tanaka_beta", 45, 45, 0.0, false, 90.0, false, "degree",
+           "beta, the stagnant-zone angle of the Rose & Tanaka correction"),
+
       positive("neighbor.skin", 0.3, 0.3, "sigma",
                "Verlet-list skin; lists are rebuilt when a particle moves skin/2"),
 
@@ -177,8 +194,9 @@ std::vector<SettingSpec> make_registry() {
       list("output.snapshot_times", {}, {}, "sqrt(sigma/g)", "extra snapshot times"),
       non_negative("output.snapshot_interval", 10, 5, "sqrt(sigma/g)",
                    "time between snapshots; 0 = only the listed times"),
-      boolean("output.snapshot_csv", false,
-              "also write each snapshot as CSV (readable by fill.method = file)"),
+      boolean("output.snapshot_csv", true, "also write each snapshot as CSV (readable by fill.method = file)"),
+      boolean("output.contact_csv", true,
+              "with each CSV snapshot, its contacts: point, F_N, |F_t|, delta_t and delta_t/delta_max"),
       positive("output.progress_interval", 0.5, 0.5, "s (wall clock)",
                "time between progress-line updates on a terminal"),
   };

@@ -13,6 +13,7 @@
 #include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/vtk.hpp"
+#include "hopperdem/measure/run_measurements.hpp"
 #include "hopperdem/sim/simulation.hpp"
 
 namespace hopperdem {
@@ -92,12 +93,21 @@ public:
                     "time,phase,particles_inside,discharged_mass,kinetic_energy_translational,"
                     "kinetic_energy_rotational,contacts,largest_overlap"),
         discharge_(directory_ / "discharge.csv", "id,time,mass"),
-        pvd_(directory_ / "particles.pvd") {
+        snapshot_index_csv_(directory_ / "snapshots.csv", "index,time,phase,label,particles,contacts"),
+        slices_(directory_ / "slices.csv",
+                "index,time,label,height_low,height_high,particles,solid_fraction,contacts,coordination,"
+                "mean_normal_load,max_normal_load"),
+        pvd_(directory_ / "particles.pvd"),
+        measurements_(scenario.settings, sim_.container()) {
     const Settings& s = scenario.settings;
+    // The paper's three states (Fig. 4): filling, the static bed at t_open, discharging.
+    labels_ = {{0.5 * s.open, "fill"},
+               {s.open, "static"},
+               {s.open + 0.5 * (s.dynamic_window[0] + s.dynamic_window[1]), "discharge"}};
     std::set<double> times(s.snapshot_times.begin(), s.snapshot_times.end());
     if (s.snapshot_interval > 0)
       for (double t = s.snapshot_interval; t < s.stop + 1e-9; t += s.snapshot_interval) times.insert(t);
-    times.insert(s.open);
+    for (const auto& [t, label] : labels_) times.insert(t);
     for (double t : times)
       if (t > 0 && t <= s.stop + 1e-9) snapshot_times_.push_back(t);
     fs::create_directories(directory_ / "snapshots");
@@ -114,7 +124,12 @@ public:
     std::size_t events_written = 0;
     auto last_progress = start_;
     while (sim_.phase() != Phase::done) {
+      const double next = sim_.time() + s.step;
+      const bool snapshot_due =
+          next_snapshot < snapshot_times_.size() && next + 0.5 * s.step >= snapshot_times_[next_snapshot];
+      sim_.record_contacts(snapshot_due || measurements_.wants_contacts(next));
       sim_.step();
+      measurements_.after_step(sim_);
       const double t = sim_.time() + 0.5 * s.step;
       for (; events_written < sim_.discharge_events().size(); ++events_written) {
         const auto& e = sim_.discharge_events()[events_written];
@@ -135,7 +150,8 @@ public:
     }
     if (show_progress_) std::fputs("\n", stderr);
     write_timeseries_row();
-    snapshot();
+    if (last_snapshot_time_ < sim_.time()) snapshot();  // the final state, unless just written
+    io::write_file_atomically(directory_ / "wall_stress.csv", measurements_.wall_stress_csv());
     return write_summary();
   }
 
@@ -159,10 +175,48 @@ private:
                                 {p.velocity.empty() ? nullptr : p.velocity.data()->c.data(), p.size() * D},
                                 {p.empty() ? nullptr : spin, p.size() * (D == 2 ? 1 : 3)},
                                 p.diameter};
-    const std::string name = fmt::format("snapshot_{:05}", snapshot_index_++);
+    const int index = snapshot_index_++;
+    last_snapshot_time_ = sim_.time();
+    const std::string name = fmt::format("snapshot_{:05}", index);
+    const std::string label = label_at(sim_.time());
     io::write_vtp(directory_ / "snapshots" / (name + ".vtp"), view);
-    if (scenario_.settings.snapshot_csv) io::write_snapshot_csv(directory_ / "snapshots" / (name + ".csv"), view);
     pvd_.add(sim_.time(), "snapshots/" + name + ".vtp");
+    std::string csv, contacts;
+    if (scenario_.settings.snapshot_csv) {
+      csv = "snapshots/" + name + ".csv";
+      io::write_snapshot_csv(directory_ / csv, view);
+      if (scenario_.settings.contact_csv && !sim_.contact_records().empty()) {
+        contacts = fmt::format("snapshots/contacts_{:05}.csv", index);
+        io::write_file_atomically(directory_ / contacts, contacts_csv());
+      }
+    }
+    snapshot_index_csv_.row(
+        fmt::format("{},{:.6g},{},{},{},{}", index, sim_.time(), phase_name(sim_.phase()), label, csv, contacts));
+    for (const Slice& slice :
+         horizontal_slices(p, sim_.contact_records(), sim_.container(), scenario_.settings.slice_thickness))
+      slices_.row(fmt::format("{},{:.6g},{},{:.6g},{:.6g},{},{:.6g},{},{:.6g},{:.6g},{:.6g}", index, sim_.time(),
+                              label, slice.height_low, slice.height_high, slice.particles, slice.solid_fraction,
+                              slice.contacts, slice.coordination, slice.mean_normal_load, slice.max_normal_load));
+    if (label == "static") measurements_.analyse_static_bed(sim_);
+  }
+
+  std::string label_at(double t) const {
+    for (const auto& [time, label] : labels_)
+      if (std::abs(t - time) < 0.5 * scenario_.settings.step) return label;
+    return "";
+  }
+
+  // The contacts of the last force pass: point, F_N, |F_t|, δ_t and δ_t/δ_max (Figs 10, 15).
+  std::string contacts_csv() const {
+    std::string out = D == 2 ? "kind,a,b,x,y,normal_force,tangential_force,dt_x,dt_y,dt_ratio\n"
+                             : "kind,a,b,x,y,z,normal_force,tangential_force,dt_x,dt_y,dt_z,dt_ratio\n";
+    for (const auto& r : sim_.contact_records()) {
+      const double ratio = r.displacement_limit > 0 ? norm(r.displacement) / r.displacement_limit : 0.0;
+      out += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r.wall ? "wall" : "pair", r.a, r.b,
+                         fmt::join(r.point.c, ","), r.elastic_normal, norm(r.tangential),
+                         fmt::join(r.displacement.c, ","), ratio);
+    }
+    return out;
   }
 
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
@@ -208,6 +262,13 @@ private:
                          {"stop", s.stop},
                          {"end", sim_.time()}};
     summary["contacts"] = {{"damping_limited", sim_.damping_limited_total()}};
+    summary["dimension"] = D;
+    summary["hopper"] = {{"diameter", s.hopper.diameter},
+                         {"orifice", s.hopper.orifice},
+                         {"half_angle", s.hopper.half_angle},
+                         {"height", s.hopper.height},
+                         {"transition_height", sim_.container().transition_height()}};
+    measurements_.add_to_summary(summary, rate.valid ? rate.rate : 0.0);
     summary["performance"] = {{"particle_steps_per_second", sim_.particle_steps() / std::max(wall, 1e-9)},
                               {"wall_seconds", wall},
                               {"steps", sim_.step_count()},
@@ -228,10 +289,13 @@ private:
   const RunOptions& options_;
   Simulation<D> sim_;
   fs::path directory_;
-  CsvStream timeseries_, discharge_;
+  CsvStream timeseries_, discharge_, snapshot_index_csv_, slices_;
   io::PvdIndex pvd_;
+  RunMeasurements<D> measurements_;
+  std::vector<std::pair<double, std::string>> labels_;
   std::vector<double> snapshot_times_;
   int snapshot_index_ = 0;
+  double last_snapshot_time_ = -1.0;
   bool show_progress_ = false;
   Clock::time_point start_;
 };

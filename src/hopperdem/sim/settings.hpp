@@ -80,6 +80,19 @@ struct Settings {
   double rate_skip = 2.0;          // discharge-rate window starts this long after t_open
   double rate_end_fraction = 0.85; // ... and ends when this fraction of the mass has left
   double progress_interval = 0.5;  // wall seconds between progress lines
+  bool contact_csv = true;         // contact list beside each CSV snapshot
+
+  // measurement (SPEC §6)
+  double wall_element = 2.0;                 // wall element length along the wall
+  std::vector<double> static_window{-2, 0};  // relative to t_open
+  std::vector<double> dynamic_window{1, 3};  // relative to t_open
+  double slice_thickness = 2.0;
+  double region_lateral = 4.0, region_bottom = 2.0, region_top = 9.0;  // packing / histogram region
+
+  // theory (PHYSICS §1)
+  double beverloo_coefficient = 0.58;
+  double beverloo_k = 1.4;
+  double rose_tanaka_beta = 45.0;  // degrees
 };
 
 }  // namespace hopperdem

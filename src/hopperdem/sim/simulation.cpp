@@ -149,6 +149,7 @@ void Simulation<D>::compute_forces() {
     p.torque[i] = Spin<D>{};
   }
   counters_ = {};
+  records_.clear();
   // Dispatch on the law once per force pass, not per contact.
   std::visit(
       [&](const auto& law) {
@@ -202,6 +203,10 @@ void Simulation<D>::pair_forces(const Law& law) {
     p.force[j] -= f.force_on_i;
     p.torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
     p.torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
+    if (recording_)
+      records_.push_back({false, p.id[i], p.id[j], p.position[i] + lever_i * normal, normal, f.force_on_i,
+                          f.elastic_normal, f.tangential, history[k],
+                          material.displacement_ratio * (cutoff - r)});
   }
 }
 
@@ -277,6 +282,10 @@ void Simulation<D>::wall_forces(const Law& law) {
           contact_force(law, geometry, it->second.displacement, material, dt, counters_, conventions);
       p.force[i] += f.force_on_i;
       p.torque[i] += cross(lever * normal, f.tangential);
+      if (recording_)
+        records_.push_back({true, p.id[i], static_cast<std::uint64_t>(contact.patch), contact.point, normal,
+                            f.force_on_i, f.elastic_normal, f.tangential, it->second.displacement,
+                            material.displacement_ratio * (geometry.cutoff - separation)});
     }
   }
   std::erase_if(wall_contacts_, [&](const auto& entry) { return entry.second.last_step != stamp; });

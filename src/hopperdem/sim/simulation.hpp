@@ -31,6 +31,21 @@ struct StageTimes {
   double neighbors = 0, pair_forces = 0, wall_forces = 0, integration = 0, bookkeeping = 0;
 };
 
+// One contact as the last force pass computed it, for measurements (recorded only when asked).
+template <int D>
+struct ContactRecord {
+  bool wall;            // particle–wall (b is the patch index) or particle–particle (b is an id)
+  ParticleId a;
+  std::uint64_t b;
+  Vec<D> point;         // contact point
+  Vec<D> normal;        // unit, from a towards b (or the wall)
+  Vec<D> force_on_a;    // total contact force on a
+  double elastic_normal;  // F_N
+  Vec<D> tangential;      // F_t on a
+  Vec<D> displacement;    // δ_t after this step
+  double displacement_limit;  // δ_max = δ_R δ_n
+};
+
 // Tangential history of one (particle, wall patch) contact (SPEC §4).
 template <int D>
 struct WallContactHistory {
@@ -71,6 +86,9 @@ public:
   std::size_t particles_inside() const { return particles_.size() - discharged_not_removed_; }
   double inside_mass_at_open() const { return inside_mass_at_open_; }
   const ContactCounters& counters() const { return counters_; }
+  // When on, every force pass lists its contacts in contact_records() (for measurements).
+  void record_contacts(bool on) { recording_ = on; }
+  const std::vector<ContactRecord<D>>& contact_records() const { return records_; }
   std::uint64_t damping_limited_total() const { return damping_limited_total_; }
   std::uint64_t particle_steps() const { return particle_steps_; }
   const StageTimes& stage_times() const { return stage_times_; }
@@ -133,6 +151,8 @@ private:
   std::vector<char> removal_flags_;
 
   ContactCounters counters_;
+  bool recording_ = false;
+  std::vector<ContactRecord<D>> records_;
   std::uint64_t damping_limited_total_ = 0;
   std::uint64_t particle_steps_ = 0;
   StageTimes stage_times_;

@@ -1,0 +1,630 @@
+#!/usr/bin/python3
+"""Plot one hopperdem run directory as PNG figures (the paper's Figs. 4, 6, 10, 11, 15).
+
+Usage:
+    /usr/bin/python3 scripts/plot_run.py RUN_DIR [--out DIR]
+
+Writes into DIR (default RUN_DIR/plots/):
+
+    discharge.png            Fig. 6c-d  discharged mass fraction and discharge rate W(t)
+    wall_stress_static.png   Fig. 6a-b  wall stress vs height, static window
+    wall_stress_dynamic.png  Fig. 6a-b  wall stress vs height, dynamic window
+    cross_sections.png       Fig. 4     particles of the fill / static / discharge snapshots
+    displacement_vectors.png Fig. 10a   tangential displacement vectors, static snapshot
+    slice_load.png           Fig. 11    mean and largest normal contact force per slice
+    dt_histogram.png         Fig. 15    histogram of |delta_t|/delta_max in the contact region
+    solid_fraction.png                  solid fraction per slice
+
+One line is printed per figure written; a figure whose inputs are missing or empty is
+skipped with a note. Exit status 0, or 1 when RUN_DIR or its summary.json is missing.
+
+Needs only the standard library, numpy and matplotlib (Debian: python3-numpy,
+python3-matplotlib); run it with Debian's /usr/bin/python3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import functools
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
+from matplotlib.cm import ScalarMappable  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.colors import Normalize  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
+
+LABELS = ("fill", "static", "discharge")
+LABEL_COLOURS = {"fill": "tab:blue", "static": "tab:orange", "discharge": "tab:green"}
+TIME_AXIS = "time [√(σ/g)]"
+HEIGHT_AXIS = "height [σ]"
+RATE_AXIS = "W [m/√(σ/g)]"
+FORCE_UNIT = "mg"
+SPEED_AXIS = "|v| [√(gσ)]"
+# (line style, label) of the theory columns of wall_stress.csv
+THEORIES = (("theory_active", "-", "A (active)"),
+            ("theory_passive", "--", "P (passive)"),
+            ("theory_hydrostatic", ":", "H (hydrostatic)"))
+# marker and colour per kind of wall patch; "_left" is filled, "_right" open
+PATCH_KINDS = {"wall": ("o", "tab:blue"), "cylinder": ("o", "tab:blue"),
+               "wedge": ("^", "tab:red"), "cone": ("^", "tab:red"),
+               "base": ("s", "tab:green")}
+PATCH_ORDER = ("wall_left", "wall_right", "cylinder", "wedge_left", "wedge_right", "cone",
+               "base_left", "base_right", "base")
+
+
+class Missing(Exception):
+    """A figure's inputs are absent or empty: the figure is skipped with this message."""
+
+
+# --------------------------------------------------------------------------- data access
+
+class Table:
+    """The columns of one CSV file as numpy arrays of strings, with float views on demand."""
+
+    def __init__(self, name: str, columns: dict[str, np.ndarray]):
+        self.name = name
+        self._raw = columns
+        self._numbers: dict[str, np.ndarray] = {}
+
+    def __len__(self) -> int:
+        return len(next(iter(self._raw.values()))) if self._raw else 0
+
+    def has(self, *columns: str) -> bool:
+        return all(c in self._raw for c in columns)
+
+    def require(self, *columns: str) -> "Table":
+        absent = [c for c in columns if c not in self._raw]
+        if absent:
+            raise Missing(f"{self.name} lacks column(s) {', '.join(absent)}")
+        return self
+
+    def text(self, column: str) -> np.ndarray:
+        return self._raw[column]
+
+    def num(self, column: str) -> np.ndarray:
+        """The column as floats; empty or unparsable cells are NaN."""
+        if column not in self._numbers:
+            self._numbers[column] = np.array([_to_float(v) for v in self._raw[column]], dtype=float)
+        return self._numbers[column]
+
+    def select(self, mask: np.ndarray) -> "Table":
+        return Table(self.name, {c: v[mask] for c, v in self._raw.items()})
+
+
+def _to_float(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
+def read_table(path: Path, name: str) -> Table:
+    """Read a CSV file with a header line; Missing if it is absent or has no data rows."""
+    if not path.is_file():
+        raise Missing(f"{name} not found")
+    with open(path, newline="") as stream:
+        reader = csv.DictReader(stream)
+        rows = list(reader)
+        fields = [f for f in (reader.fieldnames or []) if f]
+    if not rows:
+        raise Missing(f"{name} has no data rows")
+    return Table(name, {f: np.array([(row.get(f) or "").strip() for row in rows], dtype=str)
+                        for f in fields})
+
+
+class Run:
+    """One run directory: summary.json, cached CSV tables and the notes of the current figure."""
+
+    def __init__(self, directory: Path, summary: dict):
+        self.dir = directory
+        self.summary = summary
+        self.notes: list[str] = []
+        self._tables: dict[str, Table | Missing] = {}
+        dimension = summary.get("dimension")
+        if dimension not in (2, 3):
+            dimension = self._guess_dimension()
+        self.dim = dimension
+        self.height = "z" if self.dim == 3 else "y"
+        self.stress_unit = "mg/σ²" if self.dim == 3 else "mg/σ"
+
+    def get(self, *keys, default=None):
+        """summary[k1][k2]...; default where a key is missing or the value is null."""
+        value = self.summary
+        for key in keys:
+            if not isinstance(value, dict) or value.get(key) is None:
+                return default
+            value = value[key]
+        return value
+
+    def note(self, message: str) -> None:
+        self.notes.append(message)
+
+    def table(self, relative: str, *required: str) -> Table:
+        """The CSV file RUN_DIR/relative (read once), checked for the required columns."""
+        if relative not in self._tables:
+            try:
+                self._tables[relative] = read_table(self.dir / relative, relative)
+            except Missing as missing:
+                self._tables[relative] = missing
+        entry = self._tables[relative]
+        if isinstance(entry, Missing):
+            raise entry
+        return entry.require(*required)
+
+    def labelled_snapshots(self) -> dict[str, dict[str, str]]:
+        """{label: snapshots.csv row} for fill, static, discharge (in that order; the last
+        row carrying a label wins)."""
+        table = self.table("snapshots.csv", "label", "particles")
+        found = {}
+        for i, label in enumerate(table.text("label")):
+            if label in LABELS:
+                found[label] = {c: table.text(c)[i] for c in table._raw}
+        if not found:
+            raise Missing("snapshots.csv has no fill, static or discharge snapshot")
+        return {label: found[label] for label in LABELS if label in found}
+
+    def snapshot(self, label: str) -> dict[str, str]:
+        snapshot = self.labelled_snapshots().get(label)
+        if snapshot is None:
+            raise Missing(f"snapshots.csv has no '{label}' snapshot")
+        return snapshot
+
+    def particles(self, snapshot: dict[str, str]) -> Table:
+        if not snapshot.get("particles"):
+            raise Missing(f"snapshot {snapshot.get('index', '?')} names no particle file")
+        velocity = ("vx", "vy", "vz") if self.dim == 3 else ("vx", "vy")
+        return self.table(snapshot["particles"], "x", "y", self.height, *velocity, "diameter")
+
+    def contacts(self, snapshot: dict[str, str]) -> Table:
+        if not snapshot.get("contacts"):
+            raise Missing(f"'{snapshot.get('label')}' snapshot has no contact file")
+        displacement = ("dt_x", "dt_y", "dt_z") if self.dim == 3 else ("dt_x", "dt_y")
+        return self.table(snapshot["contacts"], "kind", "x", "y", self.height, *displacement,
+                          "dt_ratio")
+
+    def _guess_dimension(self) -> int:
+        try:
+            first = self.table("snapshots.csv", "particles").text("particles")[0]
+            dimension = 3 if self.table(first).has("z") else 2
+        except Missing:
+            dimension = 3
+        print(f"note: summary.json gives no dimension; assuming {dimension}D")
+        return dimension
+
+
+# --------------------------------------------------------------------------- drawing helpers
+
+def figure(panels: int, title: str, size=(4.8, 4.0), **subplot_options):
+    """A figure of `panels` axes in one row, with a title, laid out automatically."""
+    fig, axes = plt.subplots(1, panels, figsize=(size[0] * panels, size[1]), squeeze=False,
+                             constrained_layout=True, **subplot_options)
+    fig.suptitle(title)
+    return fig, list(axes[0])
+
+
+def hopper_outline(run: Run, top: float | None = None) -> list[np.ndarray]:
+    """The left and right wall of the hopper in the (lateral, height) plane: from ±B/2 at
+    height 0 to ±D/2 at the transition height, then vertical to the top. For a flat bottom
+    (half-angle 90°) the transition height is 0 and the first segment is the base."""
+    diameter, orifice = run.get("hopper", "diameter"), run.get("hopper", "orifice")
+    if diameter is None or orifice is None:
+        return []
+    transition = run.get("hopper", "transition_height")
+    if transition is None:
+        angle = run.get("hopper", "half_angle", default=90.0)
+        transition = 0.0 if angle >= 90 else (diameter - orifice) / 2 / math.tan(math.radians(angle))
+    top = run.get("hopper", "height", default=top if top is not None else transition + diameter)
+    right = np.array([[orifice / 2, 0.0], [diameter / 2, transition], [diameter / 2, top]])
+    return [right * [-1, 1], right]
+
+
+def draw_hopper(ax, run: Run, top: float | None = None) -> None:
+    for wall in hopper_outline(run, top):
+        ax.plot(wall[:, 0], wall[:, 1], color="k", linewidth=1.5)
+
+
+def draw_transition(ax, run: Run, horizontal: bool = True) -> None:
+    """Mark the transition height (top of the converging section) as a dotted line."""
+    transition = run.get("hopper", "transition_height")
+    if transition:
+        line = ax.axhline if horizontal else ax.axvline
+        line(transition, color="0.5", linestyle=":", linewidth=1, label="transition height")
+
+
+def section_discs(run: Run, particles: Table):
+    """(lateral, height, radius, speed) of the discs of a cross-section: in 2D every disc;
+    in 3D the spheres cut by the plane y = 0, with their sliced radius √(r² − y²)."""
+    radius = particles.num("diameter") / 2
+    lateral, height = particles.num("x"), particles.num(run.height)
+    velocity = [particles.num(c) for c in (("vx", "vy", "vz") if run.dim == 3 else ("vx", "vy"))]
+    speed = np.sqrt(sum(v ** 2 for v in velocity))
+    if run.dim == 3:
+        y = particles.num("y")
+        cut = np.abs(y) < radius
+        return lateral[cut], height[cut], np.sqrt(radius[cut] ** 2 - y[cut] ** 2), speed[cut]
+    return lateral, height, radius, speed
+
+
+def draw_discs(ax, lateral, height, radius, values=None, **style) -> PatchCollection:
+    circles = [Circle((x, h), r) for x, h, r in zip(lateral, height, radius)]
+    collection = PatchCollection(circles, **style)
+    if values is not None:
+        collection.set_array(np.asarray(values))
+    ax.add_collection(collection)
+    return collection
+
+
+def frame(ax, run: Run, lateral, height, radius) -> None:
+    """Equal-aspect limits that hold the hopper outline and all discs."""
+    xs, hs = [np.asarray(lateral - radius), np.asarray(lateral + radius)], \
+             [np.asarray(height - radius), np.asarray(height + radius)]
+    for wall in hopper_outline(run, float(np.max(height + radius)) if len(height) else None):
+        xs.append(wall[:, 0])
+        hs.append(wall[:, 1])
+    x, h = np.concatenate(xs), np.concatenate(hs)
+    margin = 0.03 * max(np.ptp(x), np.ptp(h), 1.0)
+    ax.set_xlim(x.min() - margin, x.max() + margin)
+    ax.set_ylim(h.min() - margin, h.max() + margin)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"{'x' if run.dim == 2 else 'x (slice |y| < r)'} [σ]")
+    ax.set_ylabel(HEIGHT_AXIS)
+
+
+def panel_size(run: Run, lateral, height) -> tuple[float, float]:
+    """Figure size of one equal-aspect panel showing the hopper."""
+    walls = hopper_outline(run, float(np.max(height)) if len(height) else None)
+    xs = np.concatenate([lateral] + [w[:, 0] for w in walls])
+    hs = np.concatenate([height] + [w[:, 1] for w in walls])
+    aspect = (np.ptp(hs) + 1) / (np.ptp(xs) + 1)
+    return 3.6, float(np.clip(3.6 * aspect, 3.0, 8.0)) + 0.6
+
+
+def slice_profiles(run: Run, labels, *columns: str) -> dict[str, Table]:
+    """{label: slices.csv rows of the last snapshot carrying that label, by mid-height}."""
+    table = run.table("slices.csv", "index", "label", "height_low", "height_high", *columns)
+    profiles = {}
+    for label in labels:
+        rows = table.select(table.text("label") == label)
+        if not len(rows):
+            continue
+        rows = rows.select(rows.num("index") == np.nanmax(rows.num("index")))
+        profiles[label] = rows.select(np.argsort(mid_height(rows)))
+    if not profiles:
+        raise Missing(f"slices.csv has no rows labelled {', '.join(labels)}")
+    return profiles
+
+
+def mid_height(rows: Table) -> np.ndarray:
+    return (rows.num("height_low") + rows.num("height_high")) / 2
+
+
+# --------------------------------------------------------------------------- figures
+
+def discharged_mass(run: Run):
+    """(time, cumulative discharged mass, per-particle masses or None) from discharge.csv,
+    or from the discharged_mass column of timeseries.csv when discharge.csv is missing."""
+    try:
+        table = run.table("discharge.csv", "time", "mass")
+        order = np.argsort(table.num("time"))
+        time, mass = table.num("time")[order], table.num("mass")[order]
+        return time, np.cumsum(mass), mass
+    except Missing as missing:
+        try:
+            series = run.table("timeseries.csv", "time", "discharged_mass")
+        except Missing:
+            raise Missing(f"{missing}, and timeseries.csv has no discharged_mass")
+        run.note(f"{missing}: using discharged_mass of timeseries.csv")
+        return series.num("time"), series.num("discharged_mass"), None
+
+
+def plot_discharge(run: Run):
+    """Paper Fig. 6c-d: discharged mass fraction vs time (left) and the discharge rate W(t)
+    in bins of one time unit (right), with the measured mean rate over its window and the
+    Beverloo prediction times the Rose-Tanaka factor."""
+    time, cumulative, masses = discharged_mass(run)
+    opened, stop = run.get("phases", "open"), run.get("phases", "stop")
+    fig, (left, right) = figure(2, "Discharge (paper Fig. 6c–d)")
+
+    inside = run.get("discharge", "mass_inside_at_open")
+    if inside:
+        left.set_ylabel("discharged mass fraction")
+    else:
+        run.note("summary.json has no discharge.mass_inside_at_open: plotting mass, not fraction")
+        inside = 1.0
+        left.set_ylabel("discharged mass [m]")
+    start_time = opened if opened is not None else time[0]
+    left.step(np.concatenate([[start_time], time]), np.concatenate([[0.0], cumulative]) / inside,
+              where="post", color="tab:blue")
+    for moment, name in ((opened, "outlet opened"), (stop, "stop")):
+        if moment is not None:
+            left.axvline(moment, color="0.5", linestyle=":", linewidth=1)
+            left.annotate(f" {name}", (moment, 0.98), xycoords=("data", "axes fraction"),
+                          va="top", fontsize="small", color="0.4", rotation=90)
+    left.set_xlabel(TIME_AXIS)
+
+    end = stop if stop is not None else (math.ceil(time[-1]) if masses is not None else time[-1])
+    edges = start_time + np.arange(0.0, math.floor(end - start_time + 1e-9) + 1.0)
+    if len(edges) >= 2:
+        if masses is not None:
+            per_bin, _ = np.histogram(time, bins=edges, weights=masses)
+        else:
+            per_bin = np.diff(np.interp(edges, time, cumulative))
+        right.stairs(per_bin / np.diff(edges), edges, color="tab:blue", label="W(t), 1-unit bins")
+    else:
+        run.note("discharge lasts less than one time unit: no W(t)")
+
+    mean = run.get("discharge", "mean_rate")
+    window = (run.get("discharge", "window", "start"), run.get("discharge", "window", "end"))
+    if mean is not None:
+        if None not in window:
+            right.axvspan(*window, color="tab:orange", alpha=0.15, label="averaging window")
+            right.hlines(mean, *window, color="tab:orange", linewidth=2,
+                         label=f"measured mean W = {mean:.3g}")
+        else:
+            right.axhline(mean, color="tab:orange", linewidth=2, label=f"measured mean W = {mean:.3g}")
+    else:
+        run.note("summary.json has no discharge.mean_rate")
+    beverloo = run.get("theory", "beverloo", "rate")
+    factor = run.get("theory", "rose_tanaka_factor")
+    if beverloo is not None:
+        name = "Beverloo × Rose–Tanaka" if factor is not None else "Beverloo"
+        right.axhline(beverloo * (factor or 1.0), color="k", linestyle="--",
+                      label=f"{name} = {beverloo * (factor or 1.0):.3g}")
+        corrected = run.get("theory", "beverloo", "rate_overlap_corrected")
+        if corrected is not None:
+            right.axhline(corrected * (factor or 1.0), color="0.4", linestyle=":",
+                          label=f"{name}, overlap-corrected = {corrected * (factor or 1.0):.3g}")
+    else:
+        run.note("summary.json has no theory.beverloo.rate")
+    right.set_xlabel(TIME_AXIS)
+    right.set_ylabel(RATE_AXIS)
+    right.set_ylim(bottom=0)
+    right.legend(fontsize="small")
+    return fig
+
+
+def patch_style(patch: str) -> dict:
+    kind, _, side = patch.partition("_")
+    marker, colour = PATCH_KINDS.get(kind, ("D", None))
+    style = dict(marker=marker, color=colour, markersize=5, linestyle="none")
+    if side == "right":
+        style["markerfacecolor"] = "none"
+    return style
+
+
+def plot_wall_stress(run: Run, window: str):
+    """Paper Fig. 6a-b: normal (left) and tangential (right) wall stress vs height for one
+    averaging window, one marker series per wall patch, with the active (A), passive (P) and
+    hydrostatic (H) predictions of wall_stress.csv where given."""
+    table = run.table("wall_stress.csv", "window", "patch", "height", "normal_stress",
+                      "tangential_stress")
+    rows = table.select(table.text("window") == window)
+    if not len(rows):
+        raise Missing(f"wall_stress.csv has no '{window}' rows")
+    fig, (normal, tangential) = figure(2, f"Wall stress, {window} window (paper Fig. 6a–b)",
+                                       sharey=True)
+    present = list(dict.fromkeys(rows.text("patch")))
+    patches = [p for p in PATCH_ORDER if p in present] + [p for p in present if p not in PATCH_ORDER]
+    labelled = set()
+    for patch in patches:
+        p = rows.select(rows.text("patch") == patch)
+        p = p.select(np.argsort(p.num("height")))
+        height = p.num("height")
+        normal.plot(p.num("normal_stress"), height, label=patch, **patch_style(patch))
+        tangential.plot(p.num("tangential_stress"), height, label=patch, **patch_style(patch))
+        for column, linestyle, name in THEORIES:
+            if not p.has(column) or not np.isfinite(p.num(column)).any():
+                continue
+            given = np.isfinite(p.num(column))
+            flat = np.ptp(height[given]) < 1e-9   # e.g. a base patch: all at one height
+            normal.plot(p.num(column)[given], height[given], color="k",
+                        linestyle="none" if flat else linestyle, marker="_" if flat else None,
+                        markersize=12, linewidth=1,
+                        label=None if name in labelled else name)
+            labelled.add(name)
+    for ax in (normal, tangential):
+        draw_transition(ax, run)
+    tangential.axvline(0.0, color="0.7", linewidth=0.8)
+    normal.set_xlabel(f"normal wall stress [{run.stress_unit}]")
+    tangential.set_xlabel(f"tangential wall stress [{run.stress_unit}]\n(> 0: material pulls wall down)")
+    normal.set_ylabel(HEIGHT_AXIS)
+    normal.legend(fontsize="small")
+    return fig
+
+
+def plot_cross_sections(run: Run):
+    """Paper Fig. 4: the fill, static and discharge snapshots as cross-sections, discs
+    coloured by speed, inside the hopper outline (3D: the slice |y| < r in the x-z plane)."""
+    panels = []
+    for label, snapshot in run.labelled_snapshots().items():
+        try:
+            panels.append((label, snapshot, section_discs(run, run.particles(snapshot))))
+        except Missing as missing:
+            run.note(f"{label} snapshot skipped: {missing}")
+    if not panels:
+        raise Missing("no labelled snapshot has a readable particle file")
+    speeds = np.concatenate([discs[3] for _, _, discs in panels])
+    norm = Normalize(0.0, max(float(np.nanmax(speeds)) if len(speeds) else 0.0, 1e-12))
+    width, height = panel_size(run, np.concatenate([d[0] for _, _, d in panels]),
+                               np.concatenate([d[1] for _, _, d in panels]))
+    title = "Cross-sections (paper Fig. 4)" + ("" if run.dim == 2 else ": spheres cut by y = 0")
+    fig, axes = figure(len(panels), title, size=(width, height), sharey=True)
+    for ax, (label, snapshot, discs) in zip(axes, panels):
+        draw_discs(ax, *discs, cmap="viridis", norm=norm, edgecolor="k", linewidth=0.2)
+        draw_hopper(ax, run, float(np.max(discs[1])) if len(discs[1]) else None)
+        frame(ax, run, *discs[:3])
+        ax.set_title(f"{label}, t = {_to_float(snapshot.get('time', '')):.4g}\n"
+                     f"{len(discs[0])} {'discs' if run.dim == 2 else 'spheres cut'}",
+                     fontsize="medium")
+    fig.colorbar(ScalarMappable(norm=norm, cmap="viridis"), ax=axes, label=SPEED_AXIS, shrink=0.8)
+    return fig
+
+
+def plot_displacement_vectors(run: Run):
+    """Paper Fig. 10a: the tangential displacement δ_t of the static snapshot's contacts as
+    arrows at the contact points (3D: contacts with |y| < 0.5), coloured by δ_t/δ_max,
+    scaled so that the longest arrow is about 1σ."""
+    snapshot = run.snapshot("static")
+    contacts = run.contacts(snapshot)
+    if run.dim == 3:
+        contacts = contacts.select(np.abs(contacts.num("y")) < 0.5)
+        if not len(contacts):
+            raise Missing("no contact of the static snapshot lies within |y| < 0.5")
+    dx, dh = contacts.num("dt_x"), contacts.num(f"dt_{run.height}")
+    longest = float(np.nanmax(np.hypot(dx, dh)))
+    fig, (ax,) = figure(1, "Tangential displacement vectors, static snapshot (paper Fig. 10a)",
+                        size=(6.0, 6.0))
+    try:
+        discs = section_discs(run, run.particles(snapshot))
+        draw_discs(ax, *discs[:3], facecolor="none", edgecolor="0.75", linewidth=0.4)
+    except Missing as missing:
+        run.note(f"no particles drawn: {missing}")
+        discs = (contacts.num("x"), contacts.num(run.height), np.zeros(len(contacts)))
+    arrows = ax.quiver(contacts.num("x"), contacts.num(run.height), dx, dh,
+                       contacts.num("dt_ratio"), cmap="plasma", norm=Normalize(0.0, 1.0),
+                       angles="xy", scale_units="xy", scale=longest if longest > 0 else 1.0,
+                       width=0.0035, headwidth=3.5, headlength=4, headaxislength=3.5)
+    draw_hopper(ax, run, float(np.max(discs[1])) if len(discs[1]) else None)
+    region = run.get("measurement", "contact_region", default={})
+    if None not in (region.get("lateral_max"), region.get("height_min"), region.get("height_max")):
+        ax.add_patch(Rectangle((-region["lateral_max"], region["height_min"]),
+                               2 * region["lateral_max"], region["height_max"] - region["height_min"],
+                               fill=False, edgecolor="tab:red", linestyle="--",
+                               label="contact region (Fig. 15)"))
+        ax.legend(fontsize="small", loc="upper right")
+    frame(ax, run, *discs[:3])
+    ax.set_title(f"t = {_to_float(snapshot.get('time', '')):.4g}, {len(contacts)} contacts, "
+                 f"longest δ_t = {longest:.3g} σ drawn as 1 σ", fontsize="medium")
+    fig.colorbar(arrows, ax=ax, label="δ_t/δ_max", shrink=0.8)
+    return fig
+
+
+def plot_slice_load(run: Run):
+    """Paper Fig. 11: mean and largest normal contact force in horizontal slices vs the
+    slice's mid-height, for the static and discharge snapshots."""
+    return plot_profiles(run, ("static", "discharge"), "Normal contact force per slice (paper Fig. 11)",
+                             [("mean_normal_load", f"mean normal contact force [{FORCE_UNIT}]"),
+                              ("max_normal_load", f"largest normal contact force [{FORCE_UNIT}]")])
+
+
+def plot_solid_fraction(run: Run):
+    """Solid fraction of horizontal slices vs mid-height for the labelled snapshots."""
+    return plot_profiles(run, LABELS, "Solid fraction per slice",
+                             [("solid_fraction", "solid fraction")])
+
+
+def plot_profiles(run: Run, labels, title: str, panels: list[tuple[str, str]]):
+    """One panel per (slices.csv column, axis label) vs slice mid-height, one line per label."""
+    profiles = slice_profiles(run, labels, *(column for column, _ in panels))
+    fig, axes = figure(len(panels), title, sharex=True)
+    for ax, (column, axis_label) in zip(axes, panels):
+        for label, rows in profiles.items():
+            time = rows.num("time")[0] if rows.has("time") else math.nan
+            ax.plot(mid_height(rows), rows.num(column), marker="o", markersize=3,
+                    color=LABEL_COLOURS[label], label=f"{label} (t = {time:.4g})")
+        draw_transition(ax, run, horizontal=False)
+        ax.set_xlabel("slice mid-height [σ]")
+        ax.set_ylabel(axis_label)
+        ax.legend(fontsize="small")
+    return fig
+
+
+def plot_dt_histogram(run: Run):
+    """Paper Fig. 15: histogram of δ_t/δ_max (bins of 0.05) of the pair contacts inside the
+    measurement region, static and discharge snapshots side by side."""
+    region = run.get("measurement", "contact_region", default={})
+    if None in (region.get("lateral_max"), region.get("height_min"), region.get("height_max")):
+        run.note("summary.json has no complete measurement.contact_region: using all pair contacts")
+    panels = []
+    for label in ("static", "discharge"):
+        try:
+            contacts = run.contacts(run.snapshot(label))
+        except Missing as missing:
+            run.note(f"{label} panel skipped: {missing}")
+            continue
+        pairs = contacts.select(contacts.text("kind") == "pair")
+        lateral = np.abs(pairs.num("x")) if run.dim == 2 else np.hypot(pairs.num("x"), pairs.num("y"))
+        height = pairs.num(run.height)
+        inside = np.ones(len(pairs), dtype=bool)
+        if region.get("lateral_max") is not None:
+            inside &= lateral <= region["lateral_max"]
+        if region.get("height_min") is not None:
+            inside &= height >= region["height_min"]
+        if region.get("height_max") is not None:
+            inside &= height <= region["height_max"]
+        panels.append((label, pairs.num("dt_ratio")[inside]))
+    if not panels:
+        raise Missing("neither a static nor a discharge snapshot has contacts")
+    fig, axes = figure(len(panels), "Mobilised friction of pair contacts (paper Fig. 15)", sharey=True)
+    for ax, (label, ratio) in zip(axes, panels):
+        ax.hist(ratio[np.isfinite(ratio)], bins=np.linspace(0.0, 1.0, 21),
+                color=LABEL_COLOURS[label], edgecolor="k", linewidth=0.5)
+        ax.set_title(f"{label}: {len(ratio)} pair contacts in region", fontsize="medium")
+        ax.set_xlabel("δ_t/δ_max")
+        ax.set_xlim(0, 1)
+    axes[0].set_ylabel("number of contacts N_c")
+    return fig
+
+
+FIGURES = (
+    ("discharge.png", plot_discharge),
+    ("wall_stress_static.png", functools.partial(plot_wall_stress, window="static")),
+    ("wall_stress_dynamic.png", functools.partial(plot_wall_stress, window="dynamic")),
+    ("cross_sections.png", plot_cross_sections),
+    ("displacement_vectors.png", plot_displacement_vectors),
+    ("slice_load.png", plot_slice_load),
+    ("dt_histogram.png", plot_dt_histogram),
+    ("solid_fraction.png", plot_solid_fraction),
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a hopperdem output directory")
+    parser.add_argument("--out", type=Path, metavar="DIR", help="where to write (default RUN_DIR/plots)")
+    args = parser.parse_args(argv)
+    if not args.run_dir.is_dir():
+        print(f"error: run directory {args.run_dir} does not exist", file=sys.stderr)
+        return 1
+    summary_path = args.run_dir / "summary.json"
+    try:
+        summary = json.loads(summary_path.read_text())
+    except FileNotFoundError:
+        print(f"error: {summary_path} not found: is {args.run_dir} a hopperdem run directory?",
+              file=sys.stderr)
+        return 1
+    except (OSError, ValueError) as error:
+        print(f"error: cannot read {summary_path}: {error}", file=sys.stderr)
+        return 1
+    if not isinstance(summary, dict):
+        print(f"error: {summary_path} does not hold a JSON object", file=sys.stderr)
+        return 1
+    out = args.out if args.out is not None else args.run_dir / "plots"
+    out.mkdir(parents=True, exist_ok=True)
+    run = Run(args.run_dir, summary)
+    for name, plot in FIGURES:
+        run.notes = []
+        try:
+            fig = plot(run)
+        except Missing as missing:
+            print(f"skipped {name}: {missing}")
+        else:
+            fig.savefig(out / name, dpi=130)
+            plt.close(fig)
+            print(f"wrote {out / name}")
+        for note in run.notes:
+            print(f"  note: {note}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,194 @@
+#pragma once
+// The measurements of one run (SPEC §6) with the theory beside them (PHYSICS §1–3):
+// wall stress in a static and a dynamic window, the largest contact forces in each, the bed's
+// free surface, bulk density and packing at t_open, and the Janssen / slice / Beverloo /
+// Rose & Tanaka predictions computed from the measured bulk density and the run's μ, μ_w.
+// Observers only: they read the simulation and never change it.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "hopperdem/measure/fields.hpp"
+#include "hopperdem/measure/theory.hpp"
+#include "hopperdem/measure/wall_stress.hpp"
+
+namespace hopperdem {
+
+template <int D>
+class RunMeasurements {
+public:
+  using json = nlohmann::ordered_json;
+
+  RunMeasurements(const Settings& s, const Container<D>& c)
+      : settings_(s), container_(c), windows_{Window{"static", s.open + s.static_window[0], s.open + s.static_window[1],
+                                                     WallStress<D>(c, s.wall_element)},
+                                              Window{"dynamic", s.open + s.dynamic_window[0],
+                                                     s.open + s.dynamic_window[1], WallStress<D>(c, s.wall_element)}} {}
+
+  Region region() const { return {settings_.region_lateral, settings_.region_bottom, settings_.region_top}; }
+
+  // Whether the step ending at time t must list its contacts.
+  bool wants_contacts(double t) const {
+    for (const auto& w : windows_)
+      if (t > w.start && t <= w.end + 0.5 * settings_.step) return true;
+    return false;
+  }
+
+  void after_step(const Simulation<D>& sim) {
+    for (auto& w : windows_) {
+      if (!(sim.time() > w.start && sim.time() <= w.end + 0.5 * settings_.step)) continue;
+      w.stress.add(sim.contact_records());
+      w.max_normal_force = std::max(w.max_normal_force, sim.counters().largest_normal_force);
+      w.max_tangential_force = std::max(w.max_tangential_force, sim.counters().largest_tangential_force());
+    }
+  }
+
+  // The static bed at t_open: free surface, bulk density, packing in the region.
+  void analyse_static_bed(const Simulation<D>& sim) {
+    const Particles<D>& p = sim.particles();
+    surface_ = free_surface_height(p, container_);
+    double mass = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (!p.discharged[i] && p.position[i][D - 1] >= 0) mass += p.mass[i];
+    const double volume = container_measure_below(container_, surface_);
+    bulk_density_ = volume > 0 ? mass / volume : 0.0;
+    packing_ = packing_in_region(p, sim.contact_records(), settings_.law, region(), settings_.seed);
+  }
+
+  // wall_stress.csv: both windows, with the theory lines at each element.
+  std::string wall_stress_csv() const {
+    std::string out =
+        "window,patch,element,height_low,height_high,height,area,normal_stress,tangential_stress,theory_active,"
+        "theory_passive,theory_hydrostatic\n";
+    for (const auto& w : windows_)
+      for (const auto& e : w.stress.elements()) {
+        const auto t = wall_theory(e);
+        auto cell = [](const std::optional<double>& v) { return v ? fmt::format("{:.6g}", *v) : std::string(); };
+        out += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{},{}\n", w.name, e.patch_name,
+                           e.index, e.height_low, e.height_high, 0.5 * (e.height_low + e.height_high), e.area,
+                           w.stress.normal_stress(e), w.stress.tangential_stress(e), cell(t.active),
+                           cell(t.passive), cell(t.hydrostatic));
+      }
+    return out;
+  }
+
+  // The "theory", "measurement" and "wall_stress" blocks of summary.json.
+  void add_to_summary(json& summary, double measured_rate) const {
+    const Settings& s = settings_;
+    const double density = theory::particle_density(D);
+    const double mean_diameter = 1.0 - 0.5 * s.polydispersity;
+    const double rose_tanaka =
+        container_.has_outlet() ? theory::rose_tanaka_factor(s.hopper.half_angle, s.rose_tanaka_beta) : 1.0;
+    auto beverloo = [&](double fraction) {
+      return theory::beverloo_rate(D, s.beverloo_coefficient, fraction * density, s.hopper.orifice, s.beverloo_k,
+                                   mean_diameter) *
+             rose_tanaka;
+    };
+    const auto [k_active, k_passive] = janssen_k();
+    summary["theory"] = {
+        {"beverloo",
+         {{"rate", beverloo(packing_.nominal)},
+          {"rate_overlap_corrected", beverloo(packing_.overlap_corrected)},
+          {"rate_covered", beverloo(packing_.covered)},
+          {"coefficient", s.beverloo_coefficient},
+          {"k", s.beverloo_k},
+          {"mean_diameter", mean_diameter},
+          {"note", "W = C rho_b sqrt(g) (B - k d)^(5/2) (3D) or ^(3/2) (2D), times the Rose & Tanaka factor; "
+                   "rho_b = solid fraction x particle density, for each of the three solid fractions"}}},
+        {"rose_tanaka_factor", rose_tanaka},
+        {"janssen", {{"k_active", k_active}, {"k_passive", k_passive}, {"bulk_density", bulk_density_}}}};
+    if (measured_rate > 0) summary["theory"]["beverloo"]["measured_over_predicted"] = measured_rate / beverloo(packing_.nominal);
+    summary["measurement"] = {
+        {"free_surface_height", surface_},
+        {"bulk_density", bulk_density_},
+        {"bulk_solid_fraction", bulk_density_ / density},
+        {"contact_region",
+         {{"lateral_max", s.region_lateral}, {"height_min", s.region_bottom}, {"height_max", s.region_top}}},
+        {"packing",
+         {{"nominal", packing_.nominal},
+          {"overlap_corrected", packing_.overlap_corrected},
+          {"covered", packing_.covered},
+          {"mean_normal_load", packing_.mean_normal_load},
+          {"coordination", packing_.coordination},
+          {"particles", packing_.particles}}}};
+    for (const auto& w : windows_) {
+      double normal_sum = 0, area_sum = 0;
+      for (const auto& e : w.stress.elements()) {
+        normal_sum += w.stress.normal_stress(e) * e.area;
+        area_sum += e.area;
+      }
+      summary["wall_stress"][w.name] = {{"start", w.start},
+                                       {"end", w.end},
+                                       {"steps", w.stress.steps()},
+                                       {"mean_normal_stress", area_sum > 0 ? normal_sum / area_sum : 0.0},
+                                       {"max_normal_contact_force", w.max_normal_force},
+                                       {"max_tangential_contact_force", w.max_tangential_force}};
+    }
+  }
+
+private:
+  struct Window {
+    std::string name;
+    double start, end;
+    WallStress<D> stress;
+    double max_normal_force = 0, max_tangential_force = 0;
+  };
+  struct Lines {
+    std::optional<double> active, passive, hydrostatic;
+  };
+
+  // K_A, K_P from μ and μ_w; a frictionless material is hydrostatic (K = 1).
+  std::pair<double, double> janssen_k() const {
+    const double mu = settings_.particle_pair.friction, mu_w = settings_.wall_pair.friction;
+    if (mu <= 0) return {1.0, 1.0};
+    if (mu_w > mu) return {NAN, NAN};
+    return {theory::janssen_active_k(mu, mu_w), theory::janssen_passive_k(mu, mu_w)};
+  }
+
+  // Janssen (vertical section and base), the slice method (converging section), and the
+  // hydrostatic line, at one wall element (PHYSICS §2–3).
+  Lines wall_theory(const typename WallStress<D>::Element& e) const {
+    if (!container_.has_outlet() || bulk_density_ <= 0) return {};
+    const Settings& s = settings_;
+    const double mu = s.particle_pair.friction, mu_w = s.wall_pair.friction;
+    const double h = 0.5 * (e.height_low + e.height_high), depth = surface_ - h;
+    if (depth <= 0) return {};
+    const auto [k_active, k_passive] = janssen_k();
+    Lines lines;
+    lines.hydrostatic = theory::hydrostatic_stress(bulk_density_, depth);
+    if (std::isnan(k_active)) return lines;
+    const double transition = container_.transition_height();
+    const double width = s.hopper.diameter;
+    if (e.height_high - e.height_low < 1e-12) {  // the flat base carries the vertical stress
+      lines.active = theory::janssen_vertical_stress(D, bulk_density_, width, mu_w, k_active, depth);
+      lines.passive = theory::janssen_vertical_stress(D, bulk_density_, width, mu_w, k_passive, depth);
+    } else if (h >= transition || transition == 0.0) {  // vertical section
+      lines.active = theory::janssen_wall_normal_stress(D, bulk_density_, width, mu_w, k_active, depth);
+      lines.passive = theory::janssen_wall_normal_stress(D, bulk_density_, width, mu_w, k_passive, depth);
+    } else if (mu > 0) {  // converging section: slice method from the transition down
+      const double alpha = s.hopper.half_angle * std::numbers::pi / 180.0;
+      const double apex = 0.5 * s.hopper.orifice / std::tan(alpha);  // virtual apex below the outlet
+      const double transition_depth = std::max(surface_ - transition, 0.0);
+      auto slice = [&](bool active, double k) {
+        const double top_stress = theory::janssen_vertical_stress(D, bulk_density_, width, mu_w, k, transition_depth);
+        const double f = theory::walker_wall_factor(mu, mu_w, alpha, active);
+        return theory::slice_wall_normal_stress(D - 1, bulk_density_, f, mu_w, alpha, h + apex, transition + apex,
+                                                top_stress);
+      };
+      lines.active = slice(true, k_active);
+      lines.passive = slice(false, k_passive);
+    }
+    return lines;
+  }
+
+  const Settings& settings_;
+  const Container<D>& container_;
+  std::array<Window, 2> windows_;
+  double surface_ = 0, bulk_density_ = 0;
+  PackingMeasures packing_;
+};
+
+}  // namespace hopperdem

@@ -1,0 +1,142 @@
+#pragma once
+// Wall stress (SPEC §6): every wall patch except the gate is cut into elements along its
+// generating line (2D: the segment; 3D: the meridian of the surface of revolution, so bands;
+// box walls: along their height); the contact forces on each element are summed over the
+// steps of a time window and divided by the number of steps and the element's area.
+// Normal stress is positive in compression; tangential stress is the component along the
+// wall's generating line, positive when the material pulls the wall down (or, on a flat
+// base, towards the axis).
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "hopperdem/geometry/container.hpp"
+#include "hopperdem/sim/simulation.hpp"
+
+namespace hopperdem {
+
+template <int D>
+class WallStress {
+public:
+  struct Element {
+    int patch;
+    std::string patch_name;
+    int index;
+    double height_low, height_high;  // vertical extent
+    double area;                     // 3D: σ²; 2D: σ (unit thickness)
+    double normal_sum = 0, tangential_sum = 0;
+    std::uint64_t contacts = 0;
+  };
+
+  WallStress(const Container<D>& container, double element_size) {
+    frames_.resize(container.patches.size());  // the gate keeps count = 0: not measured
+    for (std::size_t p = 0; p < container.patches.size(); ++p) {
+      const WallPatch<D>& patch = container.patches[p];
+      if (patch.is_gate) continue;
+      Frame frame = frame_of(patch);
+      frame.first = static_cast<int>(elements_.size());
+      frame.count = std::max(1, static_cast<int>(std::round(frame.length / element_size)));
+      const double ds = frame.length / frame.count;
+      for (int e = 0; e < frame.count; ++e) {
+        const Vec2 low = frame.start + (e * ds / frame.length) * (frame.end - frame.start);
+        const Vec2 high = frame.start + ((e + 1) * ds / frame.length) * (frame.end - frame.start);
+        double area = ds;  // 2D segment: force per unit length
+        if constexpr (D == 3) area = frame.revolved ? std::numbers::pi * (low[0] + high[0]) * ds : frame.width * ds;
+        elements_.push_back({static_cast<int>(p), patch.name, e, std::min(low[1], high[1]), std::max(low[1], high[1]),
+                             area});
+      }
+      frames_[p] = frame;
+    }
+  }
+
+  // Adds one step's contacts (the wall ones are used).
+  void add(const std::vector<ContactRecord<D>>& records) {
+    ++steps_;
+    for (const auto& r : records) {
+      if (!r.wall || r.b >= frames_.size() || frames_[r.b].count == 0) continue;
+      const Frame& f = frames_[r.b];
+      const auto [s, tangent] = locate(f, r.point);
+      const int e = std::min(f.count - 1, static_cast<int>(s / (f.length / f.count)));
+      Element& element = elements_[f.first + e];
+      const Vec<D> on_wall = -r.force_on_a;
+      element.normal_sum += dot(on_wall, r.normal);
+      element.tangential_sum += dot(on_wall, tangent);
+      ++element.contacts;
+    }
+  }
+
+  std::uint64_t steps() const { return steps_; }
+  const std::vector<Element>& elements() const { return elements_; }
+  double normal_stress(const Element& e) const { return steps_ ? e.normal_sum / (steps_ * e.area) : 0.0; }
+  double tangential_stress(const Element& e) const { return steps_ ? e.tangential_sum / (steps_ * e.area) : 0.0; }
+
+private:
+  // The generating line in the (lateral, height) plane, oriented downwards (or inwards when
+  // horizontal): start is its upper (outer) end.
+  struct Frame {
+    Vec2 start{}, end{};
+    double length = 0;
+    bool revolved = false;
+    double width = 0;        // 3D rectangle: extent across the generating line
+    Vec<D> rect_origin{}, rect_axis{};  // 3D rectangle: start point and unit direction
+    int first = 0, count = 0;
+  };
+
+  static Frame orient(Frame f) {
+    const Vec2 d = f.end - f.start;
+    const bool upward = d[1] > 0 || (d[1] == 0 && std::abs(f.end[0]) > std::abs(f.start[0]));
+    if (upward) std::swap(f.start, f.end);
+    f.length = norm(f.end - f.start);
+    return f;
+  }
+
+  static Frame frame_of(const WallPatch<D>& patch) {
+    Frame f;
+    if constexpr (D == 2) {
+      const Segment& s = std::get<Segment>(patch.shape);
+      f.start = s.a;
+      f.end = s.b;
+      return orient(f);
+    } else {
+      if (const auto* r = std::get_if<RevolvedSegment>(&patch.shape)) {
+        f.start = {{r->rho0, r->z0}};
+        f.end = {{r->rho1, r->z1}};
+        f.revolved = true;
+        return orient(f);
+      }
+      const Rectangle& rect = std::get<Rectangle>(patch.shape);
+      const Vec3 a = rect.center - rect.half_v * rect.v, b = rect.center + rect.half_v * rect.v;
+      const bool upward = b[2] > a[2];
+      f.rect_origin = upward ? b : a;
+      f.rect_axis = upward ? -rect.v : rect.v;
+      f.start = {{0, f.rect_origin[2]}};
+      f.end = {{0, (upward ? a : b)[2]}};
+      f.length = 2 * rect.half_v;
+      f.width = 2 * rect.half_u;
+      return f;
+    }
+  }
+
+  // Arc position along the frame and the unit tangent (downwards) at a contact point.
+  static std::pair<double, Vec<D>> locate(const Frame& f, const Vec<D>& point) {
+    if constexpr (D == 2) {
+      const Vec2 axis = (f.end - f.start) * (1.0 / f.length);
+      return {std::clamp(dot(point - f.start, axis), 0.0, f.length), axis};
+    } else {
+      if (!f.revolved) return {std::clamp(dot(point - f.rect_origin, f.rect_axis), 0.0, f.length), f.rect_axis};
+      const double rho = std::hypot(point[0], point[1]);
+      const Vec2 axis = (f.end - f.start) * (1.0 / f.length);
+      const double s = std::clamp(dot(Vec2{{rho, point[2]}} - f.start, axis), 0.0, f.length);
+      const double c = rho > 0 ? point[0] / rho : 1.0, sn = rho > 0 ? point[1] / rho : 0.0;
+      return {s, Vec3{{axis[0] * c, axis[0] * sn, axis[1]}}};
+    }
+  }
+
+  std::vector<Frame> frames_;
+  std::vector<Element> elements_;
+  std::uint64_t steps_ = 0;
+};
+
+}  // namespace hopperdem
