@@ -78,6 +78,10 @@ class Table:
     def __len__(self) -> int:
         return len(next(iter(self._raw.values()))) if self._raw else 0
 
+    @property
+    def columns(self) -> list[str]:
+        return list(self._raw)
+
     def has(self, *columns: str) -> bool:
         return all(c in self._raw for c in columns)
 
@@ -167,7 +171,7 @@ class Run:
         found = {}
         for i, label in enumerate(table.text("label")):
             if label in LABELS:
-                found[label] = {c: table.text(c)[i] for c in table._raw}
+                found[label] = {c: table.text(c)[i] for c in table.columns}
         if not found:
             raise Missing("snapshots.csv has no fill, static or discharge snapshot")
         return {label: found[label] for label in LABELS if label in found}
@@ -203,9 +207,11 @@ class Run:
 
 # --------------------------------------------------------------------------- drawing helpers
 
-def figure(panels: int, title: str, size=(4.8, 4.0), **subplot_options):
-    """A figure of `panels` axes in one row, with a title, laid out automatically."""
-    fig, axes = plt.subplots(1, panels, figsize=(size[0] * panels, size[1]), squeeze=False,
+def figure(panels: int, title: str, size=(4.8, 4.0), colour_bar: bool = False, **subplot_options):
+    """A figure of `panels` axes in one row, each about size (inches), with a title, laid out
+    automatically; colour_bar leaves room for one colour bar on the right."""
+    width = size[0] * panels + (1.0 if colour_bar else 0.0)
+    fig, axes = plt.subplots(1, panels, figsize=(width, size[1]), squeeze=False,
                              constrained_layout=True, **subplot_options)
     fig.suptitle(title)
     return fig, list(axes[0])
@@ -263,29 +269,33 @@ def draw_discs(ax, lateral, height, radius, values=None, **style) -> PatchCollec
     return collection
 
 
-def frame(ax, run: Run, lateral, height, radius) -> None:
-    """Equal-aspect limits that hold the hopper outline and all discs."""
-    xs, hs = [np.asarray(lateral - radius), np.asarray(lateral + radius)], \
-             [np.asarray(height - radius), np.asarray(height + radius)]
+def view_box(run: Run, lateral, height, radius, bed_only: bool = False):
+    """(x_min, x_max, h_min, h_max) holding all discs and the hopper's width, and also the
+    hopper's full height unless bed_only; with a small margin."""
+    xs = [lateral - radius, lateral + radius]
+    hs = [height - radius, height + radius]
     for wall in hopper_outline(run, float(np.max(height + radius)) if len(height) else None):
         xs.append(wall[:, 0])
-        hs.append(wall[:, 1])
+        if not bed_only or not len(height):
+            hs.append(wall[:, 1])
     x, h = np.concatenate(xs), np.concatenate(hs)
     margin = 0.03 * max(np.ptp(x), np.ptp(h), 1.0)
-    ax.set_xlim(x.min() - margin, x.max() + margin)
-    ax.set_ylim(h.min() - margin, h.max() + margin)
+    return x.min() - margin, x.max() + margin, h.min() - margin, h.max() + margin
+
+
+def frame(ax, run: Run, box) -> None:
+    """Equal-aspect axes limited to box (from view_box), with axis labels."""
+    ax.set_xlim(box[0], box[1])
+    ax.set_ylim(box[2], box[3])
     ax.set_aspect("equal")
     ax.set_xlabel(f"{'x' if run.dim == 2 else 'x (slice |y| < r)'} [σ]")
     ax.set_ylabel(HEIGHT_AXIS)
 
 
-def panel_size(run: Run, lateral, height) -> tuple[float, float]:
-    """Figure size of one equal-aspect panel showing the hopper."""
-    walls = hopper_outline(run, float(np.max(height)) if len(height) else None)
-    xs = np.concatenate([lateral] + [w[:, 0] for w in walls])
-    hs = np.concatenate([height] + [w[:, 1] for w in walls])
-    aspect = (np.ptp(hs) + 1) / (np.ptp(xs) + 1)
-    return 3.6, float(np.clip(3.6 * aspect, 3.0, 8.0)) + 0.6
+def panel_size(box, width: float = 3.6) -> tuple[float, float]:
+    """(width, height) in inches of one equal-aspect panel showing box, plus room for titles."""
+    aspect = (box[3] - box[2]) / (box[1] - box[0])
+    return width, float(np.clip(width * aspect, 2.5, 8.0)) + 0.9
 
 
 def slice_profiles(run: Run, labels, *columns: str) -> dict[str, Table]:
@@ -329,7 +339,8 @@ def discharged_mass(run: Run):
 def plot_discharge(run: Run):
     """Paper Fig. 6c-d: discharged mass fraction vs time (left) and the discharge rate W(t)
     in bins of one time unit (right), with the measured mean rate over its window and the
-    Beverloo prediction times the Rose-Tanaka factor."""
+    Beverloo prediction times the Rose-Tanaka factor (theory.beverloo.rate, which the
+    simulator writes with the factor already applied)."""
     time, cumulative, masses = discharged_mass(run)
     opened, stop = run.get("phases", "open"), run.get("phases", "stop")
     fig, (left, right) = figure(2, "Discharge (paper Fig. 6c–d)")
@@ -373,16 +384,16 @@ def plot_discharge(run: Run):
             right.axhline(mean, color="tab:orange", linewidth=2, label=f"measured mean W = {mean:.3g}")
     else:
         run.note("summary.json has no discharge.mean_rate")
+    # summary.json's Beverloo rates already include the Rose-Tanaka factor (theory.beverloo.note)
     beverloo = run.get("theory", "beverloo", "rate")
     factor = run.get("theory", "rose_tanaka_factor")
     if beverloo is not None:
-        name = "Beverloo × Rose–Tanaka" if factor is not None else "Beverloo"
-        right.axhline(beverloo * (factor or 1.0), color="k", linestyle="--",
-                      label=f"{name} = {beverloo * (factor or 1.0):.3g}")
+        name = "Beverloo" + (f" × Rose–Tanaka ({factor:.3g})" if factor is not None else "")
+        right.axhline(beverloo, color="k", linestyle="--", label=f"{name} = {beverloo:.3g}")
         corrected = run.get("theory", "beverloo", "rate_overlap_corrected")
         if corrected is not None:
-            right.axhline(corrected * (factor or 1.0), color="0.4", linestyle=":",
-                          label=f"{name}, overlap-corrected = {corrected * (factor or 1.0):.3g}")
+            right.axhline(corrected, color="0.4", linestyle=":",
+                          label=f"same, overlap-corrected solid fraction = {corrected:.3g}")
     else:
         run.note("summary.json has no theory.beverloo.rate")
     right.set_xlabel(TIME_AXIS)
@@ -437,7 +448,9 @@ def plot_wall_stress(run: Run, window: str):
     normal.set_xlabel(f"normal wall stress [{run.stress_unit}]")
     tangential.set_xlabel(f"tangential wall stress [{run.stress_unit}]\n(> 0: material pulls wall down)")
     normal.set_ylabel(HEIGHT_AXIS)
-    normal.legend(fontsize="small")
+    handles, names = normal.get_legend_handles_labels()
+    order = sorted(range(len(names)), key=lambda i: names[i] not in patches)  # patches first
+    normal.legend([handles[i] for i in order], [names[i] for i in order], fontsize="small")
     return fig
 
 
@@ -454,14 +467,13 @@ def plot_cross_sections(run: Run):
         raise Missing("no labelled snapshot has a readable particle file")
     speeds = np.concatenate([discs[3] for _, _, discs in panels])
     norm = Normalize(0.0, max(float(np.nanmax(speeds)) if len(speeds) else 0.0, 1e-12))
-    width, height = panel_size(run, np.concatenate([d[0] for _, _, d in panels]),
-                               np.concatenate([d[1] for _, _, d in panels]))
+    box = view_box(run, *(np.concatenate([d[i] for _, _, d in panels]) for i in range(3)))
     title = "Cross-sections (paper Fig. 4)" + ("" if run.dim == 2 else ": spheres cut by y = 0")
-    fig, axes = figure(len(panels), title, size=(width, height), sharey=True)
+    fig, axes = figure(len(panels), title, size=panel_size(box), colour_bar=True, sharey=True)
     for ax, (label, snapshot, discs) in zip(axes, panels):
         draw_discs(ax, *discs, cmap="viridis", norm=norm, edgecolor="k", linewidth=0.2)
-        draw_hopper(ax, run, float(np.max(discs[1])) if len(discs[1]) else None)
-        frame(ax, run, *discs[:3])
+        draw_hopper(ax, run, box[3])
+        frame(ax, run, box)
         ax.set_title(f"{label}, t = {_to_float(snapshot.get('time', '')):.4g}\n"
                      f"{len(discs[0])} {'discs' if run.dim == 2 else 'spheres cut'}",
                      fontsize="medium")
@@ -481,19 +493,23 @@ def plot_displacement_vectors(run: Run):
             raise Missing("no contact of the static snapshot lies within |y| < 0.5")
     dx, dh = contacts.num("dt_x"), contacts.num(f"dt_{run.height}")
     longest = float(np.nanmax(np.hypot(dx, dh)))
-    fig, (ax,) = figure(1, "Tangential displacement vectors, static snapshot (paper Fig. 10a)",
-                        size=(6.0, 6.0))
     try:
         discs = section_discs(run, run.particles(snapshot))
-        draw_discs(ax, *discs[:3], facecolor="none", edgecolor="0.75", linewidth=0.4)
     except Missing as missing:
         run.note(f"no particles drawn: {missing}")
-        discs = (contacts.num("x"), contacts.num(run.height), np.zeros(len(contacts)))
+        discs = (contacts.num("x"), contacts.num(run.height), np.full(len(contacts), 0.5), None)
+    box = view_box(run, np.concatenate([discs[0], contacts.num("x")]),
+                   np.concatenate([discs[1], contacts.num(run.height)]),
+                   np.concatenate([discs[2], np.zeros(len(contacts))]), bed_only=True)
+    fig, (ax,) = figure(1, "Tangential displacement vectors,\nstatic snapshot (paper Fig. 10a)",
+                        size=panel_size(box, width=5.0), colour_bar=True)
+    if discs[3] is not None:
+        draw_discs(ax, *discs[:3], facecolor="none", edgecolor="0.75", linewidth=0.4)
     arrows = ax.quiver(contacts.num("x"), contacts.num(run.height), dx, dh,
                        contacts.num("dt_ratio"), cmap="plasma", norm=Normalize(0.0, 1.0),
                        angles="xy", scale_units="xy", scale=longest if longest > 0 else 1.0,
                        width=0.0035, headwidth=3.5, headlength=4, headaxislength=3.5)
-    draw_hopper(ax, run, float(np.max(discs[1])) if len(discs[1]) else None)
+    draw_hopper(ax, run, box[3])
     region = run.get("measurement", "contact_region", default={})
     if None not in (region.get("lateral_max"), region.get("height_min"), region.get("height_max")):
         ax.add_patch(Rectangle((-region["lateral_max"], region["height_min"]),
@@ -501,7 +517,7 @@ def plot_displacement_vectors(run: Run):
                                fill=False, edgecolor="tab:red", linestyle="--",
                                label="contact region (Fig. 15)"))
         ax.legend(fontsize="small", loc="upper right")
-    frame(ax, run, *discs[:3])
+    frame(ax, run, box)
     ax.set_title(f"t = {_to_float(snapshot.get('time', '')):.4g}, {len(contacts)} contacts, "
                  f"longest δ_t = {longest:.3g} σ drawn as 1 σ", fontsize="medium")
     fig.colorbar(arrows, ax=ax, label="δ_t/δ_max", shrink=0.8)
@@ -512,14 +528,14 @@ def plot_slice_load(run: Run):
     """Paper Fig. 11: mean and largest normal contact force in horizontal slices vs the
     slice's mid-height, for the static and discharge snapshots."""
     return plot_profiles(run, ("static", "discharge"), "Normal contact force per slice (paper Fig. 11)",
-                             [("mean_normal_load", f"mean normal contact force [{FORCE_UNIT}]"),
-                              ("max_normal_load", f"largest normal contact force [{FORCE_UNIT}]")])
+                         [("mean_normal_load", f"mean normal contact force [{FORCE_UNIT}]"),
+                          ("max_normal_load", f"largest normal contact force [{FORCE_UNIT}]")])
 
 
 def plot_solid_fraction(run: Run):
     """Solid fraction of horizontal slices vs mid-height for the labelled snapshots."""
     return plot_profiles(run, LABELS, "Solid fraction per slice",
-                             [("solid_fraction", "solid fraction")])
+                         [("solid_fraction", "solid fraction")])
 
 
 def plot_profiles(run: Run, labels, title: str, panels: list[tuple[str, str]]):

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -114,19 +115,7 @@ public:
           {"mean_normal_load", packing_.mean_normal_load},
           {"coordination", packing_.coordination},
           {"particles", packing_.particles}}}};
-    for (const auto& w : windows_) {
-      double normal_sum = 0, area_sum = 0;
-      for (const auto& e : w.stress.elements()) {
-        normal_sum += w.stress.normal_stress(e) * e.area;
-        area_sum += e.area;
-      }
-      summary["wall_stress"][w.name] = {{"start", w.start},
-                                       {"end", w.end},
-                                       {"steps", w.stress.steps()},
-                                       {"mean_normal_stress", area_sum > 0 ? normal_sum / area_sum : 0.0},
-                                       {"max_normal_contact_force", w.max_normal_force},
-                                       {"max_tangential_contact_force", w.max_tangential_force}};
-    }
+    for (const auto& w : windows_) summary["wall_stress"][w.name] = window_summary(w);
   }
 
 private:
@@ -139,6 +128,56 @@ private:
   struct Lines {
     std::optional<double> active, passive, hydrostatic;
   };
+
+  // What the paper reads off its wall-stress figures, as numbers: over the vertical section
+  // (elements below the free surface), the fraction between the active and passive lines,
+  // the fraction where friction pulls the wall down, the mean ratio to hydrostatic, and the
+  // roughness of the profile (RMS deviation from the neighbours' mean over the mean: stress
+  // peaks, Fig. 10).
+  json window_summary(const Window& w) const {
+    const double transition = container_.transition_height();
+    double normal_area = 0, area = 0, vertical_load = 0, hydrostatic_load = 0, roughness_sum = 0, roughness_mean = 0;
+    std::size_t vertical = 0, between = 0, downward = 0, rough_points = 0;
+    std::map<int, std::vector<double>> profiles;  // per patch, in element order
+    for (const auto& e : w.stress.elements()) {
+      const double normal = w.stress.normal_stress(e);
+      normal_area += normal * e.area;
+      area += e.area;
+      const bool is_vertical = e.height_high > e.height_low && e.height_low >= transition - 1e-9;
+      const auto lines = wall_theory(e);
+      if (!is_vertical || !lines.hydrostatic) continue;
+      ++vertical;
+      profiles[e.patch].push_back(normal);
+      if (lines.active && lines.passive && normal >= std::min(*lines.active, *lines.passive) &&
+          normal <= std::max(*lines.active, *lines.passive))
+        ++between;
+      if (w.stress.tangential_stress(e) > 0) ++downward;
+      vertical_load += normal * e.area;
+      hydrostatic_load += *lines.hydrostatic * e.area;
+    }
+    for (const auto& [patch, profile] : profiles)
+      for (std::size_t k = 1; k + 1 < profile.size(); ++k) {
+        const double deviation = profile[k] - 0.5 * (profile[k - 1] + profile[k + 1]);
+        roughness_sum += deviation * deviation;
+        roughness_mean += profile[k];
+        ++rough_points;
+      }
+    json out = {{"start", w.start},
+                {"end", w.end},
+                {"steps", w.stress.steps()},
+                {"mean_normal_stress", area > 0 ? normal_area / area : 0.0},
+                {"max_normal_contact_force", w.max_normal_force},
+                {"max_tangential_contact_force", w.max_tangential_force},
+                {"vertical_elements", vertical}};
+    if (vertical) {
+      out["between_active_and_passive_fraction"] = static_cast<double>(between) / vertical;
+      out["friction_downward_fraction"] = static_cast<double>(downward) / vertical;
+      if (hydrostatic_load > 0) out["hydrostatic_ratio"] = vertical_load / hydrostatic_load;  // load-weighted
+    }
+    if (rough_points && roughness_mean > 0)
+      out["roughness"] = std::sqrt(roughness_sum / rough_points) / (roughness_mean / rough_points);
+    return out;
+  }
 
   // K_A, K_P from μ and μ_w; a frictionless material is hydrostatic (K = 1).
   std::pair<double, double> janssen_k() const {
