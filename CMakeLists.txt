@@ -33,8 +33,10 @@ target_compile_definitions(hopperdem_core PUBLIC
   HOPPERDEM_VERSION="${PROJECT_VERSION}" HOPPERDEM_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
 
-add_executable(hopperdem app/main.cpp)
+add_executable(hopperdem app/main.cpp app/reproduce.cpp)
 target_link_libraries(hopperdem PRIVATE hopperdem_core CLI11::CLI11)
+# Where examples/ and scripts/ live when the binary is not inside the source tree.
+target_compile_definitions(hopperdem PRIVATE HOPPERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(HOPPERDEM_BUILD_TESTS)
   enable_testing()

@@ -2,6 +2,8 @@
 //   hopperdem run SCENARIO [--out DIR] [--set key.path=value]...
 //   hopperdem check SCENARIO [--set ...]       validate and print the resolved settings
 //   hopperdem settings                         reference of every setting (Markdown)
+//   hopperdem plot RUN_DIR                     pictures of a run (also at the end of `run`)
+//   hopperdem reproduce [--figure ID]...       the paper's figures with a report
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -11,6 +13,7 @@
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/scenario.hpp"
 #include "hopperdem/sim/run.hpp"
+#include "reproduce.hpp"
 
 namespace {
 
@@ -32,8 +35,9 @@ int main(int argc, char** argv) {
   run->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
   run->add_option("--out,-o", output_directory, "output folder")->capture_default_str();
   run->add_option("--set", overrides, "override a setting: key.path=value (repeatable)");
-  bool quiet = false;
+  bool quiet = false, no_plot = false;
   run->add_flag("--quiet,-q", quiet, "no progress line");
+  run->add_flag("--no-plot", no_plot, "skip the pictures (hopperdem plot makes them later)");
 
   CLI::App* check = app.add_subcommand("check", "validate a scenario and print the fully resolved settings");
   check->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
@@ -41,12 +45,47 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("settings", "print the reference of every setting (Markdown)");
 
+  std::string run_directory;
+  CLI::App* plot = app.add_subcommand("plot", "draw the pictures of a finished run into RUN_DIR/plots/");
+  plot->add_option("run_directory", run_directory, "a run's output folder")->required();
+
+  hopperdem::app::ReproduceOptions reproduce_options;
+  std::string reproduce_out = reproduce_options.output_directory.string();
+  CLI::App* reproduce = app.add_subcommand("reproduce", "run the paper's experiments and write a report");
+  reproduce->add_option("--figure", reproduce_options.figures, "a figure to reproduce (repeatable; default all)");
+  reproduce->add_option("--out,-o", reproduce_out, "output folder")->capture_default_str();
+  reproduce->add_option("--jobs,-j", reproduce_options.jobs, "runs side by side")->check(CLI::PositiveNumber);
+  reproduce->add_option("--study", reproduce_options.study, "a study instead of the figures: conventions");
+  reproduce->add_flag("--reuse", reproduce_options.reuse, "keep finished runs already in the output folder");
+  reproduce->add_flag("--no-plot", [&](std::int64_t) { reproduce_options.plots = false; }, "skip the pictures");
+
   CLI11_PARSE(app, argc, argv);
 
   try {
+    const std::filesystem::path self = std::filesystem::canonical("/proc/self/exe");
+    const std::filesystem::path project = hopperdem::app::project_directory(self);
     if (app.got_subcommand("settings")) {
       std::cout << hopperdem::io::settings_reference_markdown();
       return 0;
+    }
+    if (app.got_subcommand("plot")) {
+      std::string message;
+      if (!std::filesystem::exists(std::filesystem::path(run_directory) / "summary.json")) {
+        std::cerr << "error: '" << run_directory << "' holds no finished run (no summary.json)\n";
+        return kBadInput;
+      }
+      if (hopperdem::app::plot_run(project, run_directory, &message)) {
+        std::cout << "pictures in " << (std::filesystem::path(run_directory) / "plots").string() << "/\n";
+        return 0;
+      }
+      std::cerr << "error: " << message << '\n';
+      return kOutputFailed;
+    }
+    if (app.got_subcommand("reproduce")) {
+      if (reproduce_options.study.empty() && reproduce_out == "results/reproduce") reproduce_out = "results/reproduce";
+      else if (reproduce_out == "results/reproduce") reproduce_out = "results/" + reproduce_options.study;
+      reproduce_options.output_directory = reproduce_out;
+      return hopperdem::app::reproduce(reproduce_options, self);
     }
     const hopperdem::io::Scenario scenario = hopperdem::io::load_scenario(scenario_file, overrides);
     if (app.got_subcommand("check")) {
@@ -62,6 +101,13 @@ int main(int argc, char** argv) {
     std::cout << hopperdem::format_report(summary)
               << fmt::format("outputs          {}/ (summary.json, timeseries.csv, discharge.csv, particles.pvd)\n",
                              output_directory);
+    if (!no_plot) {
+      std::string message;
+      if (hopperdem::app::plot_run(project, output_directory, &message))
+        std::cout << fmt::format("pictures         {}/plots/\n", output_directory);
+      else
+        std::cerr << "warning: " << message << '\n';
+    }
     return 0;
   } catch (const hopperdem::InputError& e) {
     std::cerr << "error: " << e.what() << '\n';

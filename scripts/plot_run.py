@@ -398,8 +398,8 @@ def plot_discharge(run: Run):
         run.note("summary.json has no theory.beverloo.rate")
     right.set_xlabel(TIME_AXIS)
     right.set_ylabel(RATE_AXIS)
-    right.set_ylim(bottom=0)
-    right.legend(fontsize="small")
+    right.set_ylim(0, right.get_ylim()[1] * 1.45)   # headroom for the legend
+    right.legend(fontsize="small", loc="upper right")
     return fig
 
 

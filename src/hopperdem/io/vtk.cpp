@@ -8,28 +8,10 @@
 #include <fmt/format.h>
 
 #include "hopperdem/io/atomic_file.hpp"
+#include "hopperdem/io/base64.hpp"
 
 namespace hopperdem::io {
 namespace {
-
-std::string base64_encode(std::string_view bytes) {
-  constexpr std::string_view alphabet =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  const auto byte = [&](std::size_t index) -> std::uint32_t {
-    return index < bytes.size() ? static_cast<unsigned char>(bytes[index]) : 0;
-  };
-  std::string encoded;
-  encoded.reserve((bytes.size() + 2) / 3 * 4);
-  for (std::size_t index = 0; index < bytes.size(); index += 3) {
-    const std::uint32_t group = byte(index) << 16 | byte(index + 1) << 8 | byte(index + 2);
-    const std::size_t present = bytes.size() - index;  // 1 or 2 in a padded last group
-    encoded += alphabet[group >> 18 & 63];
-    encoded += alphabet[group >> 12 & 63];
-    encoded += present > 1 ? alphabet[group >> 6 & 63] : '=';
-    encoded += present > 2 ? alphabet[group & 63] : '=';
-  }
-  return encoded;
-}
 
 // Every array written here has 8-byte values (UInt64, Int64, Float64), so each is collected as
 // 64-bit patterns and serialised byte by byte: little-endian as declared, whatever the host.

@@ -59,6 +59,24 @@ public:
     packing_ = packing_in_region(p, sim.contact_records(), settings_.law, region(), settings_.seed);
   }
 
+  // Tangential engagement in the region at a labelled snapshot (Fig. 15): the share of pair
+  // contacts at gross sliding (δ_t/δ_max = 1) and the mean δ_t/δ_max.
+  void analyse_contacts(const std::string& label, const Simulation<D>& sim) {
+    std::size_t contacts = 0, sliding = 0;
+    double ratio_sum = 0;
+    for (const auto& r : sim.contact_records()) {
+      if (r.wall || !region().contains(r.point) || r.displacement_limit <= 0) continue;
+      const double ratio = norm(r.displacement) / r.displacement_limit;
+      ++contacts;
+      ratio_sum += ratio;
+      sliding += ratio > 1.0 - 1e-9;
+    }
+    if (contacts)
+      engagement_[label] = {{"contacts", contacts},
+                            {"sliding_fraction", static_cast<double>(sliding) / contacts},
+                            {"mean_displacement_ratio", ratio_sum / contacts}};
+  }
+
   // wall_stress.csv: both windows, with the theory lines at each element.
   std::string wall_stress_csv() const {
     std::string out =
@@ -114,7 +132,8 @@ public:
           {"covered", packing_.covered},
           {"mean_normal_load", packing_.mean_normal_load},
           {"coordination", packing_.coordination},
-          {"particles", packing_.particles}}}};
+          {"particles", packing_.particles}}},
+        {"tangential_engagement", engagement_}};
     for (const auto& w : windows_) summary["wall_stress"][w.name] = window_summary(w);
   }
 
@@ -228,6 +247,7 @@ private:
   std::array<Window, 2> windows_;
   double surface_ = 0, bulk_density_ = 0;
   PackingMeasures packing_;
+  json engagement_ = json::object();
 };
 
 }  // namespace hopperdem

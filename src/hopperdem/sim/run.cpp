@@ -198,6 +198,7 @@ private:
                               label, slice.height_low, slice.height_high, slice.particles, slice.solid_fraction,
                               slice.contacts, slice.coordination, slice.mean_normal_load, slice.max_normal_load));
     if (label == "static") measurements_.analyse_static_bed(sim_);
+    if (!label.empty()) measurements_.analyse_contacts(label, sim_);
   }
 
   std::string label_at(double t) const {
