@@ -124,30 +124,6 @@ std::vector<RunSpec> sweep_runs() {
   return runs;
 }
 
-// Beverloo's C and k from a least-squares line of W^{1/p} against B (PHYSICS §1), p = 5/2
-// (3D) or 3/2 (2D); R² of the line.
-struct BeverlooFit {
-  double coefficient = NAN, k = NAN, r2 = NAN;
-};
-BeverlooFit fit_beverloo(int dimension, const std::vector<double>& b, const std::vector<double>& w, double density,
-                         double diameter, double rose_tanaka) {
-  BeverlooFit fit;
-  const double p = dimension == 3 ? 2.5 : 1.5;
-  const std::size_t n = b.size();
-  if (n < 3) return fit;
-  double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double y = std::pow(w[i] / rose_tanaka, 1 / p);
-    sx += b[i], sy += y, sxx += b[i] * b[i], sxy += b[i] * y, syy += y * y;
-  }
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), intercept = (sy - slope * sx) / n;
-  fit.coefficient = std::pow(slope, p) / density;
-  fit.k = -intercept / (slope * diameter);
-  const double r = (n * sxy - sx * sy) / std::sqrt((n * sxx - sx * sx) * (n * syy - sy * sy));
-  fit.r2 = r * r;
-  return fit;
-}
-
 std::vector<Check> sweep_checks(const Summaries& s) {
   std::vector<Check> checks;
   for (int dimension : {2, 3})
@@ -169,7 +145,7 @@ std::vector<Check> sweep_checks(const Summaries& s) {
         rose_tanaka = number(s, run, "theory.rose_tanaka_factor").value_or(1);
       }
       if (bs.size() < 3) continue;
-      const BeverlooFit fit = fit_beverloo(dimension, bs, ws, density / bs.size(), diameter, rose_tanaka);
+      const theory::BeverlooFit fit = theory::fit_beverloo(dimension, bs, ws, density / bs.size(), diameter, rose_tanaka);
       checks.push_back(reported(series + ": fitted Beverloo C", dimension == 3 ? 0.58 : 1.03, fit.coefficient));
       checks.push_back(reported(series + ": fitted Beverloo k", 1.4, fit.k));
       checks.push_back(at_least(series + fmt::format(": R² of W^(1/{}) against B", dimension == 3 ? 2.5 : 1.5),

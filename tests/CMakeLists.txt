@@ -8,6 +8,7 @@ add_executable(hopperdem_tests
   test_dynamics.cpp
   test_neighbors_geometry.cpp
   test_theory.cpp
+  test_measure.cpp
 )
 target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)
 gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60)
@@ -17,3 +18,6 @@ target_link_libraries(hopperdem_cli_tests PRIVATE GTest::gtest_main nlohmann_jso
 target_compile_definitions(hopperdem_cli_tests PRIVATE HOPPERDEM_BINARY="$<TARGET_FILE:hopperdem>")
 add_dependencies(hopperdem_cli_tests hopperdem)
 gtest_discover_tests(hopperdem_cli_tests DISCOVERY_TIMEOUT 60)
+
+# The plotting script (Debian's /usr/bin/python3 with python3-matplotlib).
+add_test(NAME PlotScript.AllFiguresFromSyntheticRuns COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.sh)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <vector>
 
 namespace hopperdem::theory {
 
@@ -162,6 +163,31 @@ inline double particle_density(int dimension) {
 inline double overlap_corrected_fraction(int dimension, double nominal_fraction, double mean_separation_ratio) {
   detail::require_dimension(dimension);
   return nominal_fraction * std::pow(mean_separation_ratio, dimension);
+}
+
+// Beverloo's C and k from measured rates (PHYSICS §1: "fit C₂ and k from a B-sweep"): a
+// least-squares line of (W/F)^{1/p} against B, p = 5/2 (3D) or 3/2 (2D), F the Rose & Tanaka
+// factor; slope a = (C ρ_b √g)^{1/p}, intercept −a k d. Also R² of the line.
+struct BeverlooFit {
+  double coefficient = NAN, k = NAN, r2 = NAN;
+};
+inline BeverlooFit fit_beverloo(int dimension, const std::vector<double>& orifices, const std::vector<double>& rates,
+                                double bulk_density, double diameter, double rose_tanaka = 1.0, double g = 1.0) {
+  BeverlooFit fit;
+  const double p = dimension == 3 ? 2.5 : 1.5;
+  const double n = static_cast<double>(orifices.size());
+  if (orifices.size() < 3 || rates.size() != orifices.size()) return fit;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+  for (std::size_t i = 0; i < orifices.size(); ++i) {
+    const double x = orifices[i], y = std::pow(rates[i] / rose_tanaka, 1.0 / p);
+    sx += x, sy += y, sxx += x * x, sxy += x * y, syy += y * y;
+  }
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), intercept = (sy - slope * sx) / n;
+  fit.coefficient = std::pow(slope, p) / (bulk_density * std::sqrt(g));
+  fit.k = -intercept / (slope * diameter);
+  const double r = (n * sxy - sx * sy) / std::sqrt((n * sxx - sx * sx) * (n * syy - sy * sy));
+  fit.r2 = r * r;
+  return fit;
 }
 
 }  // namespace hopperdem::theory
