@@ -97,9 +97,17 @@ std::optional<double> ratio(std::optional<double> a, std::optional<double> b) {
   return std::nullopt;
 }
 
-// The Beverloo prediction behind a run's rate, times Rose & Tanaka.
+// Beverloo × Rose & Tanaka with the run's overlap-corrected solid fraction in the region
+// (SPEC §6, the paper's choice), from the summary's measurements and constants.
 std::optional<double> beverloo(const Summaries& s, const std::string& run) {
-  return number(s, run, "theory.beverloo.rate");
+  const auto fraction = number(s, run, "measurement.packing.overlap_corrected");
+  const auto dimension = number(s, run, "dimension"), orifice = number(s, run, "hopper.orifice");
+  const auto coefficient = number(s, run, "theory.beverloo.coefficient"), k = number(s, run, "theory.beverloo.k");
+  const auto diameter = number(s, run, "theory.beverloo.mean_diameter");
+  if (!fraction || !dimension || !orifice || !coefficient || !k || !diameter) return std::nullopt;
+  const int d = static_cast<int>(*dimension);
+  return theory::beverloo_rate(d, *coefficient, *fraction * theory::particle_density(d), *orifice, *k, *diameter) *
+         number(s, run, "theory.rose_tanaka_factor").value_or(1.0);
 }
 
 struct Figure {
@@ -135,13 +143,14 @@ std::vector<Check> sweep_checks(const Summaries& s) {
       for (int b : values) {
         const std::string run = fmt::format("fig16-{}d-a{}-b{}", dimension, angle, b);
         const auto w = number(s, run, kRate);
-        checks.push_back(relative(fmt::format("{} B = {}: W against Beverloo{} (measured density)", series, b,
+        checks.push_back(relative(fmt::format("{} B = {}: W against Beverloo{} (overlap-corrected density)", series, b,
                                               std::string(angle) == "90" ? "" : " × Rose & Tanaka"),
                                   beverloo(s, run), w, 0.2));
         if (!w) continue;
         bs.push_back(b);
         ws.push_back(*w);
-        density += number(s, run, "measurement.packing.nominal").value_or(0) * theory::particle_density(dimension);
+        density +=
+            number(s, run, "measurement.packing.overlap_corrected").value_or(0) * theory::particle_density(dimension);
         rose_tanaka = number(s, run, "theory.rose_tanaka_factor").value_or(1);
       }
       if (bs.size() < 3) continue;
@@ -209,7 +218,8 @@ std::vector<Figure> figures() {
          const auto w = number(s, "fig06-2d-ff", kRate);
          return std::vector<Check>{
              relative("discharge rate W", 28, w, 0.15),
-             reported("W / Beverloo (measured density, C = 1.03)", 1.0, ratio(w, beverloo(s, "fig06-2d-ff"))),
+             relative("W against Beverloo (overlap-corrected measured density, C = 1.03)", beverloo(s, "fig06-2d-ff"), w,
+                      0.15),
              at_least("static wall stress between A and P (share of the vertical wall)",
                       number(s, "fig06-2d-ff", "wall_stress.static.between_active_and_passive_fraction"), 0.5,
                       "most of the vertical section"),
@@ -286,7 +296,8 @@ std::vector<Figure> figures() {
          const auto w = number(s, "fig13-3d-ff", kRate);
          return std::vector<Check>{
              relative("discharge rate W", 90, w, 0.10),
-             relative("W against Beverloo with the measured bulk density", beverloo(s, "fig13-3d-ff"), w, 0.10),
+             relative("W against Beverloo with the measured (overlap-corrected) density", beverloo(s, "fig13-3d-ff"), w,
+                      0.10),
              reported("Beverloo with the paper's solid fraction 0.53", 94,
                       theory::beverloo_rate(3, 0.58, 0.53 * theory::particle_density(3), 9, 1.4, 0.95)),
              at_least("static wall stress between A and P (share of the vertical wall)",

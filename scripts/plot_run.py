@@ -389,11 +389,11 @@ def plot_discharge(run: Run):
     factor = run.get("theory", "rose_tanaka_factor")
     if beverloo is not None:
         name = "Beverloo" + (f" × Rose–Tanaka ({factor:.3g})" if factor is not None else "")
-        right.axhline(beverloo, color="k", linestyle="--", label=f"{name} = {beverloo:.3g}")
-        corrected = run.get("theory", "beverloo", "rate_overlap_corrected")
-        if corrected is not None:
-            right.axhline(corrected, color="0.4", linestyle=":",
-                          label=f"same, overlap-corrected solid fraction = {corrected:.3g}")
+        right.axhline(beverloo, color="k", linestyle="--",
+                      label=f"{name}, overlap-corrected density = {beverloo:.3g}")
+        nominal = run.get("theory", "beverloo", "rate_nominal")
+        if nominal is not None:
+            right.axhline(nominal, color="0.4", linestyle=":", label=f"same, nominal density = {nominal:.3g}")
     else:
         run.note("summary.json has no theory.beverloo.rate")
     right.set_xlabel(TIME_AXIS)

@@ -109,17 +109,19 @@ public:
     const auto [k_active, k_passive] = janssen_k();
     summary["theory"] = {
         {"beverloo",
-         {{"rate", beverloo(packing_.nominal)},
-          {"rate_overlap_corrected", beverloo(packing_.overlap_corrected)},
+         {{"rate", beverloo(packing_.overlap_corrected)},
+          {"rate_nominal", beverloo(packing_.nominal)},
           {"rate_covered", beverloo(packing_.covered)},
           {"coefficient", s.beverloo_coefficient},
           {"k", s.beverloo_k},
           {"mean_diameter", mean_diameter},
           {"note", "W = C rho_b sqrt(g) (B - k d)^(5/2) (3D) or ^(3/2) (2D), times the Rose & Tanaka factor; "
-                   "rho_b = solid fraction x particle density, for each of the three solid fractions"}}},
+                   "rho_b = solid fraction x particle density: rate uses the overlap-corrected fraction "
+                   "(SPEC section 6, as the paper), rate_nominal and rate_covered the other two"}}},
         {"rose_tanaka_factor", rose_tanaka},
         {"janssen", {{"k_active", k_active}, {"k_passive", k_passive}, {"bulk_density", bulk_density_}}}};
-    if (measured_rate > 0) summary["theory"]["beverloo"]["measured_over_predicted"] = measured_rate / beverloo(packing_.nominal);
+    if (measured_rate > 0)
+      summary["theory"]["beverloo"]["measured_over_predicted"] = measured_rate / beverloo(packing_.overlap_corrected);
     summary["measurement"] = {
         {"free_surface_height", surface_},
         {"bulk_density", bulk_density_},
