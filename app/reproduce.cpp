@@ -529,6 +529,21 @@ std::string provenance(const fs::path& project) {
   return fmt::format("hopperdem {} ({} build), commit {}", HOPPERDEM_VERSION, HOPPERDEM_BUILD_TYPE, commit);
 }
 
+// Fig. 16's picture: sweep.csv (one row per run) and scripts/plot_sweep.py.
+void plot_sweep(const Summaries& s, const fs::path& out, const fs::path& project) {
+  std::string csv = "dimension,half_angle,orifice,rate,beverloo\n";
+  for (const auto& run : sweep_runs()) {
+    const auto w = number(s, run.name, kRate), predicted = beverloo(s, run.name);
+    csv += fmt::format("{},{},{},{},{}\n", show(number(s, run.name, "dimension")),
+                       show(number(s, run.name, "hopper.half_angle")), show(number(s, run.name, "hopper.orifice")),
+                       w ? fmt::format("{}", *w) : "", predicted ? fmt::format("{}", *predicted) : "");
+  }
+  io::write_file_atomically(out / "sweep.csv", csv);
+  const std::string command = fmt::format("/usr/bin/python3 '{}' '{}' '{}' > /dev/null", (project / "scripts" / "plot_sweep.py").string(),
+                                          (out / "sweep.csv").string(), (out / "sweep.png").string());
+  if (std::system(command.c_str()) != 0) std::cerr << "warning: the Fig. 16 picture could not be drawn\n";
+}
+
 int reproduce_figures(const ReproduceOptions& options, const fs::path& self, const fs::path& project) {
   std::vector<Figure> chosen;
   for (auto& f : figures())
@@ -547,9 +562,12 @@ int reproduce_figures(const ReproduceOptions& options, const fs::path& self, con
                            chosen.size(), jobs.size(), options.jobs);
   run_all(jobs, options, self, project / "examples" / "paper");
   const Summaries summaries = load_summaries(jobs);
+  if (std::any_of(chosen.begin(), chosen.end(), [](const Figure& f) { return f.id == "16"; }))
+    plot_sweep(summaries, options.output_directory, project);
   std::vector<Section> sections;
   for (const auto& f : chosen) {
     Section section{f.id, f.title, {}, f.checks(summaries)};
+    if (f.id == "16") section.pictures.push_back({"sweep.png", "discharge rate against orifice size"});
     for (const auto& [run, png] : f.pictures)
       section.pictures.push_back({"runs/" + run + "/plots/" + png, run + ": " + png});
     sections.push_back(std::move(section));
