@@ -360,7 +360,9 @@ std::vector<Variant> convention_variants() {
            {"fill.rate=100", "time.open=50", "time.stop=65"}},
           {"fill-top", "insertion slab fixed at the hopper top (half the step: faster impacts)",
            {"fill.slab=top", "time.step=0.0005"}, {"fill.slab=top", "time.step=0.0005"}},
-          {"step-halved", "control: time step halved", {"time.step=0.0005"}, {"time.step=0.0005"}}};
+          {"step-halved", "control: time step halved", {"time.step=0.0005"}, {"time.step=0.0005"}},
+          {"seed-2", "control: another random seed (statistical scatter)", {"simulation.seed=2"},
+           {"simulation.seed=2"}}};
 }
 
 // ------------------------------------------------------------------ running
@@ -598,7 +600,9 @@ int reproduce_conventions(const ReproduceOptions& options, const fs::path& self,
       const std::string run = fmt::format("{}d-{}", dimension, v.name);
       section.checks.push_back(reported(v.name + " (" + v.what + "): W", paper_rate, number(s, run, kRate)));
       section.checks.push_back(
-          reported(v.name + ": bulk solid fraction", paper_fraction, number(s, run, "measurement.bulk_solid_fraction")));
+          reported(v.name + ": bulk solid fraction", std::nullopt, number(s, run, "measurement.bulk_solid_fraction")));
+      section.checks.push_back(reported(v.name + ": solid fraction, overlap-corrected (region)", paper_fraction,
+                                        number(s, run, "measurement.packing.overlap_corrected")));
       section.checks.push_back(reported(v.name + ": mean static wall stress", std::nullopt,
                                         number(s, run, "wall_stress.static.mean_normal_stress")));
     }
