@@ -14,6 +14,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(fmt REQUIRED)
+find_package(OpenMP)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
@@ -32,6 +33,9 @@ target_include_directories(hopperdem_core PUBLIC src)
 target_compile_definitions(hopperdem_core PUBLIC
   HOPPERDEM_VERSION="${PROJECT_VERSION}" HOPPERDEM_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(hopperdem_core PUBLIC OpenMP::OpenMP_CXX)
+endif()
 
 add_executable(hopperdem app/main.cpp app/reproduce.cpp)
 target_link_libraries(hopperdem PRIVATE hopperdem_core CLI11::CLI11)

@@ -6,6 +6,7 @@
 #include <random>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 
 #include "hopperdem/io/errors.hpp"
@@ -77,6 +78,22 @@ TEST(NeighborList, HistorySurvivesRebuildAndReordering) {
   EXPECT_EQ(list.history_of(key.hi, key.lo), (Vec3{{-0.01, -0.02, -0.03}}));
 }
 
+// The largest distance between the same particle (by id) in two runs; the particle sets must
+// match. Slots may differ: particles are re-ordered along the cell grid now and then.
+template <int D>
+double largest_difference(const Particles<D>& a, const Particles<D>& b) {
+  EXPECT_EQ(a.size(), b.size());
+  std::map<ParticleId, Vec<D>> where;
+  for (std::size_t i = 0; i < b.size(); ++i) where[b.id[i]] = b.position[i];
+  double largest = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    auto it = where.find(a.id[i]);
+    if (it == where.end()) return INFINITY;
+    largest = std::max(largest, norm(a.position[i] - it->second));
+  }
+  return largest;
+}
+
 // A short, dense, frictional, damped settling run gives the same trajectories with any
 // skin: the skin only decides how often the list is rebuilt (differences: summation order).
 template <int D>
@@ -94,12 +111,7 @@ void check_skin_independence() {
   ASSERT_EQ(thin.particles().size(), thick.particles().size());
   ASSERT_GT(thin.particles().size(), 50u);
   EXPECT_GT(thin.neighbors().rebuilds(), thick.neighbors().rebuilds());
-  double largest = 0;
-  for (std::size_t i = 0; i < thin.particles().size(); ++i) {
-    ASSERT_EQ(thin.particles().id[i], thick.particles().id[i]);
-    largest = std::max(largest, norm(thin.particles().position[i] - thick.particles().position[i]));
-  }
-  EXPECT_LT(largest, 1e-6);
+  EXPECT_LT(largest_difference(thin.particles(), thick.particles()), 1e-6);
 }
 TEST(NeighborList, ResultsIndependentOfSkin2D) { check_skin_independence<2>(); }
 TEST(NeighborList, ResultsIndependentOfSkin3D) { check_skin_independence<3>(); }
@@ -294,6 +306,38 @@ TEST(WallContacts, BoundingTestIsConservative) {
   check_may_touch_is_conservative(build_box<2>({10, 10, 10}));
   check_may_touch_is_conservative(build_box<3>({6, 8, 10}));
 }
+
+}  // namespace
+}  // namespace hopperdem
+
+namespace hopperdem {
+namespace {
+
+// Threads: a run is reproducible for a given thread count (bit for bit) and agrees with the
+// single-threaded run to rounding; particle sorting on or off changes only rounding too.
+template <int D>
+Simulation<D> settled(int threads, int sort_interval = 20) {
+  Settings s = scenes::small_hopper(D);
+  s.threads = threads;
+  s.sort_interval = sort_interval;
+  s.open = 3.0;
+  s.stop = 4.0;
+  Simulation<D> sim(s);
+  sim.run_until(4.0);
+  return sim;
+}
+
+template <int D>
+void check_thread_independence() {
+  const Simulation<D> one = settled<D>(1), two = settled<D>(2), again = settled<D>(2), unsorted = settled<D>(2, 0);
+  ASSERT_GT(one.particles().size(), 50u);
+  EXPECT_LT(largest_difference(one.particles(), two.particles()), 1e-6);
+  EXPECT_EQ(largest_difference(two.particles(), again.particles()), 0.0);
+  EXPECT_LT(largest_difference(two.particles(), unsorted.particles()), 1e-6);
+  EXPECT_EQ(one.counters().contacts, two.counters().contacts);
+}
+TEST(Threads, ResultsIndependentOfThreadCount2D) { check_thread_independence<2>(); }
+TEST(Threads, ResultsIndependentOfThreadCount3D) { check_thread_independence<3>(); }
 
 }  // namespace
 }  // namespace hopperdem

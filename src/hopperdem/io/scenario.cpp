@@ -199,6 +199,7 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   Settings s;
   s.dimension = static_cast<int>(get<std::int64_t>(v, "simulation.dimension"));
   s.seed = static_cast<std::uint64_t>(get<std::int64_t>(v, "simulation.seed"));
+  s.threads = static_cast<int>(get<std::int64_t>(v, "simulation.threads"));
   s.gravity = get<std::vector<double>>(v, "simulation.gravity");
   if (!s.gravity.empty() && static_cast<int>(s.gravity.size()) != s.dimension)
     fail(source, fmt::format("setting 'simulation.gravity' has {} components; a {}D run needs {}", s.gravity.size(),
@@ -284,6 +285,7 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.rate_skip = real("discharge.rate_skip");
   s.rate_end_fraction = real("discharge.rate_end_fraction");
   s.skin = real("neighbor.skin");
+  s.sort_interval = static_cast<int>(get<std::int64_t>(v, "neighbor.sort_interval"));
   s.timeseries_interval = real("output.timeseries_interval");
   s.snapshot_times = get<std::vector<double>>(v, "output.snapshot_times");
   s.snapshot_interval = real("output.snapshot_interval");

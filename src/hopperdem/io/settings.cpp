@@ -51,6 +51,9 @@ std::vector<SettingSpec> make_registry() {
               "seed of the random generator (insertion, velocities, sizes)"),
       list("simulation.gravity", {}, {}, "g",
            "gravity vector (2 or 3 components); empty: g = 1 along -y (2D) or -z (3D)"),
+      integer("simulation.threads", 0, 0, 0, 1024, "",
+              "OpenMP threads; 0 = every core. Results are reproducible for a given count and differ between "
+              "counts only by rounding"),
       positive("simulation.max_speed", 100, 100, "sqrt(g sigma)",
                "a particle faster than this stops the run with a diagnosis (blow-up guard)"),
 
@@ -186,6 +189,8 @@ std::vector<SettingSpec> make_registry() {
       real("theory.rose_tanaka_beta", 45, 45, 0.0, false, 90.0, false, "degree",
            "beta, the stagnant-zone angle of the Rose & Tanaka correction"),
 
+      integer("neighbor.sort_interval", 20, 20, 0, 1e9, "",
+              "re-order the particles along the cell grid every this many list rebuilds (cache locality); 0 = never"),
       positive("neighbor.skin", 0.3, 0.3, "sigma",
                "Verlet-list skin; lists are rebuilt when a particle moves skin/2"),
 

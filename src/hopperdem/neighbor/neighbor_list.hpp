@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/particles/particles.hpp"
 
 namespace hopperdem {
@@ -48,11 +49,18 @@ public:
   void invalidate() { valid_ = false; }
 
   // Rebuilds if needed; returns true if it did.
-  bool update(const Particles<D>& p, double cutoff_ratio) {
-    if (valid_ && !moved_past_half_skin(p)) return false;
-    rebuild(p, cutoff_ratio);
+  bool update(const Particles<D>& p, double cutoff_ratio, int threads = 1) {
+    if (!needs_rebuild(p, threads)) return false;
+    rebuild(p, cutoff_ratio, threads);
     return true;
   }
+
+  // After insertion or removal, or once a particle has moved more than half the skin.
+  bool needs_rebuild(const Particles<D>& p, int threads = 1) const { return !valid_ || moved_past_half_skin(p, threads); }
+
+  // The index of the cell holding x, in the grid's storage order: sorting particles by it puts
+  // neighbours close together in memory.
+  std::int64_t cell_key(const Vec<D>& x) const { return cell_of(x); }
 
   const std::vector<Pair>& pairs() const { return pairs_; }
   std::vector<Vec<D>>& history() { return history_; }
@@ -70,11 +78,13 @@ public:
   }
 
 private:
-  bool moved_past_half_skin(const Particles<D>& p) const {
+  bool moved_past_half_skin(const Particles<D>& p, int threads) const {
     const double limit = 0.25 * skin_ * skin_;
-    for (std::size_t i = 0; i < p.size(); ++i)
-      if (norm2(p.position[i] - reference_[i]) > limit) return true;
-    return false;
+    const std::size_t n = p.size();
+    bool moved = false;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(|| : moved)
+    for (std::size_t i = 0; i < n; ++i) moved = moved || norm2(p.position[i] - reference_[i]) > limit;
+    return moved;
   }
 
   int cell_of(const Vec<D>& x) const {
@@ -86,7 +96,11 @@ private:
     return index;
   }
 
-  void rebuild(const Particles<D>& p, double cutoff_ratio) {
+public:
+  // Bins the particles and lists every pair closer than its cut-off plus the skin; each
+  // thread searches a contiguous range of particles and the ranges are joined in order, so
+  // the list is the same for any thread count.
+  void rebuild(const Particles<D>& p, double cutoff_ratio, int threads = 1) {
     // Keep the live histories, sorted by key, for the merge below.
     carried_.clear();
     for (std::size_t k = 0; k < keys_.size(); ++k)
@@ -106,29 +120,39 @@ private:
     fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) cell_members_[fill_[particle_cell_[i]]++] = static_cast<std::uint32_t>(i);
 
-    pairs_.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      int coords[3] = {0, 0, 0};
-      int rest = particle_cell_[i];
-      for (int k = 0; k < D; ++k) {
-        coords[k] = rest % cells_[k];
-        rest /= cells_[k];
-      }
-      visit_stencil(coords, [&](int cell) {
-        for (int m = cell_start_[cell]; m < cell_start_[cell + 1]; ++m) {
-          const std::uint32_t j = cell_members_[m];
-          if (j <= i) continue;
-          const double reach = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]) + skin_;
-          if (norm2(p.position[j] - p.position[i]) >= reach * reach) continue;
-          if (p.id[i] < p.id[j]) pairs_.push_back({static_cast<std::uint32_t>(i), j});
-          else pairs_.push_back({j, static_cast<std::uint32_t>(i)});
+    thread_pairs_.resize(threads);
+#pragma omp parallel num_threads(threads)
+    {
+      auto& mine = thread_pairs_[thread_index()];
+      mine.clear();
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        int coords[3] = {0, 0, 0};
+        int rest = particle_cell_[i];
+        for (int k = 0; k < D; ++k) {
+          coords[k] = rest % cells_[k];
+          rest /= cells_[k];
         }
-      });
+        visit_stencil(coords, [&](int cell) {
+          for (int m = cell_start_[cell]; m < cell_start_[cell + 1]; ++m) {
+            const std::uint32_t j = cell_members_[m];
+            if (j <= i) continue;
+            const double reach = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]) + skin_;
+            if (norm2(p.position[j] - p.position[i]) >= reach * reach) continue;
+            if (p.id[i] < p.id[j]) mine.push_back({static_cast<std::uint32_t>(i), j});
+            else mine.push_back({j, static_cast<std::uint32_t>(i)});
+          }
+        });
+      }
     }
+    pairs_.clear();
+    for (const auto& part : thread_pairs_) pairs_.insert(pairs_.end(), part.begin(), part.end());
 
     keys_.resize(pairs_.size());
     history_.assign(pairs_.size(), Vec<D>{});
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const std::size_t pair_count = pairs_.size();
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t k = 0; k < pair_count; ++k) {
       keys_[k] = {p.id[pairs_[k].i], p.id[pairs_[k].j]};
       const auto found = std::lower_bound(carried_.begin(), carried_.end(), keys_[k],
                                           [](const auto& entry, const PairKey& key) { return entry.key < key; });
@@ -138,6 +162,8 @@ private:
     valid_ = true;
     ++rebuilds_;
   }
+
+private:
 
   template <class Visit>
   void visit_stencil(const int* coords, Visit&& visit) const {
@@ -189,6 +215,7 @@ private:
   std::vector<Carried> carried_;
   std::vector<int> cell_start_, fill_, particle_cell_;
   std::vector<std::uint32_t> cell_members_;
+  std::vector<std::vector<Pair>> thread_pairs_;
 };
 
 }  // namespace hopperdem

@@ -4,6 +4,8 @@
 // decomposition can pack and ship particles field by field. Every particle carries a
 // permanent global id; nothing else may identify it across steps (array slots change on
 // removal and, later, on sorting and migration).
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -12,6 +14,17 @@
 namespace hopperdem {
 
 using ParticleId = std::uint64_t;
+
+// The tangential histories of one particle's wall contacts (SPEC §4: one per (particle, wall
+// patch)). Kept with the particle rather than in a shared table, so the wall loop can run in
+// parallel over particles and a particle carries its wall contacts when it is sorted or
+// migrates. A particle touches at most a few patches at once (a corner: three).
+template <int D>
+struct WallHistory {
+  static constexpr int kCapacity = 4;
+  std::array<std::int16_t, kCapacity> patch{-1, -1, -1, -1};  // -1: free slot
+  std::array<Vec<D>, kCapacity> displacement{};
+};
 
 template <int D>
 struct Particles {
@@ -28,6 +41,7 @@ struct Particles {
   std::vector<double> mass;
   std::vector<ParticleId> id;
   std::vector<char> discharged;  // has crossed the outlet plane downwards after t_open
+  std::vector<WallHistory<D>> wall_history;
 
   std::size_t size() const { return id.size(); }
   bool empty() const { return id.empty(); }
@@ -45,6 +59,7 @@ struct Particles {
     mass.push_back(m);
     id.push_back(pid);
     discharged.push_back(0);
+    wall_history.push_back({});
   }
 
   // Removes every particle whose flag is set, keeping the order of the rest (so results do
@@ -65,10 +80,31 @@ struct Particles {
         mass[kept] = mass[i];
         id[kept] = id[i];
         discharged[kept] = discharged[i];
+        wall_history[kept] = wall_history[i];
       }
       ++kept;
     }
     resize(kept);
+  }
+
+  // Re-orders every field: slot k receives the particle that was in slot order[k].
+  void permute(const std::vector<std::uint32_t>& order) {
+    auto apply = [&](auto& field) {
+      auto copy = field;
+      for (std::size_t k = 0; k < order.size(); ++k) field[k] = copy[order[k]];
+    };
+    apply(position);
+    apply(velocity);
+    apply(force);
+    apply(angular_velocity);
+    apply(torque);
+    apply(inverse_mass);
+    apply(inverse_inertia);
+    apply(diameter);
+    apply(mass);
+    apply(id);
+    apply(discharged);
+    apply(wall_history);
   }
 
 private:
@@ -84,6 +120,7 @@ private:
     mass.resize(n);
     id.resize(n);
     discharged.resize(n);
+    wall_history.resize(n);
   }
 };
 

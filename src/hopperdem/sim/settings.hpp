@@ -37,6 +37,7 @@ struct FillSettings {
 struct Settings {
   int dimension = 3;
   std::uint64_t seed = 1;
+  int threads = 1;  // OpenMP threads; 0: every core
   std::vector<double> gravity;  // resolved to dimension components
 
   // particles
@@ -68,6 +69,7 @@ struct Settings {
 
   // neighbour search
   double skin = 0.3;
+  int sort_interval = 20;  // re-order particles along the cell grid every this many list rebuilds
 
   // run control
   double max_speed = 100.0;  // a particle faster than this stops the run

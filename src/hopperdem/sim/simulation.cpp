@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
@@ -49,7 +50,12 @@ Simulation<D>::Simulation(const Settings& settings)
   for (int k = 0; k < D; ++k) gravity_[k] = settings.gravity.size() == D ? settings.gravity[k] : 0.0;
   if (settings.gravity.size() != D) gravity_[D - 1] = -1.0;
   cutoff_ratio_ = hopperdem::cutoff_ratio(settings.law);
-  if (container_.patches.size() > kMaxPatches) throw InputError("too many wall patches");
+  if (container_.patches.size() > 32767) throw InputError("too many wall patches");  // int16 in WallHistory
+  threads_ = resolve_threads(settings.threads);
+  thread_force_.resize(threads_);
+  thread_torque_.resize(threads_);
+  thread_counters_.resize(threads_);
+  thread_records_.resize(threads_);
 
   // The grid covers the container, the fall to the removal depth and room above the top
   // (lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
@@ -65,7 +71,7 @@ Simulation<D>::Simulation(const Settings& settings)
 
   if (settings.fill.method == FillMethod::lattice) place_lattice();
   if (settings.fill.method == FillMethod::file) place_from_file();
-  neighbors_.update(particles_, cutoff_ratio_);
+  neighbors_.rebuild(particles_, cutoff_ratio_, threads_);
   compute_forces();  // the first half-kick needs the forces of the starting configuration
   advance_phase();
 }
@@ -98,7 +104,12 @@ void Simulation<D>::step() {
   stage_times_.integration += seconds_since(t0);
 
   t0 = Clock::now();
-  neighbors_.update(particles_, cutoff_ratio_);
+  if (neighbors_.needs_rebuild(particles_, threads_)) {
+    // Now and then re-order the particles along the cell grid, so that neighbours sit close in
+    // memory; histories are keyed by id and survive it.
+    if (settings_.sort_interval > 0 && neighbors_.rebuilds() % settings_.sort_interval == 0) sort_particles();
+    neighbors_.rebuild(particles_, cutoff_ratio_, threads_);
+  }
   stage_times_.neighbors += seconds_since(t0);
 
   compute_forces();
@@ -128,28 +139,45 @@ template <int D>
 void Simulation<D>::half_kick() {
   const double half_dt = 0.5 * settings_.step;
   Particles<D>& p = particles_;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
     p.velocity[i] += (half_dt * p.inverse_mass[i]) * p.force[i];
     p.angular_velocity[i] += (half_dt * p.inverse_inertia[i]) * p.torque[i];
   }
 }
 
 template <int D>
+void Simulation<D>::sort_particles() {
+  const std::size_t n = particles_.size();
+  std::vector<std::pair<std::int64_t, std::uint32_t>> keys(n);
+  for (std::size_t i = 0; i < n; ++i) keys[i] = {neighbors_.cell_key(particles_.position[i]), static_cast<std::uint32_t>(i)};
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = keys[k].second;
+  particles_.permute(order);
+}
+
+template <int D>
 void Simulation<D>::drift() {
   const double dt = settings_.step;
   Particles<D>& p = particles_;
-  for (std::size_t i = 0; i < p.size(); ++i) p.position[i] += dt * p.velocity[i];
+  const std::size_t n = p.size();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) p.position[i] += dt * p.velocity[i];
 }
 
 template <int D>
 void Simulation<D>::compute_forces() {
   Particles<D>& p = particles_;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
     p.force[i] = p.mass[i] * gravity_;
     p.torque[i] = Spin<D>{};
   }
-  counters_ = {};
-  records_.clear();
+  for (auto& c : thread_counters_) c = {};
+  for (auto& r : thread_records_) r.clear();
   // Dispatch on the law once per force pass, not per contact.
   std::visit(
       [&](const auto& law) {
@@ -161,58 +189,95 @@ void Simulation<D>::compute_forces() {
         stage_times_.wall_forces += seconds_since(t0);
       },
       settings_.law);
+  counters_ = {};
+  records_.clear();
+  for (int t = 0; t < threads_; ++t) {  // in thread order: deterministic
+    counters_.merge(thread_counters_[t]);
+    records_.insert(records_.end(), thread_records_[t].begin(), thread_records_[t].end());
+  }
   damping_limited_total_ += counters_.damping_limited;
 }
 
+// One particle–particle contact of the pair list (SPEC §3), accumulated into `force` and
+// `torque` (the particle arrays, or a thread's private buffers).
+template <int D>
+template <class Law>
+void Simulation<D>::pair_contact(const Law& law, std::size_t k, Vec<D>* force, Spin<D>* torque,
+                                 ContactCounters& counters, std::vector<ContactRecord<D>>& records) {
+  Particles<D>& p = particles_;
+  const MaterialPair& material = settings_.particle_pair;
+  const ContactConventions& conventions = settings_.conventions;
+  const std::uint32_t i = neighbors_.pairs()[k].i, j = neighbors_.pairs()[k].j;
+  Vec<D>& history = neighbors_.history()[k];
+  const Vec<D> separation_vector = p.position[j] - p.position[i];
+  const double r2 = norm2(separation_vector);
+  const double sigma = 0.5 * (p.diameter[i] + p.diameter[j]);  // σ_ij (SPEC §2)
+  const double cutoff = cutoff_ratio_ * sigma;
+  if (r2 >= cutoff * cutoff) {
+    history = {};  // the contact has ended: its history is deleted (SPEC §3.3)
+    return;
+  }
+  const double r = std::sqrt(r2);
+  const Vec<D> normal = separation_vector * (1.0 / r);
+  const double radius_i = 0.5 * p.diameter[i], radius_j = 0.5 * p.diameter[j];
+  // Lever arms divide the centre line in the ratio of the diameters (SPEC §3.3.1).
+  const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
+  const double lever_i = by_ratio ? r * p.diameter[i] / (p.diameter[i] + p.diameter[j]) : radius_i;
+  const double lever_j = by_ratio ? r - lever_i : radius_j;
+  const Vec<D> velocity_i = p.velocity[i] + cross(p.angular_velocity[i], lever_i * normal);
+  const Vec<D> velocity_j = p.velocity[j] - cross(p.angular_velocity[j], lever_j * normal);
+  const ContactGeometry<D> geometry{normal,
+                                    r,
+                                    {sigma, radius_i * radius_j / (radius_i + radius_j)},
+                                    cutoff,
+                                    1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
+                                    velocity_i - velocity_j};
+  const ContactResult<D> f = contact_force(law, geometry, history, material, settings_.step, counters, conventions);
+  force[i] += f.force_on_i;
+  force[j] -= f.force_on_i;
+  torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
+  torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
+  if (recording_)
+    records.push_back({false, p.id[i], p.id[j], p.position[i] + lever_i * normal, normal, f.force_on_i,
+                       f.elastic_normal, f.tangential, history, material.displacement_ratio * (cutoff - r)});
+}
+
+// The pair loop. With several threads each works on a contiguous share of the list into its
+// own force buffers, which are then added in thread order: the result is the same for a given
+// thread count, and differs between thread counts only by rounding.
 template <int D>
 template <class Law>
 void Simulation<D>::pair_forces(const Law& law) {
   Particles<D>& p = particles_;
-  const auto& pairs = neighbors_.pairs();
-  auto& history = neighbors_.history();
-  const MaterialPair& material = settings_.particle_pair;
-  const ContactConventions& conventions = settings_.conventions;
-  const double dt = settings_.step;
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const std::uint32_t i = pairs[k].i, j = pairs[k].j;
-    const Vec<D> separation_vector = p.position[j] - p.position[i];
-    const double r2 = norm2(separation_vector);
-    const double sigma = 0.5 * (p.diameter[i] + p.diameter[j]);  // σ_ij (SPEC §2)
-    const double cutoff = cutoff_ratio_ * sigma;
-    if (r2 >= cutoff * cutoff) {
-      history[k] = {};  // the contact has ended: its history is deleted (SPEC §3.3)
-      continue;
-    }
-    const double r = std::sqrt(r2);
-    const Vec<D> normal = separation_vector * (1.0 / r);
-    const double radius_i = 0.5 * p.diameter[i], radius_j = 0.5 * p.diameter[j];
-    // Lever arms divide the centre line in the ratio of the diameters (SPEC §3.3.1).
-    const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
-    const double lever_i = by_ratio ? r * p.diameter[i] / (p.diameter[i] + p.diameter[j]) : radius_i;
-    const double lever_j = by_ratio ? r - lever_i : radius_j;
-    const Vec<D> velocity_i = p.velocity[i] + cross(p.angular_velocity[i], lever_i * normal);
-    const Vec<D> velocity_j = p.velocity[j] - cross(p.angular_velocity[j], lever_j * normal);
-    const ContactGeometry<D> geometry{normal,
-                                      r,
-                                      {sigma, radius_i * radius_j / (radius_i + radius_j)},
-                                      cutoff,
-                                      1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
-                                      velocity_i - velocity_j};
-    const ContactResult<D> f = contact_force(law, geometry, history[k], material, dt, counters_, conventions);
-    p.force[i] += f.force_on_i;
-    p.force[j] -= f.force_on_i;
-    p.torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
-    p.torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
-    if (recording_)
-      records_.push_back({false, p.id[i], p.id[j], p.position[i] + lever_i * normal, normal, f.force_on_i,
-                          f.elastic_normal, f.tangential, history[k],
-                          material.displacement_ratio * (cutoff - r)});
+  const std::size_t pairs = neighbors_.pairs().size(), n = p.size();
+  if (threads_ == 1) {
+    for (std::size_t k = 0; k < pairs; ++k)
+      pair_contact(law, k, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
+    return;
+  }
+#pragma omp parallel num_threads(threads_)
+  {
+    const int t = thread_index();
+    auto& force = thread_force_[t];
+    auto& torque = thread_torque_[t];
+    force.assign(n, Vec<D>{});
+    torque.assign(n, Spin<D>{});
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < pairs; ++k)
+      pair_contact(law, k, force.data(), torque.data(), thread_counters_[t], thread_records_[t]);
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i)
+      for (int u = 0; u < threads_; ++u) {
+        p.force[i] += thread_force_[u][i];
+        p.torque[i] += thread_torque_[u][i];
+      }
   }
 }
 
 // Particle–wall contacts: the mirror-image particle of SPEC §4, one history per
 // (particle, patch), one contact where two patches of a surface meet at the same point,
-// and the history handed on when the nearest point moves to the neighbouring patch.
+// and the history handed on when the nearest point moves to the neighbouring patch. Each
+// particle's contacts and histories are its own, so particles are independent.
 template <int D>
 template <class Law>
 void Simulation<D>::wall_forces(const Law& law) {
@@ -227,68 +292,82 @@ void Simulation<D>::wall_forces(const Law& law) {
   const ContactConventions& conventions = settings_.conventions;
   const bool mirror = conventions.wall == WallModel::mirror;
   const double dt = settings_.step;
-  const std::uint64_t stamp = step_count_ + 1;  // distinguishes this pass from the last
-  std::array<Candidate, kMaxPatches> candidates;
+  const std::size_t n = p.size();
+  bool overfull = false;
 
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
-    int found = 0;
-    for (std::size_t w = 0; w < patches.size(); ++w) {
-      if (!patches[w].active || !patches[w].may_touch(p.position[i], reach)) continue;
-      const Vec<D> point = patches[w].nearest(p.position[i]);
-      const double distance2 = norm2(point - p.position[i]);
-      if (distance2 >= reach * reach) continue;
-      bool shared_edge = false;  // same point as an earlier patch of the same surface
-      for (int c = 0; c < found; ++c)
-        shared_edge |= patches[candidates[c].patch].surface == patches[w].surface &&
-                       norm2(candidates[c].point - point) < 1e-20;
-      if (!shared_edge) candidates[found++] = {static_cast<int>(w), point, distance2};
-    }
-    for (int c = 0; c < found; ++c) {
-      const Candidate& contact = candidates[c];
-      const std::uint64_t key = p.id[i] * kMaxPatches + static_cast<std::uint64_t>(contact.patch);
-      auto it = wall_contacts_.find(key);
-      if (it == wall_contacts_.end()) {
-        WallContactHistory<D> inherited{};
-        for (std::size_t w = 0; w < patches.size(); ++w) {
-          if (static_cast<int>(w) == contact.patch || patches[w].surface != patches[contact.patch].surface) continue;
-          const bool still_touching = std::any_of(candidates.begin(), candidates.begin() + found,
-                                                  [&](const Candidate& o) { return o.patch == static_cast<int>(w); });
-          if (still_touching) continue;
-          auto old = wall_contacts_.find(p.id[i] * kMaxPatches + w);
-          if (old != wall_contacts_.end() && old->second.last_step != stamp) {
-            inherited = old->second;
-            wall_contacts_.erase(old);
-            break;
-          }
-        }
-        it = wall_contacts_.emplace(key, inherited).first;
+#pragma omp parallel num_threads(threads_) reduction(|| : overfull)
+  {
+    const int t = thread_index();
+    ContactCounters& counters = thread_counters_[t];
+    auto& records = thread_records_[t];
+    std::array<Candidate, WallHistory<D>::kCapacity + 1> candidates;
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
+      int found = 0;
+      for (std::size_t w = 0; w < patches.size() && found <= WallHistory<D>::kCapacity; ++w) {
+        if (!patches[w].active || !patches[w].may_touch(p.position[i], reach)) continue;
+        const Vec<D> point = patches[w].nearest(p.position[i]);
+        const double distance2 = norm2(point - p.position[i]);
+        if (distance2 >= reach * reach) continue;
+        bool shared_edge = false;  // same point as an earlier patch of the same surface
+        for (int c = 0; c < found; ++c)
+          shared_edge |= patches[candidates[c].patch].surface == patches[w].surface &&
+                         norm2(candidates[c].point - point) < 1e-20;
+        if (!shared_edge) candidates[found++] = {static_cast<int>(w), point, distance2};
       }
-      it->second.last_step = stamp;
-      const double h = std::sqrt(contact.distance2);
-      const Vec<D> normal = (contact.point - p.position[i]) * (1.0 / h);
-      const double radius = 0.5 * p.diameter[i];
-      // Mirror image (SPEC §4): r = 2h, σ_ij = d_i, R* = R_i/2. Plane: r = h, σ_ij = R* = R_i.
-      const double separation = mirror ? 2.0 * h : h;
-      const PairShape shape = mirror ? PairShape{p.diameter[i], 0.5 * radius} : PairShape{radius, radius};
-      const double lever = conventions.lever_arm == LeverArm::diameter_ratio ? h : radius;
-      const ContactGeometry<D> geometry{normal,
-                                        separation,
-                                        shape,
-                                        cutoff_ratio_ * shape.sigma,
-                                        p.mass[i],  // m_eff = m_i (SPEC §4)
-                                        p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
-      const ContactResult<D> f =
-          contact_force(law, geometry, it->second.displacement, material, dt, counters_, conventions);
-      p.force[i] += f.force_on_i;
-      p.torque[i] += cross(lever * normal, f.tangential);
-      if (recording_)
-        records_.push_back({true, p.id[i], static_cast<std::uint64_t>(contact.patch), contact.point, normal,
-                            f.force_on_i, f.elastic_normal, f.tangential, it->second.displacement,
-                            material.displacement_ratio * (geometry.cutoff - separation)});
+      if (found > WallHistory<D>::kCapacity) {
+        overfull = true;
+        found = WallHistory<D>::kCapacity;
+      }
+      WallHistory<D>& old = p.wall_history[i];
+      WallHistory<D> fresh;
+      auto touching = [&](int patch) {
+        return std::any_of(candidates.begin(), candidates.begin() + found,
+                           [&](const Candidate& c) { return c.patch == patch; });
+      };
+      for (int c = 0; c < found; ++c) {
+        const Candidate& contact = candidates[c];
+        // Its own history, else that of a patch of the same surface it has just left.
+        int slot = -1;
+        for (int s = 0; s < WallHistory<D>::kCapacity && slot < 0; ++s)
+          if (old.patch[s] == contact.patch) slot = s;
+        for (int s = 0; s < WallHistory<D>::kCapacity && slot < 0; ++s)
+          if (old.patch[s] >= 0 && patches[old.patch[s]].surface == patches[contact.patch].surface &&
+              !touching(old.patch[s]))
+            slot = s;
+        Vec<D> displacement = slot >= 0 ? old.displacement[slot] : Vec<D>{};
+        if (slot >= 0) old.patch[slot] = -1;  // handed on once
+
+        const double h = std::sqrt(contact.distance2);
+        const Vec<D> normal = (contact.point - p.position[i]) * (1.0 / h);
+        const double radius = 0.5 * p.diameter[i];
+        // Mirror image (SPEC §4): r = 2h, σ_ij = d_i, R* = R_i/2. Plane: r = h, σ_ij = R* = R_i.
+        const double separation = mirror ? 2.0 * h : h;
+        const PairShape shape = mirror ? PairShape{p.diameter[i], 0.5 * radius} : PairShape{radius, radius};
+        const double lever = conventions.lever_arm == LeverArm::diameter_ratio ? h : radius;
+        const ContactGeometry<D> geometry{normal,
+                                          separation,
+                                          shape,
+                                          cutoff_ratio_ * shape.sigma,
+                                          p.mass[i],  // m_eff = m_i (SPEC §4)
+                                          p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
+        const ContactResult<D> f = contact_force(law, geometry, displacement, material, dt, counters, conventions);
+        p.force[i] += f.force_on_i;
+        p.torque[i] += cross(lever * normal, f.tangential);
+        fresh.patch[c] = static_cast<std::int16_t>(contact.patch);
+        fresh.displacement[c] = displacement;
+        if (recording_)
+          records.push_back({true, p.id[i], static_cast<std::uint64_t>(contact.patch), contact.point, normal,
+                             f.force_on_i, f.elastic_normal, f.tangential, displacement,
+                             material.displacement_ratio * (geometry.cutoff - separation)});
+      }
+      old = fresh;  // contacts not seen this step have ended: their histories go
     }
   }
-  std::erase_if(wall_contacts_, [&](const auto& entry) { return entry.second.last_step != stamp; });
+  if (overfull)
+    throw SimulationError(fmt::format("t = {:.4f}: a particle touches more than {} wall patches at once", time_,
+                                      WallHistory<D>::kCapacity));
 }
 
 // ---------------------------------------------------------------- run health
@@ -297,26 +376,32 @@ void Simulation<D>::check_health() const {
   const Particles<D>& p = particles_;
   const double limit2 = settings_.max_speed * settings_.max_speed;
   const bool check_walls = step_count_ % 16 == 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  const std::size_t n = p.size();
+  // The first failing particle, if any (a reduction, so the diagnosis names the same one for
+  // any thread count).
+  std::size_t fast = n, escaped = n;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(min : fast, escaped)
+  for (std::size_t i = 0; i < n; ++i) {
     const double speed2 = norm2(p.velocity[i]);
-    const bool finite = std::isfinite(speed2) && std::isfinite(norm2(p.position[i]));
-    if (!finite || speed2 > limit2) {
-      throw SimulationError(fmt::format(
-          "run stopped at t = {:.4f} (step {}): particle {} {} (speed {:.4g}, limit simulation.max_speed = {}). "
-          "The integration has blown up; the usual cause is a time step too large for the contact stiffness "
-          "reached (time.step = {}, limit {:.3g}); try a smaller time.step or a softer law.",
-          time_, step_count_, p.id[i], finite ? "moves absurdly fast" : "has a non-finite position or velocity",
-          std::sqrt(speed2), settings_.max_speed, settings_.step, time_step_limit(settings_)));
-    }
-    if (check_walls && !container_.contains(p.position[i], 0.25)) {
-      std::string where;
-      for (int k = 0; k < D; ++k) where += fmt::format("{}{:.3f}", k ? ", " : "", p.position[i][k]);
-      throw SimulationError(fmt::format(
-          "run stopped at t = {:.4f} (step {}): particle {} escaped the walls at ({}). The contact forces were too "
-          "weak or the time step too large to hold it (time.step = {}, limit {:.3g}).",
-          time_, step_count_, p.id[i], where, settings_.step, time_step_limit(settings_)));
-    }
+    if (!(std::isfinite(speed2) && std::isfinite(norm2(p.position[i]))) || speed2 > limit2) fast = std::min(fast, i);
+    if (check_walls && !container_.contains(p.position[i], 0.25)) escaped = std::min(escaped, i);
   }
+  if (fast < n) {
+    const double speed2 = norm2(p.velocity[fast]);
+    const bool finite = std::isfinite(speed2) && std::isfinite(norm2(p.position[fast]));
+    throw SimulationError(fmt::format(
+        "run stopped at t = {:.4f} (step {}): particle {} {} (speed {:.4g}, limit simulation.max_speed = {}). "
+        "The integration has blown up; the usual cause is a time step too large for the contact stiffness "
+        "reached (time.step = {}, limit {:.3g}); try a smaller time.step or a softer law.",
+        time_, step_count_, p.id[fast], finite ? "moves absurdly fast" : "has a non-finite position or velocity",
+        std::sqrt(speed2), settings_.max_speed, settings_.step, time_step_limit(settings_)));
+  }
+  if (escaped < n)
+    throw SimulationError(fmt::format(
+        "run stopped at t = {:.4f} (step {}): particle {} escaped the walls at ({:.3f}). The contact forces were too "
+        "weak or the time step too large to hold it (time.step = {}, limit {:.3g}).",
+        time_, step_count_, p.id[escaped], fmt::join(p.position[escaped].c, ", "), settings_.step,
+        time_step_limit(settings_)));
 }
 
 // ---------------------------------------------------------------- the experiment

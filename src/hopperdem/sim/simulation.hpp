@@ -6,12 +6,12 @@
 #include <cstdint>
 #include <random>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "hopperdem/contact/contact_force.hpp"
 #include "hopperdem/geometry/container.hpp"
 #include "hopperdem/neighbor/neighbor_list.hpp"
+#include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/particles/particles.hpp"
 #include "hopperdem/sim/settings.hpp"
 
@@ -46,13 +46,6 @@ struct ContactRecord {
   double displacement_limit;  // δ_max = δ_R δ_n
 };
 
-// Tangential history of one (particle, wall patch) contact (SPEC §4).
-template <int D>
-struct WallContactHistory {
-  Vec<D> displacement{};
-  std::uint64_t last_step = 0;  // the step in which the contact was last seen
-};
-
 template <int D>
 class Simulation {
 public:
@@ -72,7 +65,7 @@ public:
   Particles<D>& particles() { return particles_; }
   const Container<D>& container() const { return container_; }
   const NeighborList<D>& neighbors() const { return neighbors_; }
-  const std::unordered_map<std::uint64_t, WallContactHistory<D>>& wall_contacts() const { return wall_contacts_; }
+  int threads() const { return threads_; }
   Phase phase() const { return phase_; }
   double time() const { return time_; }
   std::uint64_t step_count() const { return step_count_; }
@@ -102,15 +95,17 @@ public:
   double elastic_energy() const;                  // stored in the normal springs
 
   static constexpr ParticleId kNextId = ~ParticleId{0};
-  // Wall-contact keys pack (particle id, patch index); this bounds the patches per run.
-  static constexpr std::uint64_t kMaxPatches = 64;
 
 private:
   void half_kick();
   void drift();
   void compute_forces();
   template <class Law>
+  void pair_contact(const Law& law, std::size_t k, Vec<D>* force, Spin<D>* torque, ContactCounters& counters,
+                    std::vector<ContactRecord<D>>& records);
+  template <class Law>
   void pair_forces(const Law& law);
+  void sort_particles();
   template <class Law>
   void wall_forces(const Law& law);
   void check_health() const;
@@ -128,7 +123,6 @@ private:
   Container<D> container_;
   Particles<D> particles_;
   NeighborList<D> neighbors_;
-  std::unordered_map<std::uint64_t, WallContactHistory<D>> wall_contacts_;
   Vec<D> gravity_{};
   double cutoff_ratio_ = 1.0;
 
@@ -153,6 +147,14 @@ private:
   ContactCounters counters_;
   bool recording_ = false;
   std::vector<ContactRecord<D>> records_;
+
+  // threads: each has its own force buffers (pair loop), counters and records, merged in
+  // thread order so that a run is reproducible for a given thread count
+  int threads_ = 1;
+  std::vector<std::vector<Vec<D>>> thread_force_;
+  std::vector<std::vector<Spin<D>>> thread_torque_;
+  std::vector<ContactCounters> thread_counters_;
+  std::vector<std::vector<ContactRecord<D>>> thread_records_;
   std::uint64_t damping_limited_total_ = 0;
   std::uint64_t particle_steps_ = 0;
   StageTimes stage_times_;
