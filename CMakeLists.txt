@@ -9,6 +9,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(HOPPERDEM_BUILD_TESTS "Build the test suite" ON)
+option(HOPPERDEM_BUILD_BENCHMARKS "Build the benchmarks (bench/)" ON)
 
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -41,6 +42,10 @@ add_executable(hopperdem app/main.cpp app/reproduce.cpp)
 target_link_libraries(hopperdem PRIVATE hopperdem_core CLI11::CLI11)
 # Where examples/ and scripts/ live when the binary is not inside the source tree.
 target_compile_definitions(hopperdem PRIVATE HOPPERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(HOPPERDEM_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
 
 if(HOPPERDEM_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,11 @@
 #pragma once
 // Scenes shared by the tests (and later the benchmarks): small, fully specified settings.
-#include "hopperdem/sim/settings.hpp"
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include "hopperdem/sim/simulation.hpp"
 
 namespace hopperdem::scenes {
 
@@ -44,6 +49,57 @@ inline Settings small_hopper(int dimension) {
     s.stop = 18.0;
   }
   return s;
+}
+
+// A hopper packed with n particles on a lattice (spacing 1σ, so neighbours touch and the CI
+// law's loads are about one weight per contact), sized for the benchmarks: the paper's 3D
+// hopper for n = 8000 and, for larger n, D and height scaled with n^(1/3) at the same B.
+// Particles start at rest and are added by the caller's code below (fill.method = none).
+template <int D>
+struct PackedHopper {
+  Settings settings;
+  std::vector<std::pair<Vec<D>, double>> particles;  // position, diameter
+};
+
+template <int D>
+PackedHopper<D> packed_hopper(std::size_t n, double orifice = 9.0, int threads = 1) {
+  PackedHopper<D> scene;
+  Settings& s = scene.settings;
+  s.dimension = D;
+  s.container = ContainerKind::hopper;
+  s.fill.method = FillMethod::none;
+  s.count = 0;
+  s.threads = threads;
+  // Bed height about 2.5 D: n = (area/σ^(D−1)) · 2.5 D.
+  const double width = D == 3 ? std::cbrt(n * 4.0 / (2.5 * std::numbers::pi)) : std::sqrt(n / 2.5);
+  s.hopper = {std::max(width, orifice + 2.0), orifice, 90.0, 0.0};
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double half = 0.5 * s.hopper.diameter - 0.61;
+  const int across = static_cast<int>(std::floor(2 * half)) + 1;
+  double top = 0;
+  for (int layer = 0; scene.particles.size() < n; ++layer)
+    for (int a = 0; a < (D == 3 ? across : 1) && scene.particles.size() < n; ++a)
+      for (int b = 0; b < across && scene.particles.size() < n; ++b) {
+        Vec<D> x{};
+        x[0] = -half + b;
+        if constexpr (D == 3) x[1] = -half + a;
+        x[D - 1] = 0.61 + layer;
+        double lateral2 = 0;
+        for (int k = 0; k < D - 1; ++k) lateral2 += x[k] * x[k];
+        if (lateral2 > half * half) continue;
+        scene.particles.push_back({x, 1.0 - 0.1 * unit(random)});
+        top = x[D - 1];
+      }
+  s.hopper.height = top + 5.0;
+  s.open = 0.0;  // discharging from the first step
+  s.stop = 1e9;
+  return scene;
+}
+
+template <int D>
+void add_particles(Simulation<D>& sim, const PackedHopper<D>& scene) {
+  for (const auto& [x, d] : scene.particles) sim.add_particle(x, Vec<D>{}, Spin<D>{}, d);
 }
 
 }  // namespace hopperdem::scenes

@@ -262,9 +262,11 @@ void Simulation<D>::pair_forces(const Law& law) {
     auto& torque = thread_torque_[t];
     force.assign(n, Vec<D>{});
     torque.assign(n, Spin<D>{});
+    ContactCounters counters;  // on this thread's stack: the threads' counters would share cache lines
 #pragma omp for schedule(static)
     for (std::size_t k = 0; k < pairs; ++k)
-      pair_contact(law, k, force.data(), torque.data(), thread_counters_[t], thread_records_[t]);
+      pair_contact(law, k, force.data(), torque.data(), counters, thread_records_[t]);
+    thread_counters_[t].merge(counters);
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
       for (int u = 0; u < threads_; ++u) {
@@ -298,7 +300,7 @@ void Simulation<D>::wall_forces(const Law& law) {
 #pragma omp parallel num_threads(threads_) reduction(|| : overfull)
   {
     const int t = thread_index();
-    ContactCounters& counters = thread_counters_[t];
+    ContactCounters counters;  // on this thread's stack (no false sharing), merged below
     auto& records = thread_records_[t];
     std::array<Candidate, WallHistory<D>::kCapacity + 1> candidates;
 #pragma omp for schedule(static)
@@ -364,6 +366,7 @@ void Simulation<D>::wall_forces(const Law& law) {
       }
       old = fresh;  // contacts not seen this step have ended: their histories go
     }
+    thread_counters_[t].merge(counters);
   }
   if (overfull)
     throw SimulationError(fmt::format("t = {:.4f}: a particle touches more than {} wall patches at once", time_,

@@ -1,0 +1,66 @@
+// Whole-run benchmarks: a packed hopper discharging, from the scenes the tests use. Each
+// reports particle-steps per second, the share of each stage of the step, list rebuilds and
+// the peak memory per particle. Run one at a time (--benchmark_filter) for memory figures:
+// the peak is the process's.
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+
+#include "scenes.hpp"
+
+namespace hopperdem {
+namespace {
+
+double peak_resident_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss * 1024.0;
+}
+
+template <int D>
+void BM_Hopper(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const int threads = static_cast<int>(state.range(1)), steps = static_cast<int>(state.range(2));
+  const auto scene = scenes::packed_hopper<D>(n, D == 3 ? 9.0 : 10.0, threads);
+  for (auto _ : state) {
+    state.PauseTiming();
+    Simulation<D> sim(scene.settings);
+    scenes::add_particles(sim, scene);
+    for (int k = 0; k < 20; ++k) sim.step();  // the first rebuild and start-up outside the timing
+    const StageTimes before = sim.stage_times();
+    const auto particle_steps = sim.particle_steps();
+    const auto rebuilds = sim.neighbors().rebuilds();
+    state.ResumeTiming();
+    for (int k = 0; k < steps; ++k) sim.step();
+    state.PauseTiming();
+    const StageTimes& after = sim.stage_times();
+    const double total = (after.pair_forces - before.pair_forces) + (after.wall_forces - before.wall_forces) +
+                         (after.neighbors - before.neighbors) + (after.integration - before.integration) +
+                         (after.bookkeeping - before.bookkeeping);
+    state.counters["particle_steps_per_second"] = benchmark::Counter(
+        static_cast<double>(sim.particle_steps() - particle_steps), benchmark::Counter::kIsRate);
+    state.counters["pair_share"] = (after.pair_forces - before.pair_forces) / total;
+    state.counters["wall_share"] = (after.wall_forces - before.wall_forces) / total;
+    state.counters["neighbor_share"] = (after.neighbors - before.neighbors) / total;
+    state.counters["integration_share"] = (after.integration - before.integration) / total;
+    state.counters["bookkeeping_share"] = (after.bookkeeping - before.bookkeeping) / total;
+    state.counters["rebuilds"] = static_cast<double>(sim.neighbors().rebuilds() - rebuilds);
+    state.counters["bytes_per_particle"] = peak_resident_bytes() / static_cast<double>(n);
+    state.ResumeTiming();
+  }
+}
+// (particles, threads, timed steps)
+BENCHMARK_TEMPLATE(BM_Hopper, 3)
+    ->Args({8000, 1, 2000})
+    ->Args({8000, 2, 2000})
+    ->Args({100000, 1, 200})
+    ->Args({100000, 2, 200})
+    ->Args({1000000, 2, 20})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+BENCHMARK_TEMPLATE(BM_Hopper, 2)->Args({100000, 1, 200})->Args({100000, 2, 200})->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+}  // namespace
+}  // namespace hopperdem
+
+BENCHMARK_MAIN();
