@@ -21,6 +21,7 @@
 #include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/base64.hpp"
 #include "hopperdem/measure/theory.hpp"
+#include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/sim/run.hpp"
 
 extern char** environ;
@@ -393,6 +394,9 @@ void run_all(const std::vector<Job>& all, const ReproduceOptions& options, const
     std::vector<std::string> args = {self.string(), "run", (scenarios / job.spec.scenario).string(), "--out",
                                      job.directory.string(), "--quiet"};
     if (!options.plots) args.push_back("--no-plot");
+    // Side-by-side runs share the cores instead of each taking all of them.
+    args.push_back("--set");
+    args.push_back(fmt::format("simulation.threads={}", std::max(1, resolve_threads(0) / options.jobs)));
     for (const auto& o : job.spec.overrides) {
       args.push_back("--set");
       args.push_back(o);

@@ -86,7 +86,7 @@ inline double dashpot(double fraction, double mass, double stiffness, double dt,
                       ContactCounters& counters) {
   double gamma = conventions.damping == DampingModel::critical_fraction ? 2.0 * fraction * std::sqrt(mass * stiffness)
                                                                         : fraction;
-  if (conventions.limit_damping && gamma > mass / dt) {
+  if (conventions.limit_damping && gamma * dt > mass) {
     gamma = mass / dt;
     ++counters.damping_limited;
   }
@@ -124,12 +124,13 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
     ++counters.sliding;
   }
   // 5: F_T = −μ F_N [1 − (1 − |δ_t|/δ_max)^{3/2}] δ_t/|δ_t| (eq. 10).
-  const double remaining = 1.0 - used / limit;
+  const double inverse_limit = 1.0 / limit;
+  const double remaining = 1.0 - used * inverse_limit;
   const double root = std::sqrt(remaining);
   Vec<D> force{};
   if (used > 0.0) force = displacement * (-material.friction * elastic_normal * (1.0 - remaining * root) / used);
   // 6: damping (eq. 11) with the Mindlin slope: initially k_T0 = 3 μ F_N / (2 δ_max).
-  const double initial_stiffness = 1.5 * material.friction * elastic_normal / limit;
+  const double initial_stiffness = 1.5 * material.friction * elastic_normal * inverse_limit;
   const double stiffness =
       conventions.tangential_slope == DampingSlope::initial ? initial_stiffness : initial_stiffness * root;
   force -= tangential_velocity *

@@ -211,7 +211,8 @@ void Simulation<D>::pair_contact(const Law& law, std::size_t k, Vec<D>* force, S
   Vec<D>& history = neighbors_.history()[k];
   const Vec<D> separation_vector = p.position[j] - p.position[i];
   const double r2 = norm2(separation_vector);
-  const double sigma = 0.5 * (p.diameter[i] + p.diameter[j]);  // σ_ij (SPEC §2)
+  const double diameter_sum = p.diameter[i] + p.diameter[j];
+  const double sigma = 0.5 * diameter_sum;  // σ_ij (SPEC §2)
   const double cutoff = cutoff_ratio_ * sigma;
   if (r2 >= cutoff * cutoff) {
     history = {};  // the contact has ended: its history is deleted (SPEC §3.3)
@@ -220,15 +221,16 @@ void Simulation<D>::pair_contact(const Law& law, std::size_t k, Vec<D>* force, S
   const double r = std::sqrt(r2);
   const Vec<D> normal = separation_vector * (1.0 / r);
   const double radius_i = 0.5 * p.diameter[i], radius_j = 0.5 * p.diameter[j];
+  const double inverse_sum = 1.0 / diameter_sum;  // shared by the lever arm and R*
   // Lever arms divide the centre line in the ratio of the diameters (SPEC §3.3.1).
   const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
-  const double lever_i = by_ratio ? r * p.diameter[i] / (p.diameter[i] + p.diameter[j]) : radius_i;
+  const double lever_i = by_ratio ? r * p.diameter[i] * inverse_sum : radius_i;
   const double lever_j = by_ratio ? r - lever_i : radius_j;
   const Vec<D> velocity_i = p.velocity[i] + cross(p.angular_velocity[i], lever_i * normal);
   const Vec<D> velocity_j = p.velocity[j] - cross(p.angular_velocity[j], lever_j * normal);
   const ContactGeometry<D> geometry{normal,
                                     r,
-                                    {sigma, radius_i * radius_j / (radius_i + radius_j)},
+                                    {sigma, 0.5 * p.diameter[i] * p.diameter[j] * inverse_sum},  // R*
                                     cutoff,
                                     1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
                                     velocity_i - velocity_j};
@@ -257,19 +259,23 @@ void Simulation<D>::pair_forces(const Law& law) {
   }
 #pragma omp parallel num_threads(threads_)
   {
+    // Thread 0 accumulates straight into the particle arrays, the others into their buffers.
     const int t = thread_index();
-    auto& force = thread_force_[t];
-    auto& torque = thread_torque_[t];
-    force.assign(n, Vec<D>{});
-    torque.assign(n, Spin<D>{});
+    Vec<D>* force = p.force.data();
+    Spin<D>* torque = p.torque.data();
+    if (t > 0) {
+      thread_force_[t].assign(n, Vec<D>{});
+      thread_torque_[t].assign(n, Spin<D>{});
+      force = thread_force_[t].data();
+      torque = thread_torque_[t].data();
+    }
     ContactCounters counters;  // on this thread's stack: the threads' counters would share cache lines
 #pragma omp for schedule(static)
-    for (std::size_t k = 0; k < pairs; ++k)
-      pair_contact(law, k, force.data(), torque.data(), counters, thread_records_[t]);
+    for (std::size_t k = 0; k < pairs; ++k) pair_contact(law, k, force, torque, counters, thread_records_[t]);
     thread_counters_[t].merge(counters);
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
-      for (int u = 0; u < threads_; ++u) {
+      for (int u = 1; u < threads_; ++u) {
         p.force[i] += thread_force_[u][i];
         p.torque[i] += thread_torque_[u][i];
       }
