@@ -101,11 +101,23 @@ public:
   // thread searches a contiguous range of particles and the ranges are joined in order, so
   // the list is the same for any thread count.
   void rebuild(const Particles<D>& p, double cutoff_ratio, int threads = 1) {
-    // Keep the live histories, sorted by key, for the merge below.
-    carried_.clear();
+    // Keep the live histories, bucketed by their lower id (a counting sort: linear, where a
+    // comparison sort of every contact at every rebuild was a fifth of the rebuild's time).
+    std::size_t live = 0;
+    ParticleId largest_id = 0;
     for (std::size_t k = 0; k < keys_.size(); ++k)
-      if (norm2(history_[k]) > 0.0) carried_.push_back({keys_[k], history_[k]});
-    std::sort(carried_.begin(), carried_.end(), [](const auto& a, const auto& b) { return a.key < b.key; });
+      if (norm2(history_[k]) > 0.0) {
+        ++live;
+        largest_id = std::max(largest_id, keys_[k].lo);
+      }
+    bucket_start_.assign(live ? largest_id + 2 : 1, 0);
+    for (std::size_t k = 0; k < keys_.size(); ++k)
+      if (norm2(history_[k]) > 0.0) ++bucket_start_[keys_[k].lo + 1];
+    for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
+    carried_.resize(live);
+    fill_buckets_.assign(bucket_start_.begin(), bucket_start_.end());
+    for (std::size_t k = 0; k < keys_.size(); ++k)
+      if (norm2(history_[k]) > 0.0) carried_[fill_buckets_[keys_[k].lo]++] = {keys_[k], history_[k]};
 
     // Counting sort of particles into cells.
     const std::size_t n = p.size();
@@ -153,10 +165,15 @@ public:
     const std::size_t pair_count = pairs_.size();
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (std::size_t k = 0; k < pair_count; ++k) {
-      keys_[k] = {p.id[pairs_[k].i], p.id[pairs_[k].j]};
-      const auto found = std::lower_bound(carried_.begin(), carried_.end(), keys_[k],
-                                          [](const auto& entry, const PairKey& key) { return entry.key < key; });
-      if (found != carried_.end() && found->key == keys_[k]) history_[k] = found->displacement;
+      const std::uint32_t i = pairs_[k].i, j = pairs_[k].j;
+      keys_[k] = {p.id[i], p.id[j]};
+      // Only a pair inside its cut-off can have a history (it is deleted beyond): the others
+      // need no search.
+      const double cutoff = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]);
+      const ParticleId lo = keys_[k].lo;
+      if (lo + 1 >= bucket_start_.size() || norm2(p.position[j] - p.position[i]) >= cutoff * cutoff) continue;
+      for (std::uint32_t e = bucket_start_[lo]; e < bucket_start_[lo + 1]; ++e)
+        if (carried_[e].key.hi == keys_[k].hi) history_[k] = carried_[e].displacement;
     }
     reference_ = p.position;
     valid_ = true;
@@ -213,6 +230,7 @@ private:
   std::vector<Vec<D>> reference_;
   // scratch kept between rebuilds to avoid reallocation
   std::vector<Carried> carried_;
+  std::vector<std::uint32_t> bucket_start_, fill_buckets_;  // carried_ by lower id
   std::vector<int> cell_start_, fill_, particle_cell_;
   std::vector<std::uint32_t> cell_members_;
   std::vector<std::vector<Pair>> thread_pairs_;
