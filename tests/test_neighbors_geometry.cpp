@@ -96,17 +96,21 @@ double largest_difference(const Particles<D>& a, const Particles<D>& b) {
 
 // A short, dense, frictional, damped settling run gives the same trajectories with any
 // skin: the skin only decides how often the list is rebuilt (differences: summation order).
+// Four time units of filling and settling in the small hopper, with one setting changed.
+template <int D, class Change>
+Simulation<D> short_settling_run(Change change) {
+  Settings s = scenes::small_hopper(D);
+  s.open = 3.0;
+  s.stop = 4.0;
+  change(s);
+  Simulation<D> sim(s);
+  sim.run_until(4.0);
+  return sim;
+}
+
 template <int D>
 void check_skin_independence() {
-  auto run = [](double skin) {
-    Settings s = scenes::small_hopper(D);
-    s.skin = skin;
-    s.open = 3.0;
-    s.stop = 4.0;
-    Simulation<D> sim(s);
-    sim.run_until(4.0);
-    return sim;
-  };
+  auto run = [](double skin) { return short_settling_run<D>([&](Settings& s) { s.skin = skin; }); };
   const Simulation<D> thin = run(0.1), thick = run(0.6);
   ASSERT_EQ(thin.particles().size(), thick.particles().size());
   ASSERT_GT(thin.particles().size(), 50u);
@@ -317,14 +321,10 @@ namespace {
 // single-threaded run to rounding; particle sorting on or off changes only rounding too.
 template <int D>
 Simulation<D> settled(int threads, int sort_interval = 20) {
-  Settings s = scenes::small_hopper(D);
-  s.threads = threads;
-  s.sort_interval = sort_interval;
-  s.open = 3.0;
-  s.stop = 4.0;
-  Simulation<D> sim(s);
-  sim.run_until(4.0);
-  return sim;
+  return short_settling_run<D>([&](Settings& s) {
+    s.threads = threads;
+    s.sort_interval = sort_interval;
+  });
 }
 
 template <int D>
