@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hopperdem/geometry/container.hpp"
+#include "hopperdem/measure/theory.hpp"
 #include "hopperdem/sim/simulation.hpp"
 
 namespace hopperdem {
@@ -124,7 +125,7 @@ PackingMeasures packing_in_region(const Particles<D>& p, const std::vector<Conta
   if (pair_contacts) m.mean_normal_load = load / pair_contacts;
   if (m.particles) m.coordination = (2.0 * pair_contacts + wall_contacts) / m.particles;
   const double ratio = pair_contacts ? separation_at_load(law, m.mean_normal_load) : 1.0;
-  m.overlap_corrected = m.nominal * std::pow(ratio, D);
+  m.overlap_corrected = theory::overlap_corrected_fraction(D, m.nominal, ratio);
 
   // Covered fraction by sampling points uniformly in the region.
   std::mt19937_64 random(seed);
