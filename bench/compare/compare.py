@@ -1,11 +1,11 @@
 #!/usr/bin/python3
-"""hopperdem against LAMMPS (and LIGGGHTS when it can run the problem), same problem, one invocation.
+"""hopperdem against LAMMPS and LIGGGHTS: the same problem, in one invocation.
 
 The problem: the discharge of a 3D flat-bottomed cylindrical hopper (D = 14, B = 9 by default;
 --scale multiplies D and the particle count), Hooke normal force with tangential history,
 mu = 0.6, mu_w = 0.3, k_n = 500, normal damping ratio 0.5, dt = 0.001, starting from one
 settled packing that hopperdem makes once (fill.method = file for hopperdem, read_data for
-LAMMPS), discharged for --steps steps. Printed: particle-steps per second of each code with
+LAMMPS and LIGGGHTS), discharged for --steps steps. Printed: particle-steps per second of each code with
 1 and 2 threads/ranks, their ratios, and the discharge rates side by side.
 
     /usr/bin/python3 bench/compare/compare.py [--steps N] [--scale S] [--json FILE]
@@ -113,12 +113,101 @@ run {steps}
 """
 
 
-def lammps_data(packing, path, geo):
+LIGGGHTS_INPUT = """# Discharge of a flat-bottomed cylindrical hopper from a settled packing (hopperdem bench/compare)
+atom_style granular
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units lj
+read_data {data}
+neighbor 0.3 bin
+neigh_modify delay 0
+# type 1: particles, type 2: walls
+fix m1 all property/global kn peratomtypepair 2 {kn} {kn} {kn} {kn}
+fix m2 all property/global kt peratomtypepair 2 {kt} {kt} {kt} {kt}
+fix m3 all property/global gamman peratomtypepair 2 {gamman} {gamman} {gamman} {gamman}
+fix m4 all property/global gammat peratomtypepair 2 {gammat} {gammat} {gammat} {gammat}
+fix m5 all property/global coefficientFriction peratomtypepair 2 {mu} {mu_w} {mu_w} {mu_w}
+pair_style gran model hooke/stiffness tangential history
+pair_coeff * *
+timestep {dt}
+fix gravity all gravity 1.0 vector 0.0 0.0 -1.0
+fix side all wall/gran model hooke/stiffness tangential history primitive type 2 zcylinder {radius} 0.0 0.0
+fix base all mesh/surface file {stl} type 2
+fix basewall all wall/gran model hooke/stiffness tangential history mesh n_meshes 1 meshes base
+fix integrate all nve/sphere
+region sink block INF INF INF INF -31 -3 units box
+variable m equal mass(all)
+thermo_style custom step atoms v_m
+thermo 100
+# particles 3 sigma below the outlet are deleted between chunks of 100 steps
+variable chunk loop {chunks}
+label again
+run 100
+delete_atoms region sink
+next chunk
+jump SELF again
+"""
+
+
+def annulus_stl(path, inner, outer, segments=64):
+    """The flat base from B/2 to D/2 as triangles (LIGGGHTS needs a mesh for a base with a hole)."""
+    with open(path, "w") as out:
+        out.write("solid base\n")
+        for k in range(segments):
+            a0, a1 = 2 * math.pi * k / segments, 2 * math.pi * (k + 1) / segments
+            ring = [(inner, a0), (outer, a0), (outer, a1), (inner, a1)]
+            points = [(rad * math.cos(a), rad * math.sin(a)) for rad, a in ring]
+            for triangle in ((points[0], points[1], points[2]), (points[0], points[2], points[3])):
+                out.write(" facet normal 0 0 1\n  outer loop\n")
+                for x, y in triangle:
+                    out.write(f"   vertex {x} {y} 0\n")
+                out.write("  endloop\n endfacet\n")
+        out.write("endsolid base\n")
+
+
+def parse_log(log):
+    """Particle-steps per second over the timed loops and the discharge rate over the second half."""
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms", log)
+    seconds = sum(float(t) for t, _, _ in loops)
+    particle_steps = sum(int(m) * int(k) for _, m, k in loops)
+    table = {}
+    for line in log.splitlines():
+        fields = line.split()
+        if len(fields) == 3 and fields[0].isdigit() and fields[1].isdigit():
+            table[int(fields[0])] = float(fields[2])
+    steps = sorted(table)
+    half = [s for s in steps if s >= steps[-1] / 2]
+    rate = (table[half[0]] - table[half[-1]]) / ((half[-1] - half[0]) * DT) if len(half) > 1 else None
+    return {"particle_steps_per_second": particle_steps / seconds, "discharge_rate": rate}
+
+
+def run_liggghts(work, geo, packing, steps, ranks):
+    data, script, stl = work / "packing-liggghts.data", work / "in.liggghts", work / "base.stl"
+    lammps_data(packing, data, geo, types=2)
+    annulus_stl(stl, geo["orifice"] / 2, geo["diameter"] / 2)
+    gamman = 2 * 0.5 * math.sqrt(K_N / 0.43)
+    script.write_text(LIGGGHTS_INPUT.format(data=data, kn=K_N, kt=2 / 7 * K_N, gamman=gamman, gammat=gamman / 2,
+                                            mu=MU, mu_w=MU_W, dt=DT, radius=geo["diameter"] / 2, stl=stl,
+                                            chunks=steps // 100))
+    command = ["liggghts", "-in", str(script), "-log", str(work / f"liggghts-{ranks}.log")]
+    if ranks > 1:
+        command = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(ranks)] + command
+    start = time.monotonic()
+    # LIGGGHTS crashes writing its mesh report with -screen none: the screen goes to /dev/null
+    subprocess.run(command, check=True, cwd=work, stdout=subprocess.DEVNULL)
+    result = parse_log((work / f"liggghts-{ranks}.log").read_text())
+    result["wall_seconds"] = time.monotonic() - start
+    return result
+
+
+def lammps_data(packing, path, geo, types=1):
     rows = list(csv.DictReader(open(packing)))
     r, h = geo["diameter"] / 2 + 1, geo["height"] + 5
     with open(path, "w") as out:
-        out.write(f"hopper packing from hopperdem\n\n{len(rows)} atoms\n1 atom types\n\n")
-        out.write(f"{-r} {r} xlo xhi\n{-r} {r} ylo yhi\n-31 {h} zlo zhi\n\nAtoms # sphere\n\n")
+        out.write(f"hopper packing from hopperdem\n\n{len(rows)} atoms\n{types} atom types\n\n")
+        out.write(f"{-r} {r} xlo xhi\n{-r} {r} ylo yhi\n-31 {h} zlo zhi\n\nAtoms\n\n")
         for k, row in enumerate(rows, 1):
             out.write(f"{k} 1 {row['diameter']} {DENSITY} {row['x']} {row['y']} {row['z']}\n")
 
@@ -136,16 +225,9 @@ def run_lammps(work, geo, packing, steps, ranks):
     start = time.monotonic()
     subprocess.run(command, check=True, cwd=work)
     wall = time.monotonic() - start
-    log = (work / f"lammps-{ranks}.log").read_text()
-    loop = float(re.search(r"Loop time of ([0-9.eE+-]+)", log).group(1))
-    table = [line.split() for line in log.splitlines() if re.match(r"^\s+\d+\s+\d+\s+[0-9.eE+-]+\s*$", line)]
-    steps_column = [int(t[0]) for t in table]
-    atoms = [int(t[1]) for t in table]
-    mass = [float(t[2]) for t in table]
-    particle_steps = sum(a * (s1 - s0) for a, s0, s1 in zip(atoms, steps_column, steps_column[1:]))
-    half = [(s, m) for s, m in zip(steps_column, mass) if s >= steps_column[-1] / 2]  # the second half
-    rate = (half[0][1] - half[-1][1]) / ((half[-1][0] - half[0][0]) * DT) if len(half) > 1 else None
-    return {"particle_steps_per_second": particle_steps / loop, "discharge_rate": rate, "wall_seconds": wall}
+    result = parse_log((work / f"lammps-{ranks}.log").read_text())
+    result["wall_seconds"] = wall
+    return result
 
 
 def main():
@@ -165,19 +247,18 @@ def main():
     n = sum(1 for _ in open(packing)) - 1
     records = []
     for threads in (1, 2):
-        for code, runner in (("hopperdem", run_hopperdem), ("lammps", run_lammps)):
+        for code, runner in (("hopperdem", run_hopperdem), ("lammps", run_lammps), ("liggghts", run_liggghts)):
             result = runner(work, geo, packing, args.steps, threads)
             records.append({"code": code, "threads": threads, "law": "hooke/history", "particles": n, **result})
             print(f"{code:10s} {threads} thread(s): {result['particle_steps_per_second']:.3g} particle-steps/s, "
                   f"discharge rate {result['discharge_rate'] or float('nan'):.1f}", flush=True)
     print(f"\n{n} spheres, D = {geo['diameter']:g}, B = {geo['orifice']:g}, {args.steps} steps of {DT}")
-    print(f"{'code':10s} {'threads':>7s} {'particle-steps/s':>17s} {'vs LAMMPS':>10s} {'rate W':>8s}")
+    print(f"{'code':10s} {'threads':>7s} {'particle-steps/s':>17s} {'hopperdem/it':>13s} {'rate W':>8s}")
     for r in records:
-        lammps = next(x for x in records if x["code"] == "lammps" and x["threads"] == r["threads"])
-        ratio = r["particle_steps_per_second"] / lammps["particle_steps_per_second"]
-        print(f"{r['code']:10s} {r['threads']:7d} {r['particle_steps_per_second']:17.4g} {ratio:10.2f} "
+        ours = next(x for x in records if x["code"] == "hopperdem" and x["threads"] == r["threads"])
+        ratio = ours["particle_steps_per_second"] / r["particle_steps_per_second"]
+        print(f"{r['code']:10s} {r['threads']:7d} {r['particle_steps_per_second']:17.4g} {ratio:13.2f} "
               f"{(r['discharge_rate'] or float('nan')):8.1f}")
-    print("LIGGGHTS: installed, but not run: its walls need a mesh for the base with an orifice (not done yet)")
     if args.json:
         args.json.write_text(json.dumps([{k: r[k] for k in ("code", "threads", "law", "particles",
                                                            "particle_steps_per_second", "discharge_rate")}
