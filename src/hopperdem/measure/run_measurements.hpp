@@ -31,7 +31,7 @@ public:
 
   Region region() const { return {settings_.region_lateral, settings_.region_bottom, settings_.region_top}; }
 
-  // Whether the step ending at time t must list its contacts.
+  // Whether the step ending at time t must list its wall contacts.
   bool wants_contacts(double t) const {
     for (const auto& w : windows_)
       if (t > w.start && t <= w.end + 0.5 * settings_.step) return true;

@@ -127,7 +127,10 @@ public:
       const double next = sim_.time() + s.step;
       const bool snapshot_due =
           next_snapshot < snapshot_times_.size() && next + 0.5 * s.step >= snapshot_times_[next_snapshot];
-      sim_.record_contacts(snapshot_due || measurements_.wants_contacts(next));
+      using Recording = typename Simulation<D>::Recording;
+      sim_.record_contacts(snapshot_due                              ? Recording::all
+                           : measurements_.wants_contacts(next) ? Recording::walls
+                                                                : Recording::none);
       sim_.step();
       measurements_.after_step(sim_);
       const double t = sim_.time() + 0.5 * s.step;

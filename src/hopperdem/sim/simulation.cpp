@@ -239,7 +239,7 @@ void Simulation<D>::pair_contact(const Law& law, std::size_t k, Vec<D>* force, S
   force[j] -= f.force_on_i;
   torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
   torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
-  if (recording_)
+  if (recording_ == Recording::all)
     records.push_back({false, p.id[i], p.id[j], p.position[i] + lever_i * normal, normal, f.force_on_i,
                        f.elastic_normal, f.tangential, history, material.displacement_ratio * (cutoff - r)});
 }
@@ -365,7 +365,7 @@ void Simulation<D>::wall_forces(const Law& law) {
         p.torque[i] += cross(lever * normal, f.tangential);
         fresh.patch[c] = static_cast<std::int16_t>(contact.patch);
         fresh.displacement[c] = displacement;
-        if (recording_)
+        if (recording_ != Recording::none)
           records.push_back({true, p.id[i], static_cast<std::uint64_t>(contact.patch), contact.point, normal,
                              f.force_on_i, f.elastic_normal, f.tangential, displacement,
                              material.displacement_ratio * (geometry.cutoff - separation)});

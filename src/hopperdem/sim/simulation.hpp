@@ -79,8 +79,10 @@ public:
   std::size_t particles_inside() const { return particles_.size() - discharged_not_removed_; }
   double inside_mass_at_open() const { return inside_mass_at_open_; }
   const ContactCounters& counters() const { return counters_; }
-  // When on, every force pass lists its contacts in contact_records() (for measurements).
-  void record_contacts(bool on) { recording_ = on; }
+  // Which contacts the force passes list in contact_records() (for measurements): none, the
+  // wall contacts only (wall stress), or all.
+  enum class Recording { none, walls, all };
+  void record_contacts(Recording what) { recording_ = what; }
   const std::vector<ContactRecord<D>>& contact_records() const { return records_; }
   std::uint64_t damping_limited_total() const { return damping_limited_total_; }
   std::uint64_t particle_steps() const { return particle_steps_; }
@@ -145,7 +147,7 @@ private:
   std::vector<char> removal_flags_;
 
   ContactCounters counters_;
-  bool recording_ = false;
+  Recording recording_ = Recording::none;
   std::vector<ContactRecord<D>> records_;
 
   // threads: each has its own force buffers (pair loop), counters and records, merged in
