@@ -47,7 +47,7 @@ struct ContactCounters {
   std::uint64_t contacts = 0;
   std::uint64_t sliding = 0;          // gross sliding: |δ_t| clipped to δ_max
   std::uint64_t damping_limited = 0;  // a dashpot clipped to m_eff/Δt (SPEC §3.3.6 guard)
-  double largest_overlap = 0.0;       // largest geometric overlap (σ_ij − r)/σ_ij
+  double largest_overlap = 0.0;       // largest geometric overlap σ_ij − r, in σ (no division per contact)
   double largest_normal_force = 0.0;  // largest elastic F_N
   double largest_tangential_force2 = 0.0;  // squared: see contact_force
   double largest_tangential_force() const { return std::sqrt(largest_tangential_force2); }
@@ -160,7 +160,7 @@ ContactResult<D> contact_force(const Law& law, const ContactGeometry<D>& g, Vec<
       mindlin_tangential_force(displacement, g.normal, tangential_velocity, elastic, total_normal, overlap,
                                g.effective_mass, material, dt, counters, conventions);
   ++counters.contacts;
-  counters.largest_overlap = std::max(counters.largest_overlap, (g.shape.sigma - g.separation) / g.shape.sigma);
+  counters.largest_overlap = std::max(counters.largest_overlap, g.shape.sigma - g.separation);
   counters.largest_normal_force = std::max(counters.largest_normal_force, elastic);
   // Squared here, rooted once per pass by the caller (no extra square root per contact).
   counters.largest_tangential_force2 = std::max(counters.largest_tangential_force2, norm2(tangential));
