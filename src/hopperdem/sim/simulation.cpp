@@ -481,8 +481,9 @@ void Simulation<D>::advance_phase() {
     }
   }
   if (phase_ != before && before == Phase::fill && insertion_shortfall_ > 0)
-    note(fmt::format("warning: {} insertions could not be placed without overlap at the requested fill.rate",
-                     insertion_shortfall_));
+    note(fmt::format("{}{} insertions found no room in the slab and waited for a later burst (fill.rate against "
+                     "fill.thickness and fill.initial_speed)",
+                     inserted_ < static_cast<std::uint64_t>(settings_.count) ? "warning: " : "", insertion_shortfall_));
 }
 
 // Highest centre among the particles that have come to rest on the bed.
