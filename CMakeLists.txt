@@ -18,6 +18,8 @@ find_package(fmt REQUIRED)
 find_package(OpenMP)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# sqrt as one instruction: no errno to set (the results are the same, correctly rounded).
+add_compile_options(-fno-math-errno)
 
 # The engine: everything but the command line.
 add_library(hopperdem_core
