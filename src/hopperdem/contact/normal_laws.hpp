@@ -102,6 +102,18 @@ struct HookeLaw {
 
 using NormalLaw = std::variant<HertzLaw, ContinuousLaw, HookeLaw>;
 
+// The separation, between 0 and the cut-off, at which a quantity that falls as r grows (a
+// law's force or stored energy) equals `target`; by bisection (the laws have no common inverse).
+template <class Quantity>
+double separation_where(Quantity quantity, double cutoff, double target) {
+  double inside = 1e-3 * cutoff, outside = cutoff;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (inside + outside);
+    (quantity(mid) > target ? inside : outside) = mid;
+  }
+  return 0.5 * (inside + outside);
+}
+
 inline double cutoff_ratio(const NormalLaw& law) {
   return std::visit([](const auto& l) { return l.cutoff_ratio(); }, law);
 }

@@ -200,6 +200,10 @@ std::vector<const ColumnSpec*> parse_header(const Reporter& reporter, std::size_
 
 }  // namespace
 
+std::string particle_csv_header(int dimension) {
+  return column_list(dimension == 2 ? std::span<const ColumnSpec>(columns_2d) : std::span<const ColumnSpec>(columns_3d));
+}
+
 std::vector<ParticleRecord> read_particle_csv(const std::filesystem::path& path, int dimension) {
   if (dimension != 2 && dimension != 3) {
     throw std::invalid_argument(

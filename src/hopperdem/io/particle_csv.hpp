@@ -4,6 +4,7 @@
 // Columns are matched by header name (any order); all listed columns are required.
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace hopperdem::io {
@@ -15,6 +16,10 @@ struct ParticleRecord {
   double angular_velocity[3] = {0, 0, 0};  // 2D: [0] is the scalar spin about z
   double diameter = 1.0;
 };
+
+// The header line (without newline) of the given dimension's columns, in the order above;
+// the snapshot writer uses it so that reader and writer cannot drift apart.
+std::string particle_csv_header(int dimension);
 
 // Throws InputError naming the file, line, column and value for: unreadable file, missing
 // column, unparsable or non-finite number, diameter outside (0, 1], duplicate id, no rows.

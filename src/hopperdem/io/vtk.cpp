@@ -9,6 +9,7 @@
 
 #include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/base64.hpp"
+#include "hopperdem/io/particle_csv.hpp"
 
 namespace hopperdem::io {
 namespace {
@@ -141,8 +142,8 @@ void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& s
   // used as the initial particle file of another run without drift.
   std::string csv;
   const auto out = std::back_inserter(csv);
+  csv += particle_csv_header(snapshot.dimension) + "\n";
   if (snapshot.dimension == 2) {
-    csv += "id,x,y,vx,vy,omega,diameter\n";
     for (std::size_t particle = 0; particle < snapshot.count; ++particle) {
       const auto position = snapshot.position.subspan(2 * particle, 2);
       const auto velocity = snapshot.velocity.subspan(2 * particle, 2);
@@ -151,7 +152,6 @@ void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& s
                      snapshot.diameter[particle]);
     }
   } else {
-    csv += "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter\n";
     for (std::size_t particle = 0; particle < snapshot.count; ++particle) {
       const auto position = snapshot.position.subspan(3 * particle, 3);
       const auto velocity = snapshot.velocity.subspan(3 * particle, 3);

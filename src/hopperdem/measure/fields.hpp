@@ -81,12 +81,7 @@ inline double separation_at_load(const NormalLaw& law, double load) {
   return std::visit(
       [&](const auto& l) {
         const PairShape shape{1.0, 0.25};
-        double inside = 0.3, outside = l.cutoff_ratio();
-        for (int k = 0; k < 200; ++k) {
-          const double mid = 0.5 * (inside + outside);
-          (l.force(mid, shape) > load ? inside : outside) = mid;
-        }
-        return 0.5 * (inside + outside);
+        return separation_where([&](double r) { return l.force(r, shape); }, l.cutoff_ratio(), load);
       },
       law);
 }

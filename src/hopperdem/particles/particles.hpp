@@ -65,62 +65,38 @@ struct Particles {
   // Removes every particle whose flag is set, keeping the order of the rest (so results do
   // not depend on which particles happened to leave).
   void remove_flagged(const std::vector<char>& remove) {
-    std::size_t kept = 0;
-    for (std::size_t i = 0; i < size(); ++i) {
-      if (remove[i]) continue;
-      if (kept != i) {
-        position[kept] = position[i];
-        velocity[kept] = velocity[i];
-        force[kept] = force[i];
-        angular_velocity[kept] = angular_velocity[i];
-        torque[kept] = torque[i];
-        inverse_mass[kept] = inverse_mass[i];
-        inverse_inertia[kept] = inverse_inertia[i];
-        diameter[kept] = diameter[i];
-        mass[kept] = mass[i];
-        id[kept] = id[i];
-        discharged[kept] = discharged[i];
-        wall_history[kept] = wall_history[i];
-      }
-      ++kept;
-    }
-    resize(kept);
+    for_each_field([&](auto& field) {
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < field.size(); ++i)
+        if (!remove[i]) field[kept++] = field[i];
+      field.resize(kept);
+    });
   }
 
   // Re-orders every field: slot k receives the particle that was in slot order[k].
   void permute(const std::vector<std::uint32_t>& order) {
-    auto apply = [&](auto& field) {
+    for_each_field([&](auto& field) {
       auto copy = field;
       for (std::size_t k = 0; k < order.size(); ++k) field[k] = copy[order[k]];
-    };
-    apply(position);
-    apply(velocity);
-    apply(force);
-    apply(angular_velocity);
-    apply(torque);
-    apply(inverse_mass);
-    apply(inverse_inertia);
-    apply(diameter);
-    apply(mass);
-    apply(id);
-    apply(discharged);
-    apply(wall_history);
+    });
   }
 
 private:
-  void resize(std::size_t n) {
-    position.resize(n);
-    velocity.resize(n);
-    force.resize(n);
-    angular_velocity.resize(n);
-    torque.resize(n);
-    inverse_mass.resize(n);
-    inverse_inertia.resize(n);
-    diameter.resize(n);
-    mass.resize(n);
-    id.resize(n);
-    discharged.resize(n);
-    wall_history.resize(n);
+  // Every per-particle field, once: what moves, is removed or re-ordered with a particle.
+  template <class Visit>
+  void for_each_field(Visit&& visit) {
+    visit(position);
+    visit(velocity);
+    visit(force);
+    visit(angular_velocity);
+    visit(torque);
+    visit(inverse_mass);
+    visit(inverse_inertia);
+    visit(diameter);
+    visit(mass);
+    visit(id);
+    visit(discharged);
+    visit(wall_history);
   }
 };
 

@@ -4,8 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
-#include <numeric>
 
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
@@ -675,31 +673,6 @@ double Simulation<D>::elastic_energy() const {
 }
 
 // ---------------------------------------------------------------- time-step check
-namespace {
-
-// Separation at which the law stores `energy`, by bisection between 0 and the cut-off.
-template <class Law>
-double separation_at_energy(const Law& law, const PairShape& shape, double cutoff, double energy) {
-  double inside = 1e-3 * cutoff, outside = cutoff;
-  for (int k = 0; k < 100; ++k) {
-    const double mid = 0.5 * (inside + outside);
-    (law.energy(mid, shape) > energy ? inside : outside) = mid;
-  }
-  return outside;
-}
-
-template <class Law>
-double separation_at_force(const Law& law, const PairShape& shape, double cutoff, double force) {
-  double inside = 1e-3 * cutoff, outside = cutoff;
-  for (int k = 0; k < 100; ++k) {
-    const double mid = 0.5 * (inside + outside);
-    (law.force(mid, shape) > force ? inside : outside) = mid;
-  }
-  return outside;
-}
-
-}  // namespace
-
 double time_step_limit(const Settings& s, std::string* detail) {
   const int d = s.dimension;
   const double smallest = 1.0 - s.polydispersity;
@@ -724,9 +697,9 @@ double time_step_limit(const Settings& s, std::string* detail) {
   return std::visit(
       [&](const auto& law) {
         const double cutoff = law.cutoff_ratio() * shape.sigma;
-        const double r_impact =
-            separation_at_energy(law, shape, cutoff, 0.5 * effective_mass * impact_speed * impact_speed);
-        const double r_load = separation_at_force(law, shape, cutoff, s.design_load);
+        const double r_impact = separation_where([&](double r) { return law.energy(r, shape); }, cutoff,
+                                                 0.5 * effective_mass * impact_speed * impact_speed);
+        const double r_load = separation_where([&](double r) { return law.force(r, shape); }, cutoff, s.design_load);
         const double k_max = std::max(law.stiffness(r_impact, shape), law.stiffness(r_load, shape));
         const double limit = s.stability_factor * std::sqrt(effective_mass / k_max);
         if (detail)
