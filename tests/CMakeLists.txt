@@ -19,5 +19,21 @@ target_compile_definitions(hopperdem_cli_tests PRIVATE HOPPERDEM_BINARY="$<TARGE
 add_dependencies(hopperdem_cli_tests hopperdem)
 gtest_discover_tests(hopperdem_cli_tests DISCOVERY_TIMEOUT 60)
 
+# The contact force built with fused multiply-adds, as -march=native and aarch64 builds are:
+# its own executable, so that no plain instantiation of the templates replaces the fused one.
+# Only where this machine runs -mfma code.
+include(CheckCXXSourceRuns)
+set(CMAKE_REQUIRED_FLAGS "-mfma -ffp-contract=fast")
+check_cxx_source_runs("#include <cmath>
+int main(int argc, char**) { volatile double a = argc; return std::fma(a, a, -1.0) == 0.0 ? 0 : 1; }" HOPPERDEM_RUNS_FMA)
+unset(CMAKE_REQUIRED_FLAGS)
+if(HOPPERDEM_RUNS_FMA)
+  add_executable(hopperdem_fma_tests test_fused_multiply_add.cpp)
+  target_compile_options(hopperdem_fma_tests PRIVATE -mfma -ffp-contract=fast)
+  target_include_directories(hopperdem_fma_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(hopperdem_fma_tests PRIVATE GTest::gtest_main fmt::fmt)
+  gtest_discover_tests(hopperdem_fma_tests DISCOVERY_TIMEOUT 60)
+endif()
+
 # The plotting script (Debian's /usr/bin/python3 with python3-matplotlib).
 add_test(NAME PlotScript.AllFiguresFromSyntheticRuns COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.sh)

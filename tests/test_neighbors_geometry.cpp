@@ -78,6 +78,40 @@ TEST(NeighborList, HistorySurvivesRebuildAndReordering) {
   EXPECT_EQ(list.history_of(key.hi, key.lo), (Vec3{{-0.01, -0.02, -0.03}}));
 }
 
+// Removal renumbers the list in place: afterwards it is exactly the fresh list's pairs (by
+// id, slots pointing at the right particles), histories kept, with no rebuild.
+TEST(NeighborList, RemovalRenumbersWithoutRebuilding) {
+  Particles<3> p = random_particles<3>(300, 6.0, 7);
+  NeighborList<3> list;
+  list.configure(Vec3{}, Vec3{{6, 6, 6}}, 1.2, 0.3);
+  list.update(p, 1.2);
+  for (std::size_t k = 0; k < list.pairs().size(); ++k) list.history()[k] = Vec3{{1e-3 * k, 0, 0}};
+  std::map<PairKey, Vec3> before;
+  for (std::size_t k = 0; k < list.keys().size(); ++k) before[list.keys()[k]] = list.history()[k];
+  std::vector<char> remove(p.size(), 0);
+  std::set<ParticleId> removed;
+  for (std::size_t i = 1; i < p.size(); i += 4) {
+    remove[i] = 1;
+    removed.insert(p.id[i]);
+  }
+  list.remove_particles(remove);
+  p.remove_flagged(remove);
+  EXPECT_FALSE(list.needs_rebuild(p)) << "removal alone needs no rebuild";
+  NeighborList<3> fresh;
+  fresh.configure(Vec3{}, Vec3{{6, 6, 6}}, 1.2, 0.3);
+  fresh.update(p, 1.2);
+  std::set<PairKey> expected(fresh.keys().begin(), fresh.keys().end());
+  ASSERT_EQ(list.pairs().size(), expected.size());
+  for (std::size_t k = 0; k < list.pairs().size(); ++k) {
+    const PairKey key = list.keys()[k];
+    EXPECT_EQ(expected.count(key), 1u);
+    EXPECT_FALSE(removed.count(key.lo) || removed.count(key.hi));
+    EXPECT_EQ(p.id[list.pairs()[k].i], key.lo);
+    EXPECT_EQ(p.id[list.pairs()[k].j], key.hi);
+    EXPECT_EQ(list.history()[k], before.at(key));
+  }
+}
+
 // The largest distance between the same particle (by id) in two runs; the particle sets must
 // match. Slots may differ: particles are re-ordered along the cell grid now and then.
 template <int D>

@@ -125,7 +125,9 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
   }
   // 5: F_T = −μ F_N [1 − (1 − |δ_t|/δ_max)^{3/2}] δ_t/|δ_t| (eq. 10).
   const double inverse_limit = 1.0 / limit;
-  const double remaining = 1.0 - used * inverse_limit;
+  // Clamped: at gross sliding used = limit, and a fused multiply-add (-march=native, aarch64)
+  // makes 1 − limit·(1/limit) a rounding below zero, whose square root is NaN.
+  const double remaining = std::max(1.0 - used * inverse_limit, 0.0);
   const double root = std::sqrt(remaining);
   Vec<D> force{};
   if (used > 0.0) force = displacement * (-material.friction * elastic_normal * (1.0 - remaining * root) / used);

@@ -42,7 +42,7 @@ struct Segment {
 struct RevolvedSegment {
   double rho0, z0, rho1, z1;
   Vec3 nearest(const Vec3& x) const {
-    const double rho = std::hypot(x[0], x[1]);
+    const double rho = std::sqrt(x[0] * x[0] + x[1] * x[1]);  // hypot's overflow care is a libm call
     const Vec2 q = nearest_on_segment(Vec2{{rho0, z0}}, Vec2{{rho1, z1}}, Vec2{{rho, x[2]}});
     // On the axis every azimuth is as near: take +x.
     const double cos_phi = rho > 0.0 ? x[0] / rho : 1.0;

@@ -1,6 +1,6 @@
 #pragma once
 // Cell binning plus a Verlet pair list with a skin (SPEC via issue: rebuilt when a particle
-// has moved more than half the skin, and after insertion or removal).
+// has moved more than half the skin, and after insertion; removal only renumbers it).
 //
 // The list is a flat array of pairs, each oriented so that id[i] < id[j], with the pair's
 // tangential history stored beside it in list order: the force loop reads its history with
@@ -45,8 +45,35 @@ public:
     invalidate();
   }
 
-  // Forces the next `update` to rebuild (insertion, removal, re-ordering).
+  // Forces the next `update` to rebuild (insertion, re-ordering).
   void invalidate() { valid_ = false; }
+
+  // Follows the particles' own stable removal (`remove[i]` set: slot i goes): the pairs of the
+  // removed particles go and the rest are renumbered, histories kept beside them. The list
+  // stays a valid superset of the contacts, so removal costs no rebuild (the outlet removes a
+  // particle every few steps). Call before the particles' `remove_flagged`.
+  void remove_particles(const std::vector<char>& remove) {
+    if (!valid_) return;
+    new_index_.resize(remove.size());
+    std::uint32_t kept = 0;
+    for (std::size_t i = 0; i < remove.size(); ++i) {
+      new_index_[i] = kept;
+      if (!remove[i]) reference_[kept++] = reference_[i];
+    }
+    reference_.resize(kept);
+    std::size_t out = 0;
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const Pair pair = pairs_[k];
+      if (remove[pair.i] || remove[pair.j]) continue;
+      pairs_[out] = {new_index_[pair.i], new_index_[pair.j]};
+      keys_[out] = keys_[k];
+      history_[out] = history_[k];
+      ++out;
+    }
+    pairs_.resize(out);
+    keys_.resize(out);
+    history_.resize(out);
+  }
 
   // Rebuilds if needed; returns true if it did.
   bool update(const Particles<D>& p, double cutoff_ratio, int threads = 1) {
@@ -232,7 +259,7 @@ private:
   std::vector<Carried> carried_;
   std::vector<std::uint32_t> bucket_start_, fill_buckets_;  // carried_ by lower id
   std::vector<int> cell_start_, fill_, particle_cell_;
-  std::vector<std::uint32_t> cell_members_;
+  std::vector<std::uint32_t> cell_members_, new_index_;
   std::vector<std::vector<Pair>> thread_pairs_;
 };
 

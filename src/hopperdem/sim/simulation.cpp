@@ -327,6 +327,10 @@ void Simulation<D>::wall_forces(const Law& law) {
         found = WallHistory<D>::kCapacity;
       }
       WallHistory<D>& old = p.wall_history[i];
+      if (found == 0) {  // most particles: nothing to compute, and no history to rewrite unless one ended
+        if (!old.empty()) old = {};
+        continue;
+      }
       WallHistory<D> fresh;
       auto touching = [&](int patch) {
         return std::any_of(candidates.begin(), candidates.begin() + found,
@@ -433,8 +437,8 @@ void Simulation<D>::count_and_remove_discharged() {
     }
   }
   if (any_removed) {
+    neighbors_.remove_particles(removal_flags_);
     p.remove_flagged(removal_flags_);
-    neighbors_.invalidate();
   }
 }
 
