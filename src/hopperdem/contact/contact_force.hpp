@@ -116,21 +116,25 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
     if (limit <= 0.0) displacement = {};
     return {};
   }
-  const double magnitude = norm(displacement);
-  double used = magnitude;
-  if (magnitude > limit) {
-    displacement *= limit / magnitude;
+  // The divisions are independent of one another so that they overlap (the kernel is bound by
+  // the latency of its divisions and square roots).
+  const double inverse_limit = 1.0 / limit;
+  const double magnitude2 = norm2(displacement);
+  const double magnitude = std::sqrt(magnitude2);
+  const double inverse_magnitude = magnitude2 > 0.0 ? 1.0 / magnitude : 0.0;
+  double used = magnitude, inverse_used = inverse_magnitude;
+  if (magnitude2 > limit * limit) {
+    displacement *= limit * inverse_magnitude;
     used = limit;
+    inverse_used = inverse_limit;
     ++counters.sliding;
   }
   // 5: F_T = −μ F_N [1 − (1 − |δ_t|/δ_max)^{3/2}] δ_t/|δ_t| (eq. 10).
-  const double inverse_limit = 1.0 / limit;
   // Clamped: at gross sliding used = limit, and a fused multiply-add (-march=native, aarch64)
   // makes 1 − limit·(1/limit) a rounding below zero, whose square root is NaN.
   const double remaining = std::max(1.0 - used * inverse_limit, 0.0);
   const double root = std::sqrt(remaining);
-  Vec<D> force{};
-  if (used > 0.0) force = displacement * (-material.friction * elastic_normal * (1.0 - remaining * root) / used);
+  Vec<D> force = displacement * (-material.friction * elastic_normal * (1.0 - remaining * root) * inverse_used);
   // 6: damping (eq. 11) with the Mindlin slope: initially k_T0 = 3 μ F_N / (2 δ_max).
   const double initial_stiffness = 1.5 * material.friction * elastic_normal * inverse_limit;
   const double stiffness =
