@@ -15,6 +15,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(fmt REQUIRED)
+find_package(ZLIB REQUIRED)  # CRC-32 of checkpoints
 find_package(OpenMP)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
@@ -24,6 +25,7 @@ add_compile_options(-fno-math-errno)
 # The engine: everything but the command line.
 add_library(hopperdem_core
   src/hopperdem/io/atomic_file.cpp
+  src/hopperdem/io/checkpoint.cpp
   src/hopperdem/io/particle_csv.cpp
   src/hopperdem/io/vtk.cpp
   src/hopperdem/io/settings.cpp
@@ -35,7 +37,7 @@ add_library(hopperdem_core
 target_include_directories(hopperdem_core PUBLIC src)
 target_compile_definitions(hopperdem_core PUBLIC
   HOPPERDEM_VERSION="${PROJECT_VERSION}" HOPPERDEM_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
-target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(hopperdem_core PUBLIC OpenMP::OpenMP_CXX)
 endif()

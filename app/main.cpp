@@ -1,5 +1,6 @@
 // hopperdem: the command line over the engine.
-//   hopperdem run SCENARIO [--out DIR] [--set key.path=value]...
+//   hopperdem run SCENARIO [--out DIR] [--set key.path=value]... [--checkpoint-every X]
+//   hopperdem resume RUN_DIR                   go on with an interrupted run from its checkpoint
 //   hopperdem check SCENARIO [--set ...]       validate and print the resolved settings
 //   hopperdem settings                         reference of every setting (Markdown)
 //   hopperdem plot RUN_DIR                     pictures of a run (also at the end of `run`)
@@ -7,8 +8,13 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <regex>
 
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/scenario.hpp"
@@ -17,8 +23,44 @@
 
 namespace {
 
-// Exit codes: 0 finished, 1 bad input, 2 command-line usage (CLI11), 3 run failed, 4 output error.
+// Exit codes: 0 finished, 1 bad input, 2 command-line usage (CLI11), 3 run failed, 4 output error,
+// 128 + the signal for a run interrupted by SIGINT or SIGTERM (130, 143), as shells report it.
 constexpr int kBadInput = 1, kRunFailed = 3, kOutputFailed = 4;
+
+// The one piece of process-wide state: which signal asked the run to stop. The first ends the
+// current step and checkpoints; a second exits at once.
+volatile std::sig_atomic_t received_signal = 0;
+
+extern "C" void on_stop_signal(int signal_number) {
+  if (received_signal != 0) _exit(128 + signal_number);
+  received_signal = signal_number;
+}
+
+void install_stop_signals() {
+  struct sigaction action {};
+  action.sa_handler = on_stop_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+// --checkpoint-every: a simulated time ("5", "0.5") or a wall-clock time ("30s", "10m", "2h");
+// "0" or "off": only on interruption.
+hopperdem::CheckpointPolicy parse_checkpoint_every(const std::string& text) {
+  hopperdem::CheckpointPolicy policy;
+  if (text.empty()) return policy;
+  if (text == "off" || text == "0") return {0, 0};
+  std::smatch match;
+  if (!std::regex_match(text, match, std::regex(R"(([0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?)\s*(s|m|h)?)")))
+    throw hopperdem::InputError(fmt::format("--checkpoint-every '{}': give a simulated time (5, 0.5) or a wall-clock "
+                                            "time (30s, 10m, 2h), or off",
+                                            text));
+  const double value = std::stod(match[1]);
+  if (!match[3].matched) return {value, 0};
+  const double unit = match[3] == "s" ? 1 : match[3] == "m" ? 60 : 3600;
+  return {0, value * unit};
+}
 
 }  // namespace
 
@@ -38,6 +80,18 @@ int main(int argc, char** argv) {
   bool quiet = false, no_plot = false;
   run->add_flag("--quiet,-q", quiet, "no progress line");
   run->add_flag("--no-plot", no_plot, "skip the pictures (hopperdem plot makes them later)");
+  std::string checkpoint_every;
+  const std::string checkpoint_help =
+      "write RUN_DIR/checkpoint.bin every simulated time (5) or wall-clock time (30s, 10m, 2h); off: only on "
+      "SIGINT/SIGTERM (default 10m)";
+  run->add_option("--checkpoint-every", checkpoint_every, checkpoint_help);
+
+  std::string resume_directory;
+  CLI::App* resume = app.add_subcommand("resume", "go on with an interrupted run from RUN_DIR/checkpoint.bin");
+  resume->add_option("run_directory", resume_directory, "the interrupted run's output folder")->required();
+  resume->add_flag("--quiet,-q", quiet, "no progress line");
+  resume->add_flag("--no-plot", no_plot, "skip the pictures");
+  resume->add_option("--checkpoint-every", checkpoint_every, checkpoint_help);
 
   CLI::App* check = app.add_subcommand("check", "validate a scenario and print the fully resolved settings");
   check->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
@@ -87,24 +141,44 @@ int main(int argc, char** argv) {
       reproduce_options.output_directory = reproduce_out;
       return hopperdem::app::reproduce(reproduce_options, self);
     }
-    const hopperdem::io::Scenario scenario = hopperdem::io::load_scenario(scenario_file, overrides);
-    if (app.got_subcommand("check")) {
-      std::cout << "# " << scenario_file << ": valid. Resolved settings (defaults included):\n\n"
-                << hopperdem::io::resolved_as_toml(scenario)
-                << fmt::format("\n# derived: contact cut-off {:.4g} sigma_ij; time-step limit {:.4g} ({})\n",
-                               hopperdem::cutoff_ratio(scenario.settings.law), scenario.time_step_limit,
-                               scenario.time_step_detail);
-      return 0;
+    hopperdem::RunOptions options;
+    options.progress = !quiet;
+    options.checkpoint = parse_checkpoint_every(checkpoint_every);
+    options.interrupted = [] { return received_signal != 0; };
+    hopperdem::io::Scenario scenario;
+    if (app.got_subcommand("resume")) {
+      options.output_directory = resume_directory;
+    } else {
+      scenario = hopperdem::io::load_scenario(scenario_file, overrides);
+      if (app.got_subcommand("check")) {
+        std::cout << "# " << scenario_file << ": valid. Resolved settings (defaults included):\n\n"
+                  << hopperdem::io::resolved_as_toml(scenario)
+                  << fmt::format("\n# derived: contact cut-off {:.4g} sigma_ij; time-step limit {:.4g} ({})\n",
+                                 hopperdem::cutoff_ratio(scenario.settings.law), scenario.time_step_limit,
+                                 scenario.time_step_detail);
+        return 0;
+      }
+      options.output_directory = output_directory;
+      options.overrides = overrides;
     }
-    hopperdem::RunOptions options{output_directory, overrides, !quiet};
-    const auto summary = hopperdem::run_scenario(scenario, options);
+    install_stop_signals();
+    const auto summary = app.got_subcommand("resume") ? hopperdem::resume_run(options)
+                                                      : hopperdem::run_scenario(scenario, options);
+    const std::string folder = options.output_directory.string();
+    if (summary["status"] == "interrupted") {
+      std::cerr << fmt::format("\ninterrupted by {} at t = {:.4f}: checkpoint and outputs so far written; go on with\n"
+                               "  hopperdem resume {}\n",
+                               received_signal == SIGTERM ? "SIGTERM" : "SIGINT",
+                               summary["checkpoint"]["time"].get<double>(), folder);
+      return 128 + (received_signal ? received_signal : SIGINT);
+    }
     std::cout << hopperdem::format_report(summary)
               << fmt::format("outputs          {}/ (summary.json, timeseries.csv, discharge.csv, particles.pvd)\n",
-                             output_directory);
+                             folder);
     if (!no_plot) {
       std::string message;
-      if (hopperdem::app::plot_run(project, output_directory, &message))
-        std::cout << fmt::format("pictures         {}/plots/\n", output_directory);
+      if (hopperdem::app::plot_run(project, folder, &message))
+        std::cout << fmt::format("pictures         {}/plots/\n", folder);
       else
         std::cerr << "warning: " << message << '\n';
     }

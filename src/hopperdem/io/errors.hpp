@@ -12,6 +12,12 @@ public:
   using std::runtime_error::runtime_error;
 };
 
+// A checkpoint that cannot be resumed: not one, truncated, corrupted, another format version.
+class CheckpointError : public InputError {
+public:
+  using InputError::InputError;
+};
+
 // A run that cannot go on: NaN, absurd speeds, a particle outside the walls.
 class SimulationError : public std::runtime_error {
 public:

@@ -31,6 +31,23 @@ class PvdIndex {
 public:
   explicit PvdIndex(std::filesystem::path path) : path_(std::move(path)) {}
   void add(double time, const std::string& relative_file);
+  // Saves or loads the entries (a resumed run goes on adding to them).
+  template <class Archive>
+  void transfer(Archive& archive) {
+    std::vector<double> times;
+    std::vector<std::string> files;
+    for (const auto& [time, file] : entries_) {
+      times.push_back(time);
+      files.push_back(file);
+    }
+    archive(times);
+    archive(files);
+    if constexpr (Archive::loading) {
+      if (times.size() != files.size()) archive.fail("snapshot index of different lengths");
+      entries_.clear();
+      for (std::size_t k = 0; k < times.size(); ++k) entries_.emplace_back(times[k], files[k]);
+    }
+  }
 private:
   std::filesystem::path path_;
   std::vector<std::pair<double, std::string>> entries_;

@@ -139,6 +139,25 @@ public:
     for (const auto& w : windows_) summary["wall_stress"][w.name] = window_summary(w);
   }
 
+  // Saves or loads the accumulators (the windows' sums, the static bed's measures).
+  template <class Archive>
+  void transfer(Archive& archive) {
+    for (auto& w : windows_) {
+      w.stress.transfer(archive);
+      archive(w.max_normal_force);
+      archive(w.max_tangential_force);
+    }
+    archive(surface_);
+    archive(bulk_density_);
+    archive(packing_);
+    std::string engagement = engagement_.dump();
+    archive(engagement);
+    if constexpr (Archive::loading) {
+      engagement_ = json::parse(engagement, nullptr, false);
+      if (engagement_.is_discarded() || !engagement_.is_object()) archive.fail("tangential engagement is not JSON");
+    }
+  }
+
 private:
   struct Window {
     std::string name;

@@ -68,6 +68,23 @@ public:
   }
 
   std::uint64_t steps() const { return steps_; }
+
+  // The accumulated sums (the elements themselves follow from the container).
+  template <class Archive>
+  void transfer(Archive& archive) {
+    std::vector<double> sums;
+    if constexpr (!Archive::loading)
+      for (const Element& e : elements_) sums.insert(sums.end(), {e.normal_sum, e.tangential_sum});
+    archive(sums);
+    archive(steps_);
+    if constexpr (Archive::loading) {
+      if (sums.size() != 2 * elements_.size()) archive.fail("wall-stress sums for another wall");
+      for (std::size_t k = 0; k < elements_.size(); ++k) {
+        elements_[k].normal_sum = sums[2 * k];
+        elements_[k].tangential_sum = sums[2 * k + 1];
+      }
+    }
+  }
   const std::vector<Element>& elements() const { return elements_; }
   double normal_stress(const Element& e) const { return steps_ ? e.normal_sum / (steps_ * e.area) : 0.0; }
   double tangential_stress(const Element& e) const { return steps_ ? e.tangential_sum / (steps_ * e.area) : 0.0; }

@@ -96,6 +96,25 @@ public:
   std::uint64_t rebuilds() const { return rebuilds_; }
   double skin() const { return skin_; }
 
+  // Saves or loads the list itself, not just the histories: a resumed run must sum its forces
+  // in the same order as the uninterrupted one to be bit-for-bit the same.
+  template <class Archive>
+  void transfer(Archive& archive, std::size_t particle_count) {
+    archive(pairs_);
+    archive(keys_);
+    archive(history_);
+    archive(reference_);
+    archive.bounded(valid_, 2);
+    archive(rebuilds_);
+    if constexpr (Archive::loading) {
+      if (keys_.size() != pairs_.size() || history_.size() != pairs_.size())
+        archive.fail("pair list, keys and histories of different lengths");
+      if (valid_ && reference_.size() != particle_count) archive.fail("neighbour reference positions do not match the particles");
+      for (const Pair& pair : pairs_)
+        if (pair.i >= particle_count || pair.j >= particle_count) archive.fail("a pair of particles that do not exist");
+    }
+  }
+
   // Looks up the stored δ_t of a pair of ids (zero if none); for tests and measurements.
   Vec<D> history_of(ParticleId a, ParticleId b) const {
     const PairKey key{std::min(a, b), std::max(a, b)};

@@ -85,6 +85,17 @@ struct Particles {
     });
   }
 
+  // Saves or loads every field (io/archive.hpp); a load checks that the fields agree in length.
+  template <class Archive>
+  void transfer(Archive& archive) {
+    for_each_field([&](auto& field) { archive(field); });
+    if constexpr (Archive::loading) {
+      bool same_length = true;
+      for_each_field([&](auto& field) { same_length = same_length && field.size() == id.size(); });
+      if (!same_length) archive.fail("particle fields of different lengths");
+    }
+  }
+
 private:
   // Every per-particle field, once: what moves, is removed or re-ordered with a particle.
   template <class Visit>

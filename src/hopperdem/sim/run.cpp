@@ -10,7 +10,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "hopperdem/io/archive.hpp"
 #include "hopperdem/io/atomic_file.hpp"
+#include "hopperdem/io/checkpoint.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/vtk.hpp"
 #include "hopperdem/measure/run_measurements.hpp"
@@ -66,28 +68,40 @@ std::string utc_now() {
   return buffer;
 }
 
-// Appends rows to a CSV file, flushing each so a crashed run keeps what it wrote.
-class CsvStream {
+// A CSV output kept in memory and written whole, atomically: at each snapshot, checkpoint,
+// interruption and at the end. The file on disk is always complete up to one of those moments,
+// and the checkpoint holds the same rows, so a resumed run goes on with exactly them.
+class CsvTable {
 public:
-  CsvStream(const fs::path& path, const std::string& header) : path_(path), out_(path) {
-    if (!out_) throw OutputError(fmt::format("cannot write '{}'", path.string()));
-    out_ << header << '\n';
-  }
+  CsvTable(fs::path path, const std::string& header) : path_(std::move(path)), text_(header + '\n') {}
   void row(const std::string& line) {
-    out_ << line << '\n';
-    out_.flush();
-    if (!out_) throw OutputError(fmt::format("cannot write '{}' (disk full?)", path_.string()));
+    text_ += line;
+    text_ += '\n';
+  }
+  void write() const { io::write_file_atomically(path_, text_); }
+  template <class Archive>
+  void transfer(Archive& archive) {
+    archive(text_);
   }
 private:
   fs::path path_;
-  std::ofstream out_;
+  std::string text_;
 };
+
+constexpr const char* kCheckpointFile = "checkpoint.bin";
+
+// The folder a scenario's relative paths (particles.file) are taken from.
+fs::path scenario_base_directory(const io::Scenario& scenario) {
+  return fs::absolute(fs::path(scenario.source)).parent_path();
+}
 
 template <int D>
 class Runner {
 public:
-  Runner(const io::Scenario& scenario, const RunOptions& options)
-      : scenario_(scenario), options_(options), sim_(scenario.settings),
+  // A new run, or (with `state`) one restored from its checkpoint.
+  Runner(const io::Scenario& scenario, const RunOptions& options, io::ArchiveReader* state = nullptr)
+      : scenario_(scenario), options_(options),
+        sim_(state ? Simulation<D>(scenario.settings, *state) : Simulation<D>(scenario.settings)),
         directory_(options.output_directory),
         timeseries_(directory_ / "timeseries.csv",
                     "time,phase,particles_inside,discharged_mass,kinetic_energy_translational,"
@@ -112,21 +126,52 @@ public:
       if (t > 0 && t <= s.stop + 1e-9) snapshot_times_.push_back(t);
     fs::create_directories(directory_ / "snapshots");
     show_progress_ = options.progress && isatty(fileno(stderr));
+    next_row_ = s.timeseries_interval;
+    if (state) {
+      measurements_.transfer(*state);
+      transfer(*state);
+      if (!state->at_end()) state->fail("data after the end of the run's state");
+      resumed_at_.push_back(sim_.time());
+    }
+    const double interval = options.checkpoint.simulated_interval;
+    next_checkpoint_time_ = interval > 0 ? (std::floor(sim_.time() / interval + 1e-9) + 1) * interval : INFINITY;
+  }
+
+  // The checkpoint's payload: the scenario it runs, then the simulation's, the measurements'
+  // and the outputs' state.
+  void write_checkpoint() {
+    io::ArchiveWriter archive;
+    std::string version = HOPPERDEM_VERSION, settings = io::resolved_as_toml(scenario_),
+                source = scenario_.source, base = scenario_base_directory(scenario_).string();
+    int threads = sim_.threads();
+    archive(version);
+    archive(settings);
+    archive(source);
+    archive(base);
+    archive(threads);
+    sim_.save(archive);
+    measurements_.transfer(archive);
+    double elapsed_so_far = elapsed();
+    std::swap(elapsed_so_far, elapsed_before_);  // the wall time so far, saved as if before
+    transfer(archive);
+    std::swap(elapsed_so_far, elapsed_before_);
+    io::write_checkpoint(directory_ / kCheckpointFile, D, archive.bytes());
+    write_outputs();
+    last_checkpoint_ = Clock::now();
   }
 
   json run() {
     const Settings& s = scenario_.settings;
-    start_ = Clock::now();
-    write_timeseries_row();
-    snapshot();  // the initial state (empty for gradual filling)
-    double next_row = s.timeseries_interval;
-    std::size_t next_snapshot = 0;
-    std::size_t events_written = 0;
+    start_ = last_checkpoint_ = Clock::now();
+    if (resumed_at_.empty()) {
+      write_timeseries_row();
+      snapshot();  // the initial state (empty for gradual filling)
+    }
     auto last_progress = start_;
     while (sim_.phase() != Phase::done) {
       const double next = sim_.time() + s.step;
       const bool snapshot_due =
-          next_snapshot < snapshot_times_.size() && next + 0.5 * s.step >= snapshot_times_[next_snapshot];
+          next_snapshot_ < snapshot_times_.size() && next + 0.5 * s.step >= snapshot_times_[next_snapshot_];
       using Recording = typename Simulation<D>::Recording;
       sim_.record_contacts(snapshot_due                              ? Recording::all
                            : measurements_.wants_contacts(next) ? Recording::walls
@@ -134,18 +179,25 @@ public:
       sim_.step();
       measurements_.after_step(sim_);
       const double t = sim_.time() + 0.5 * s.step;
-      for (; events_written < sim_.discharge_events().size(); ++events_written) {
-        const auto& e = sim_.discharge_events()[events_written];
+      for (; events_written_ < sim_.discharge_events().size(); ++events_written_) {
+        const auto& e = sim_.discharge_events()[events_written_];
         discharge_.row(fmt::format("{},{},{}", e.id, e.time, e.mass));
       }
-      if (t >= next_row) {
+      if (t >= next_row_) {
         write_timeseries_row();
-        next_row += s.timeseries_interval;
+        next_row_ += s.timeseries_interval;
       }
-      while (next_snapshot < snapshot_times_.size() && t >= snapshot_times_[next_snapshot]) {
+      while (next_snapshot_ < snapshot_times_.size() && t >= snapshot_times_[next_snapshot_]) {
         snapshot();
-        ++next_snapshot;
+        ++next_snapshot_;
       }
+      if (sim_.phase() == Phase::done) break;  // the end's outputs follow; nothing left to resume
+      if (options_.interrupted && options_.interrupted()) {
+        write_checkpoint();
+        if (show_progress_) std::fputs("\n", stderr);
+        return write_summary("interrupted");
+      }
+      if (checkpoint_due(t)) write_checkpoint();
       if (show_progress_ && std::chrono::duration<double>(Clock::now() - last_progress).count() >= s.progress_interval) {
         print_progress();
         last_progress = Clock::now();
@@ -154,11 +206,48 @@ public:
     if (show_progress_) std::fputs("\n", stderr);
     write_timeseries_row();
     if (last_snapshot_time_ < sim_.time()) snapshot();  // the final state, unless just written
-    io::write_file_atomically(directory_ / "wall_stress.csv", measurements_.wall_stress_csv());
-    return write_summary();
+    write_outputs();
+    std::error_code ignored;  // a finished run has nothing to resume
+    fs::remove(directory_ / kCheckpointFile, ignored);
+    return write_summary("finished");
   }
 
 private:
+  // The runner's own state, after the simulation's and the measurements'.
+  template <class Archive>
+  void transfer(Archive& archive) {
+    timeseries_.transfer(archive);
+    discharge_.transfer(archive);
+    snapshot_index_csv_.transfer(archive);
+    slices_.transfer(archive);
+    pvd_.transfer(archive);
+    archive(next_row_);
+    archive(next_snapshot_);
+    archive(events_written_);
+    archive(snapshot_index_);
+    archive(last_snapshot_time_);
+    archive(elapsed_before_);
+    archive(resumed_at_);
+    if constexpr (Archive::loading)
+      if (next_snapshot_ > snapshot_times_.size() || events_written_ > sim_.discharge_events().size())
+        archive.fail("output counters beyond the run's outputs");
+  }
+
+  bool checkpoint_due(double t) {
+    if (t >= next_checkpoint_time_) {
+      while (next_checkpoint_time_ <= t) next_checkpoint_time_ += options_.checkpoint.simulated_interval;
+      return true;
+    }
+    return options_.checkpoint.wall_seconds > 0 &&
+           std::chrono::duration<double>(Clock::now() - last_checkpoint_).count() >= options_.checkpoint.wall_seconds;
+  }
+
+  // Every output so far, each file whole and atomically replaced.
+  void write_outputs() {
+    for (const CsvTable* table : {&timeseries_, &discharge_, &snapshot_index_csv_, &slices_}) table->write();
+    io::write_file_atomically(directory_ / "wall_stress.csv", measurements_.wall_stress_csv());
+  }
+
   void write_timeseries_row() {
     const auto& c = sim_.counters();
     timeseries_.row(fmt::format("{:.6g},{},{},{:.8g},{:.8g},{:.8g},{},{:.6g}", sim_.time(), phase_name(sim_.phase()),
@@ -202,6 +291,7 @@ private:
                               slice.contacts, slice.coordination, slice.mean_normal_load, slice.max_normal_load));
     if (label == "static") measurements_.analyse_static_bed(sim_);
     if (!label.empty()) measurements_.analyse_contacts(label, sim_);
+    write_outputs();
   }
 
   std::string label_at(double t) const {
@@ -223,7 +313,7 @@ private:
     return out;
   }
 
-  double elapsed() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+  double elapsed() const { return elapsed_before_ + std::chrono::duration<double>(Clock::now() - start_).count(); }
 
   void print_progress() const {
     const double wall = elapsed();
@@ -235,7 +325,7 @@ private:
     std::fflush(stderr);
   }
 
-  json write_summary() const {
+  json write_summary(const std::string& status) const {
     const Settings& s = scenario_.settings;
     std::vector<double> times, masses;
     for (const auto& e : sim_.discharge_events()) {
@@ -247,7 +337,12 @@ private:
     const double wall = elapsed();
     const StageTimes& st = sim_.stage_times();
     json summary;
-    summary["status"] = "finished";
+    summary["status"] = status;
+    if (status == "interrupted")
+      summary["checkpoint"] = {{"file", kCheckpointFile},
+                               {"time", sim_.time()},
+                               {"resume", fmt::format("hopperdem resume {}", directory_.string())}};
+    if (!resumed_at_.empty()) summary["resumed_at"] = resumed_at_;
     summary["discharge"] = {
         {"mean_rate", rate.valid ? json(rate.rate) : json(nullptr)},
         {"rate_unit", "m per sqrt(sigma/g)"},
@@ -293,16 +388,23 @@ private:
   const RunOptions& options_;
   Simulation<D> sim_;
   fs::path directory_;
-  CsvStream timeseries_, discharge_, snapshot_index_csv_, slices_;
+  CsvTable timeseries_, discharge_, snapshot_index_csv_, slices_;
   io::PvdIndex pvd_;
   RunMeasurements<D> measurements_;
   std::vector<std::pair<double, std::string>> labels_;
   std::vector<double> snapshot_times_;
+  // where the outputs stand (saved in checkpoints)
+  double next_row_ = 0;
+  std::size_t next_snapshot_ = 0, events_written_ = 0;
   int snapshot_index_ = 0;
   double last_snapshot_time_ = -1.0;
+  double elapsed_before_ = 0;        // wall-clock seconds of the sessions before this one
+  std::vector<double> resumed_at_;   // simulated times this run was resumed at
+  double next_checkpoint_time_ = INFINITY;
   bool show_progress_ = false;
-  Clock::time_point start_;
+  Clock::time_point start_, last_checkpoint_;
 };
+
 
 void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
   json record;
@@ -328,6 +430,35 @@ json run_scenario(const io::Scenario& scenario, const RunOptions& options) {
   write_run_record(scenario, options);
   if (scenario.settings.dimension == 2) return Runner<2>(scenario, options).run();
   return Runner<3>(scenario, options).run();
+}
+
+json resume_run(const RunOptions& options) {
+  const fs::path file = options.output_directory / kCheckpointFile;
+  if (!fs::exists(file)) {
+    const bool finished = fs::exists(options.output_directory / "summary.json");
+    throw CheckpointError(fmt::format("'{}' has no {}: {}", options.output_directory.string(), kCheckpointFile,
+                                      finished ? "the run there has finished" : "it holds no resumable run"));
+  }
+  const io::CheckpointFile checkpoint = io::read_checkpoint(file);
+  io::ArchiveReader state(checkpoint.payload, file.string());
+  std::string version, settings, source, base;
+  int threads = 0;
+  state(version);
+  state(settings);
+  state(source);
+  state(base);
+  state(threads);
+  if (version != HOPPERDEM_VERSION)
+    throw CheckpointError(fmt::format("checkpoint '{}' was written by hopperdem {}; this is {}, whose results could "
+                                      "differ: resume it with hopperdem {}",
+                                      file.string(), version, HOPPERDEM_VERSION, version));
+  io::Scenario scenario = io::parse_scenario(settings, source + " (as saved in " + file.string() + ")", {}, base);
+  if (scenario.settings.dimension != checkpoint.dimension) state.fail("a scenario of another dimension");
+  if (threads < 1) state.fail("a thread count below 1");
+  scenario.settings.threads = threads;  // the same partition of the work: the same sums
+  fs::remove(options.output_directory / "summary.json");  // the run is live again
+  if (checkpoint.dimension == 2) return Runner<2>(scenario, options, &state).run();
+  return Runner<3>(scenario, options, &state).run();
 }
 
 std::string format_report(const json& summary) {

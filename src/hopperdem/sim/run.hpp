@@ -2,6 +2,7 @@
 // Running a scenario end to end with its outputs: run.json, timeseries.csv, discharge.csv,
 // snapshots (.vtp + .pvd, optionally CSV) and summary.json, with a live progress line.
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -10,10 +11,20 @@
 
 namespace hopperdem {
 
+// When a run writes RUN_DIR/checkpoint.bin (besides on interruption): whichever comes first.
+struct CheckpointPolicy {
+  double simulated_interval = 0;  // every this much simulated time; 0: off
+  double wall_seconds = 600;      // every this many wall-clock seconds; 0: off
+};
+
 struct RunOptions {
   std::filesystem::path output_directory = "results";
   std::vector<std::string> overrides;  // recorded in run.json
   bool progress = true;                // shown only when stderr is a terminal
+  CheckpointPolicy checkpoint;
+  // Asked after every step; true ends the run as interrupted: the checkpoint and the outputs so
+  // far are written and summary.json says "interrupted" (the command line's signal handler).
+  std::function<bool()> interrupted;
 };
 
 // Mean discharge rate over the quasi-steady window (SPEC §6): least-squares slope of the
@@ -27,8 +38,14 @@ struct DischargeRate {
 DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::vector<double>& masses, double open,
                                   double skip, double end_fraction, double mass_at_open);
 
-// Throws SimulationError (blow-up) or OutputError; returns the contents of summary.json.
+// Throws SimulationError (blow-up) or OutputError; returns the contents of summary.json, whose
+// "status" is "finished" or "interrupted".
 nlohmann::ordered_json run_scenario(const io::Scenario& scenario, const RunOptions& options);
+
+// Goes on with the run in options.output_directory from its checkpoint.bin, bit for bit as if
+// it had never stopped (same build, same thread count: the checkpoint holds both). Throws
+// CheckpointError for a missing, damaged or incompatible checkpoint.
+nlohmann::ordered_json resume_run(const RunOptions& options);
 
 // A few lines for a person: rate, particles, phases, speed.
 std::string format_report(const nlohmann::ordered_json& summary);

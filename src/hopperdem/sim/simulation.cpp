@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
@@ -43,7 +44,7 @@ Container<D> build_container(const Settings& s) {
 }  // namespace
 
 template <int D>
-Simulation<D>::Simulation(const Settings& settings)
+Simulation<D>::Simulation(const Settings& settings, io::ArchiveReader* state)
     : settings_(settings), container_(build_container<D>(settings)), random_(settings.seed) {
   for (int k = 0; k < D; ++k) gravity_[k] = settings.gravity.size() == D ? settings.gravity[k] : 0.0;
   if (settings.gravity.size() != D) gravity_[D - 1] = -1.0;
@@ -67,11 +68,68 @@ Simulation<D>::Simulation(const Settings& settings)
   upper[D - 1] = std::max(container_.top(), lattice_top) + 10.0;
   neighbors_.configure(lower, upper, cutoff_ratio_, settings.skin);
 
+  if (state) {
+    transfer(*state);
+    return;
+  }
   if (settings.fill.method == FillMethod::lattice) place_lattice();
   if (settings.fill.method == FillMethod::file) place_from_file();
   neighbors_.rebuild(particles_, cutoff_ratio_, threads_);
   compute_forces();  // the first half-kick needs the forces of the starting configuration
   advance_phase();
+}
+
+// Every member that carries the run from one step to the next, once, for save and restore;
+// the rest (thread buffers, contact records) is scratch rebuilt by the next step.
+template <int D>
+template <class Archive>
+void Simulation<D>::transfer(Archive& archive) {
+  archive.bounded(phase_, static_cast<std::uint32_t>(Phase::done) + 1);
+  archive(time_);
+  archive(step_count_);
+  std::string generator;
+  if constexpr (!Archive::loading) {
+    std::ostringstream out;
+    out << random_;
+    generator = out.str();
+  }
+  archive(generator);
+  if constexpr (Archive::loading) {
+    std::istringstream in(generator);
+    in >> random_;
+    if (!in) archive.fail("random generator state");
+  }
+  archive(next_id_);
+  archive(inserted_);
+  archive(insertion_shortfall_);
+  archive(next_burst_time_);
+  archive(burst_carry_);
+  archive(fill_end_time_);
+  archive(discharge_events_);
+  archive(discharged_mass_);
+  archive(discharged_not_removed_);
+  archive(inside_mass_at_open_);
+  archive(counters_);
+  archive(damping_limited_total_);
+  archive(particle_steps_);
+  archive(stage_times_);
+  archive(log_);
+  std::vector<char> active;  // the gate's state
+  for (const auto& patch : container_.patches) active.push_back(patch.active);
+  archive(active);
+  if constexpr (Archive::loading) {
+    if (active.size() != container_.patches.size()) archive.fail("wall patches of another container");
+    for (std::size_t w = 0; w < active.size(); ++w) container_.patches[w].active = active[w] != 0;
+  }
+  particles_.transfer(archive);
+  neighbors_.transfer(archive, particles_.size());
+  if constexpr (Archive::loading) {
+    const auto patches = static_cast<int>(container_.patches.size());
+    for (const auto& history : particles_.wall_history)
+      for (auto patch : history.patch)
+        if (patch < -1 || patch >= patches) archive.fail("a wall history on a patch that does not exist");
+    if (discharged_not_removed_ > particles_.size()) archive.fail("more particles below the outlet than particles");
+  }
 }
 
 template <int D>

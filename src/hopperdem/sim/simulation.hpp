@@ -10,6 +10,7 @@
 
 #include "hopperdem/contact/contact_force.hpp"
 #include "hopperdem/geometry/container.hpp"
+#include "hopperdem/io/archive.hpp"
 #include "hopperdem/neighbor/neighbor_list.hpp"
 #include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/particles/particles.hpp"
@@ -49,7 +50,12 @@ struct ContactRecord {
 template <int D>
 class Simulation {
 public:
-  explicit Simulation(const Settings& settings);
+  explicit Simulation(const Settings& settings) : Simulation(settings, nullptr) {}
+  // Restores a run from the state `save` wrote (a checkpoint), instead of starting it.
+  Simulation(const Settings& settings, io::ArchiveReader& state) : Simulation(settings, &state) {}
+  // Saves the whole state: particles, pair list with histories, wall histories and gate,
+  // inserter and random generator, clock, bookkeeping. Restored, the run goes on bit for bit.
+  void save(io::ArchiveWriter& archive) { transfer(archive); }
 
   // Adds a particle with the next free id unless `id` is given; returns its id.
   ParticleId add_particle(const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
@@ -101,6 +107,9 @@ public:
 private:
   void half_kick();
   void drift();
+  Simulation(const Settings& settings, io::ArchiveReader* state);
+  template <class Archive>
+  void transfer(Archive& archive);
   void compute_forces();
   template <class Law>
   void pair_contact(const Law& law, std::size_t k, Vec<D>* force, Spin<D>* torque, ContactCounters& counters,

@@ -1,0 +1,27 @@
+#pragma once
+// The checkpoint file: a fixed header (magic, format version, dimension, payload length and
+// CRC-32), then the payload an ArchiveWriter made. Written atomically; read with every field
+// of the header checked, so a truncated, corrupted or foreign file is a clear CheckpointError.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+namespace hopperdem::io {
+
+inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
+
+struct CheckpointFile {
+  int dimension = 3;
+  std::string payload;
+};
+
+// The file's bytes for a payload (what write_checkpoint writes).
+std::string encode_checkpoint(int dimension, std::string_view payload);
+// Checks and unwraps the bytes of a checkpoint file; `source` names it in errors.
+CheckpointFile decode_checkpoint(std::string_view bytes, const std::string& source);
+
+void write_checkpoint(const std::filesystem::path& path, int dimension, std::string_view payload);
+CheckpointFile read_checkpoint(const std::filesystem::path& path);
+
+}  // namespace hopperdem::io

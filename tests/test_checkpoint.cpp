@@ -1,0 +1,219 @@
+// Checkpoint and resume: a run interrupted at any step (in each phase and at each phase
+// boundary, once or repeatedly) and resumed gives byte-for-byte the outputs of the run that
+// never stopped; damaged, truncated or foreign checkpoints are clear errors.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hopperdem/io/checkpoint.hpp"
+#include "hopperdem/io/errors.hpp"
+#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/sim/run.hpp"
+
+namespace hopperdem {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Small hoppers that fill gradually, settle, discharge and stop, with snapshots, contact lists
+// and both wall-stress windows on the way: every kind of state a checkpoint must carry.
+std::string scenario_text(int dimension) {
+  if (dimension == 2)
+    return "[simulation]\ndimension = 2\nseed = 5\nthreads = 2\n[particles]\ncount = 80\n"
+           "[hopper]\ndiameter = 10\norifice = 5\nheight = 24\n[time]\nopen = 6\nstop = 9\n"
+           "[fill]\nrate = 60\ninitial_speed = 2\n"
+           "[measure]\nstatic_window = [-0.5, 0]\ndynamic_window = [0.5, 1.5]\n"
+           "[output]\nsnapshot_interval = 1.5\nsnapshot_csv = true\ncontact_csv = true\ntimeseries_interval = 0.05\n";
+  return "[simulation]\ndimension = 3\nseed = 5\nthreads = 2\n[particles]\ncount = 150\n"
+         "[hopper]\ndiameter = 7\norifice = 4\nheight = 14\n[time]\nopen = 3\nstop = 5\n"
+         "[fill]\nrate = 150\ninitial_speed = 3\n"
+         "[measure]\nstatic_window = [-0.5, 0]\ndynamic_window = [0.5, 1.5]\n"
+         "[output]\nsnapshot_interval = 1\nsnapshot_csv = true\ncontact_csv = true\ntimeseries_interval = 0.05\n";
+}
+
+std::string read(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+// Every output file, and summary.json without its wall-clock parts.
+void expect_same_outputs(const fs::path& expected, const fs::path& actual) {
+  std::size_t files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(expected)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path relative = fs::relative(entry.path(), expected);
+    if (relative == "summary.json" || relative == "run.json") continue;
+    ++files;
+    ASSERT_TRUE(fs::exists(actual / relative)) << relative;
+    EXPECT_TRUE(read(entry.path()) == read(actual / relative)) << relative << " differs";
+  }
+  EXPECT_GT(files, 10u);
+  auto a = nlohmann::json::parse(read(expected / "summary.json"));
+  auto b = nlohmann::json::parse(read(actual / "summary.json"));
+  EXPECT_EQ(b["status"], "finished");
+  EXPECT_TRUE(b.contains("resumed_at"));
+  for (auto* s : {&a, &b}) {
+    s->erase("performance");
+    s->erase("resumed_at");
+  }
+  EXPECT_EQ(a.dump(1), b.dump(1));
+  EXPECT_FALSE(fs::exists(actual / "checkpoint.bin")) << "a finished run leaves no checkpoint";
+}
+
+// Stops the run after `steps` more steps, as a signal would.
+std::function<bool()> after_steps(std::uint64_t steps) {
+  return [steps, count = std::uint64_t{0}]() mutable { return ++count >= steps; };
+}
+
+class Resume : public ::testing::TestWithParam<int> {
+protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("hopperdem_resume_" + std::to_string(GetParam()));
+    fs::remove_all(dir_);
+    scenario_ = io::parse_scenario(scenario_text(GetParam()), "resume-test.toml");
+    RunOptions options;
+    options.output_directory = dir_ / "uninterrupted";
+    options.progress = false;
+    summary_ = run_scenario(scenario_, options);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Interrupts after each count of steps in turn (each counted from the last resume), then
+  // resumes to the end.
+  fs::path interrupted_run(const std::vector<std::uint64_t>& interruptions, const std::string& name) {
+    RunOptions options;
+    options.output_directory = dir_ / name;
+    options.progress = false;
+    options.interrupted = after_steps(interruptions[0]);
+    auto summary = run_scenario(scenario_, options);
+    EXPECT_EQ(summary["status"], "interrupted");
+    EXPECT_TRUE(fs::exists(options.output_directory / "checkpoint.bin"));
+    EXPECT_EQ(nlohmann::json::parse(read(options.output_directory / "summary.json"))["status"], "interrupted");
+    for (std::size_t k = 1; k < interruptions.size(); ++k) {
+      options.interrupted = after_steps(interruptions[k]);
+      EXPECT_EQ(resume_run(options)["status"], "interrupted");
+    }
+    options.interrupted = nullptr;
+    EXPECT_EQ(resume_run(options)["status"], "finished");
+    return options.output_directory;
+  }
+
+  std::uint64_t step_at(double time) const { return static_cast<std::uint64_t>(std::llround(time / scenario_.settings.step)); }
+
+  fs::path dir_;
+  io::Scenario scenario_;
+  nlohmann::ordered_json summary_;
+};
+
+TEST_P(Resume, InEachPhaseAndAtEachBoundaryIsBitIdentical) {
+  const double fill_end = summary_["phases"]["fill_end"].get<double>();
+  const double open = scenario_.settings.open;
+  ASSERT_GT(fill_end, 0.5);
+  ASSERT_LT(fill_end, open - 0.5);
+  const struct {
+    const char* name;
+    std::uint64_t step;
+  } cases[] = {
+      {"filling", step_at(0.5 * fill_end)},
+      {"last_filling_step", step_at(fill_end) - 1},
+      {"first_settling_step", step_at(fill_end)},
+      {"before_opening", step_at(open) - 1},
+      {"at_opening", step_at(open)},
+      {"discharging", step_at(open + 1.0)},  // inside the dynamic wall-stress window
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    expect_same_outputs(dir_ / "uninterrupted", interrupted_run({c.step}, c.name));
+  }
+}
+
+TEST_P(Resume, InterruptedAgainAndAgainIsBitIdentical) {
+  const std::uint64_t total = step_at(scenario_.settings.stop);
+  expect_same_outputs(dir_ / "uninterrupted", interrupted_run({total / 5, total / 4, 1, total / 3}, "repeated"));
+}
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, Resume, ::testing::Values(2, 3),
+                         [](const auto& info) { return std::to_string(info.param) + "D"; });
+
+class DamagedCheckpoint : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / "hopperdem_damaged_checkpoint";
+    fs::remove_all(dir_);
+    scenario_ = io::parse_scenario(scenario_text(2), "damaged-test.toml");
+    options_.output_directory = dir_;
+    options_.progress = false;
+    options_.interrupted = after_steps(2500);
+    run_scenario(scenario_, options_);
+    options_.interrupted = nullptr;
+    good_ = read(dir_ / "checkpoint.bin");
+    ASSERT_GT(good_.size(), 1000u);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Resuming from `bytes` fails with a CheckpointError whose message holds `fragment`.
+  void expect_refused(const std::string& bytes, const std::string& fragment) {
+    std::ofstream(dir_ / "checkpoint.bin", std::ios::binary | std::ios::trunc) << bytes;
+    try {
+      resume_run(options_);
+      ADD_FAILURE() << "resumed from a damaged checkpoint (expected: " << fragment << ")";
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("checkpoint"), std::string::npos) << e.what();
+    }
+  }
+
+  fs::path dir_;
+  io::Scenario scenario_;
+  RunOptions options_;
+  std::string good_;
+};
+
+TEST_F(DamagedCheckpoint, TruncatedAnywhere) {
+  for (std::size_t length : {std::size_t{0}, std::size_t{5}, std::size_t{20}, good_.size() / 2, good_.size() - 1})
+    expect_refused(good_.substr(0, length), length < 8 ? "not a hopperdem checkpoint" : "truncated");
+}
+
+TEST_F(DamagedCheckpoint, OneFlippedBitFailsTheChecksum) {
+  for (std::size_t at : {std::size_t{40}, good_.size() / 3, good_.size() - 1}) {
+    std::string bytes = good_;
+    bytes[at] ^= 0x10;
+    expect_refused(bytes, "checksum");
+  }
+}
+
+TEST_F(DamagedCheckpoint, ForeignFileOrOtherFormatVersion) {
+  expect_refused(std::string(4000, 'x'), "not a hopperdem checkpoint");
+  std::string other_version = good_;
+  other_version[8] = 7;  // the format version follows the 8 magic bytes
+  expect_refused(other_version, "format version 7");
+  expect_refused(good_ + "tail", "after its end");
+}
+
+TEST_F(DamagedCheckpoint, DamagedDataWithAValidChecksum) {
+  // Payload bytes changed and the checksum recomputed (as a bug or a hand edit would): the
+  // reader's own checks catch lengths and ranges.
+  const io::CheckpointFile file = io::decode_checkpoint(good_, "good");
+  std::string payload = file.payload;
+  expect_refused(io::encode_checkpoint(2, payload.substr(0, payload.size() / 2)), "damaged");
+  expect_refused(io::encode_checkpoint(2, payload + "x"), "after the end");
+  expect_refused(io::encode_checkpoint(3, payload), "another dimension");
+}
+
+TEST_F(DamagedCheckpoint, MissingOrFinished) {
+  fs::remove(dir_ / "checkpoint.bin");
+  try {
+    resume_run(options_);
+    ADD_FAILURE() << "resumed without a checkpoint";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("no checkpoint.bin"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace hopperdem
