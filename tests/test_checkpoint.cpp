@@ -2,11 +2,14 @@
 // boundary, once or repeatedly) and resumed gives byte-for-byte the outputs of the run that
 // never stopped; damaged, truncated or foreign checkpoints are clear errors.
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include <unistd.h>
 
 #include "hopperdem/io/checkpoint.hpp"
 #include "hopperdem/io/errors.hpp"
@@ -22,16 +25,25 @@ namespace fs = std::filesystem;
 // and both wall-stress windows on the way: every kind of state a checkpoint must carry.
 std::string scenario_text(int dimension) {
   if (dimension == 2)
-    return "[simulation]\ndimension = 2\nseed = 5\nthreads = 2\n[particles]\ncount = 80\n"
+    return "[simulation]\ndimension = 2\nseed = 5\n[particles]\ncount = 80\n"
            "[hopper]\ndiameter = 10\norifice = 5\nheight = 24\n[time]\nopen = 6\nstop = 9\n"
            "[fill]\nrate = 60\ninitial_speed = 2\n"
            "[measure]\nstatic_window = [-0.5, 0]\ndynamic_window = [0.5, 1.5]\n"
            "[output]\nsnapshot_interval = 1.5\nsnapshot_csv = true\ncontact_csv = true\ntimeseries_interval = 0.05\n";
-  return "[simulation]\ndimension = 3\nseed = 5\nthreads = 2\n[particles]\ncount = 150\n"
+  return "[simulation]\ndimension = 3\nseed = 5\n[particles]\ncount = 150\n"
          "[hopper]\ndiameter = 7\norifice = 4\nheight = 14\n[time]\nopen = 3\nstop = 5\n"
          "[fill]\nrate = 150\ninitial_speed = 3\n"
          "[measure]\nstatic_window = [-0.5, 0]\ndynamic_window = [0.5, 1.5]\n"
          "[output]\nsnapshot_interval = 1\nsnapshot_csv = true\ncontact_csv = true\ntimeseries_interval = 0.05\n";
+}
+
+// A folder of this test's own: ctest runs the tests side by side.
+fs::path test_directory() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = std::string("hopperdem_") + info->test_suite_name() + "_" + info->name();
+  for (char& c : name)
+    if (c == '/') c = '_';
+  return fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
 }
 
 std::string read(const fs::path& path) {
@@ -72,10 +84,13 @@ std::function<bool()> after_steps(std::uint64_t steps) {
 
 class Resume : public ::testing::TestWithParam<int> {
 protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("hopperdem_resume_" + std::to_string(GetParam()));
+  void SetUp() override { dir_ = test_directory(); }
+
+  // The scenario on `threads` threads (part of the saved state), run once without a stop.
+  void run_uninterrupted(int threads) {
     fs::remove_all(dir_);
-    scenario_ = io::parse_scenario(scenario_text(GetParam()), "resume-test.toml");
+    scenario_ = io::parse_scenario(scenario_text(GetParam()), "resume-test.toml",
+                                   {fmt::format("simulation.threads={}", threads)});
     RunOptions options;
     options.output_directory = dir_ / "uninterrupted";
     options.progress = false;
@@ -111,6 +126,7 @@ protected:
 };
 
 TEST_P(Resume, InEachPhaseAndAtEachBoundaryIsBitIdentical) {
+  run_uninterrupted(1);
   const double fill_end = summary_["phases"]["fill_end"].get<double>();
   const double open = scenario_.settings.open;
   ASSERT_GT(fill_end, 0.5);
@@ -132,7 +148,8 @@ TEST_P(Resume, InEachPhaseAndAtEachBoundaryIsBitIdentical) {
   }
 }
 
-TEST_P(Resume, InterruptedAgainAndAgainIsBitIdentical) {
+TEST_P(Resume, InterruptedAgainAndAgainOnTwoThreadsIsBitIdentical) {
+  run_uninterrupted(2);
   const std::uint64_t total = step_at(scenario_.settings.stop);
   expect_same_outputs(dir_ / "uninterrupted", interrupted_run({total / 5, total / 4, 1, total / 3}, "repeated"));
 }
@@ -143,9 +160,9 @@ INSTANTIATE_TEST_SUITE_P(Dimensions, Resume, ::testing::Values(2, 3),
 class DamagedCheckpoint : public ::testing::Test {
 protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / "hopperdem_damaged_checkpoint";
+    dir_ = test_directory();
     fs::remove_all(dir_);
-    scenario_ = io::parse_scenario(scenario_text(2), "damaged-test.toml");
+    scenario_ = io::parse_scenario(scenario_text(2), "damaged-test.toml", {"simulation.threads=1"});
     options_.output_directory = dir_;
     options_.progress = false;
     options_.interrupted = after_steps(2500);
