@@ -29,6 +29,7 @@ import csv
 import functools
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -59,6 +60,14 @@ PATCH_KINDS = {"wall": ("o", "tab:blue"), "cylinder": ("o", "tab:blue"),
                "base": ("s", "tab:green")}
 PATCH_ORDER = ("wall_left", "wall_right", "cylinder", "wedge_left", "wedge_right", "cone",
                "base_left", "base_right", "base")
+
+
+def save_figure(fig, path: Path, dpi: int) -> None:
+    """Writes the picture beside its name and renames it over, so no half-written file is left."""
+    path = Path(path)
+    temporary = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
+    fig.savefig(temporary, dpi=dpi)
+    os.replace(temporary, path)
 
 
 class Missing(Exception):
@@ -634,7 +643,7 @@ def main(argv: list[str] | None = None) -> int:
         except Missing as missing:
             print(f"skipped {name}: {missing}")
         else:
-            fig.savefig(out / name, dpi=130)
+            save_figure(fig, out / name, dpi=130)
             plt.close(fig)
             print(f"wrote {out / name}")
         for note in run.notes:

@@ -15,6 +15,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from plot_run import save_figure  # noqa: E402  (beside this script)
+
 
 def main() -> int:
     if len(sys.argv) != 3:
@@ -43,7 +45,7 @@ def main() -> int:
         ax.legend(fontsize="small")
         ax.grid(alpha=0.3)
     fig.suptitle("Discharge rate against orifice size (paper Fig. 16)")
-    fig.savefig(sys.argv[2], dpi=110)
+    save_figure(fig, sys.argv[2], dpi=110)
     print(f"wrote {sys.argv[2]}")
     return 0
 

@@ -3,8 +3,16 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <signal.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <array>
+#include <chrono>
 #include <cstdio>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -29,6 +37,34 @@ Result run(const std::string& arguments) {
   return {WEXITSTATUS(status), output};
 }
 
+// Starts hopperdem with `arguments`, its output into `log`; returns the process id.
+pid_t start(const std::vector<std::string>& arguments, const fs::path& log) {
+  std::vector<std::string> words{HOPPERDEM_BINARY};
+  words.insert(words.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (auto& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_addopen(&files, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&files, 1, 2);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, argv[0], &files, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&files);
+  return pid;
+}
+
+int exit_code_of(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string contents(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
 class CommandLine : public ::testing::Test {
 protected:
   void SetUp() override {
@@ -36,6 +72,24 @@ protected:
            ("hopperdem_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
+  }
+
+  // A run of a few seconds on one thread, long enough to be interrupted.
+  fs::path long_scenario() {
+    const fs::path path = dir_ / "long.toml";
+    std::ofstream(path) << "[simulation]\ndimension = 2\nthreads = 1\nseed = 2\n[particles]\ncount = 400\n"
+                           "[hopper]\ndiameter = 16\norifice = 6\nheight = 30\n"
+                           "[time]\nopen = 20\nstop = 40\n[fill]\nrate = 40\ninitial_speed = 2\n"
+                           "[output]\nsnapshot_interval = 2\n";
+    return path;
+  }
+
+  // The outputs a resumed run must reproduce byte for byte.
+  void expect_same_outputs(const fs::path& expected, const fs::path& actual) {
+    for (const char* name : {"timeseries.csv", "discharge.csv", "slices.csv", "snapshots.csv", "wall_stress.csv"})
+      EXPECT_TRUE(contents(expected / name) == contents(actual / name)) << name << " differs";
+    EXPECT_TRUE(contents(expected / "snapshots" / "snapshot_00020.vtp") ==
+                contents(actual / "snapshots" / "snapshot_00020.vtp"));
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -175,6 +229,91 @@ TEST_F(CommandLine, RunWritesEveryOutput) {
   EXPECT_EQ(record["seed"], 7);
   EXPECT_EQ(record["settings"]["simulation"]["seed"], 7);
   EXPECT_TRUE(fs::exists(out / "snapshots" / "snapshot_00001.vtp"));
+}
+
+// SIGTERM (and SIGINT) ends the step, checkpoints, writes the outputs so far, marks the run
+// interrupted and exits 128 + the signal; `resume` then finishes the same run.
+TEST_F(CommandLine, SignalCheckpointsAndResumeFinishesTheSameRun) {
+  const fs::path file = long_scenario(), full = dir_ / "full", cut = dir_ / "cut";
+  ASSERT_EQ(run("run " + file.string() + " --out " + full.string() + " --no-plot").exit_code, 0);
+  for (int signal_number : {SIGTERM, SIGINT}) {
+    SCOPED_TRACE(signal_number);
+    fs::remove_all(cut);
+    const pid_t pid = start({"run", file.string(), "--out", cut.string(), "--no-plot"}, dir_ / "log.txt");
+    std::this_thread::sleep_for(std::chrono::milliseconds(700));
+    kill(pid, signal_number);
+    ASSERT_EQ(exit_code_of(pid), 128 + signal_number) << contents(dir_ / "log.txt");
+    EXPECT_NE(contents(dir_ / "log.txt").find("hopperdem resume " + cut.string()), std::string::npos);
+    const auto summary = nlohmann::json::parse(std::ifstream(cut / "summary.json"));
+    EXPECT_EQ(summary["status"], "interrupted");
+    EXPECT_LT(summary["checkpoint"]["time"].get<double>(), 40.0);
+    EXPECT_TRUE(fs::exists(cut / "checkpoint.bin"));
+    const Result resumed = run("resume " + cut.string() + " --no-plot");
+    ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+    EXPECT_EQ(nlohmann::json::parse(std::ifstream(cut / "summary.json"))["status"], "finished");
+    expect_same_outputs(full, cut);
+  }
+}
+
+// A crash (SIGKILL: nothing can be written) loses only what came after the last periodic
+// checkpoint; no summary.json claims the run finished.
+TEST_F(CommandLine, KilledRunResumesFromItsLastPeriodicCheckpoint) {
+  const fs::path file = long_scenario(), full = dir_ / "full", cut = dir_ / "cut";
+  ASSERT_EQ(run("run " + file.string() + " --out " + full.string() + " --no-plot").exit_code, 0);
+  const pid_t pid =
+      start({"run", file.string(), "--out", cut.string(), "--no-plot", "--checkpoint-every", "1"}, dir_ / "log.txt");
+  std::this_thread::sleep_for(std::chrono::milliseconds(900));
+  kill(pid, SIGKILL);
+  exit_code_of(pid);
+  EXPECT_FALSE(fs::exists(cut / "summary.json"));
+  ASSERT_TRUE(fs::exists(cut / "checkpoint.bin"));
+  for (const auto& entry : fs::directory_iterator(cut))  // every file whole: no temporary left as the output
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
+  const Result resumed = run("resume " + cut.string() + " --no-plot");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  expect_same_outputs(full, cut);
+}
+
+TEST_F(CommandLine, SecondSignalExitsAtOnce) {
+  const pid_t pid = start({"run", long_scenario().string(), "--out", (dir_ / "out").string(), "--no-plot"},
+                          dir_ / "log.txt");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  kill(pid, SIGINT);
+  kill(pid, SIGINT);
+  const auto before = std::chrono::steady_clock::now();
+  EXPECT_EQ(exit_code_of(pid), 130);
+  EXPECT_LT(std::chrono::steady_clock::now() - before, std::chrono::seconds(2));
+}
+
+TEST_F(CommandLine, ResumeErrors) {
+  Result r = run("resume " + (dir_ / "nothing").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("no checkpoint.bin"), std::string::npos) << r.output;
+  fs::create_directories(dir_ / "bad");
+  std::ofstream(dir_ / "bad" / "checkpoint.bin") << "HDEMCKPT and then nothing of use";
+  r = run("resume " + (dir_ / "bad").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("checkpoint.bin"), std::string::npos) << r.output;
+  r = run("run " + scenario("").string() + " --checkpoint-every 5x");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("--checkpoint-every '5x'"), std::string::npos) << r.output;
+}
+
+// A full disk, simulated by a file-size limit (EFBIG, as ENOSPC would be): a clean error
+// naming the file, and no summary.json.
+TEST_F(CommandLine, FullDiskFailsCleanlyNamingTheFile) {
+  const fs::path out = dir_ / "out";
+  const std::string command = "bash -c \"trap '' XFSZ; ulimit -f 40; exec " + std::string(HOPPERDEM_BINARY) + " run " +
+                              long_scenario().string() + " --out " + out.string() + " --no-plot\" 2>&1";
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+  std::string output;
+  std::array<char, 4096> buffer;
+  while (fgets(buffer.data(), buffer.size(), pipe.get())) output += buffer.data();
+  const int status = pclose(pipe.release());
+  EXPECT_EQ(WEXITSTATUS(status), 4) << output;
+  EXPECT_NE(output.find("cannot write '" + out.string()), std::string::npos) << output;
+  EXPECT_NE(output.find("File too large"), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
 }
 
 }  // namespace
