@@ -12,13 +12,20 @@ add_executable(hopperdem_tests
   test_checkpoint.cpp
 )
 target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)
-gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60)
+# ctest runs tests side by side. Threads that wait at a barrier for a thread of another test
+# wait for a whole time slice, so the tests that run several threads (and the command-line
+# tests: the program uses every core) take the lock "cores" and run one at a time.
+set(HOPPERDEM_THREADED_TESTS "Threads.*:*TwoThreads*")
+gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${HOPPERDEM_THREADED_TESTS}"
+                     TEST_LIST hopperdem_serial_tests)
+gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${HOPPERDEM_THREADED_TESTS}"
+                     TEST_LIST hopperdem_threaded_tests PROPERTIES RESOURCE_LOCK cores)
 
 add_executable(hopperdem_cli_tests test_cli.cpp)
 target_link_libraries(hopperdem_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(hopperdem_cli_tests PRIVATE HOPPERDEM_BINARY="$<TARGET_FILE:hopperdem>")
 add_dependencies(hopperdem_cli_tests hopperdem)
-gtest_discover_tests(hopperdem_cli_tests DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(hopperdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK cores)
 
 # The contact force built with fused multiply-adds, as -march=native and aarch64 builds are:
 # its own executable, so that no plain instantiation of the templates replaces the fused one.

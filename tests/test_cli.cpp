@@ -262,7 +262,11 @@ TEST_F(CommandLine, KilledRunResumesFromItsLastPeriodicCheckpoint) {
   ASSERT_EQ(run("run " + file.string() + " --out " + full.string() + " --no-plot").exit_code, 0);
   const pid_t pid =
       start({"run", file.string(), "--out", cut.string(), "--no-plot", "--checkpoint-every", "1"}, dir_ / "log.txt");
-  std::this_thread::sleep_for(std::chrono::milliseconds(900));
+  // Killed after its first periodic checkpoint and some steps more (however fast this machine).
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!fs::exists(cut / "checkpoint.bin") && std::chrono::steady_clock::now() < give_up)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   kill(pid, SIGKILL);
   exit_code_of(pid);
   EXPECT_FALSE(fs::exists(cut / "summary.json"));
