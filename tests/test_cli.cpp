@@ -60,6 +60,13 @@ int exit_code_of(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+// Waits until the run writing into `out` has reached its third snapshot (t = 6 of 40).
+void wait_for_progress(const fs::path& out) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!fs::exists(out / "snapshots" / "snapshot_00003.vtp") && std::chrono::steady_clock::now() < give_up)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+}
+
 std::string contents(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -240,7 +247,7 @@ TEST_F(CommandLine, SignalCheckpointsAndResumeFinishesTheSameRun) {
     SCOPED_TRACE(signal_number);
     fs::remove_all(cut);
     const pid_t pid = start({"run", file.string(), "--out", cut.string(), "--no-plot"}, dir_ / "log.txt");
-    std::this_thread::sleep_for(std::chrono::milliseconds(700));
+    wait_for_progress(cut);
     kill(pid, signal_number);
     ASSERT_EQ(exit_code_of(pid), 128 + signal_number) << contents(dir_ / "log.txt");
     EXPECT_NE(contents(dir_ / "log.txt").find("hopperdem resume " + cut.string()), std::string::npos);
@@ -281,7 +288,7 @@ TEST_F(CommandLine, KilledRunResumesFromItsLastPeriodicCheckpoint) {
 TEST_F(CommandLine, SecondSignalExitsAtOnce) {
   const pid_t pid = start({"run", long_scenario().string(), "--out", (dir_ / "out").string(), "--no-plot"},
                           dir_ / "log.txt");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  wait_for_progress(dir_ / "out");
   kill(pid, SIGINT);
   kill(pid, SIGINT);
   const auto before = std::chrono::steady_clock::now();
