@@ -10,6 +10,8 @@ endif()
 
 option(HOPPERDEM_BUILD_TESTS "Build the test suite" ON)
 option(HOPPERDEM_BUILD_BENCHMARKS "Build the benchmarks (bench/)" ON)
+option(HOPPERDEM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HOPPERDEM_FUZZ "Build the libFuzzer targets (fuzz/; clang only)" OFF)
 
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -21,6 +23,15 @@ find_package(OpenMP)
 add_compile_options(-Wall -Wextra -Wpedantic)
 # sqrt as one instruction: no errno to set (the results are the same, correctly rounded).
 add_compile_options(-fno-math-errno)
+
+if(HOPPERDEM_SANITIZE OR HOPPERDEM_FUZZ)
+  # Any undefined behaviour is an error that stops the test, not a message that scrolls past.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(HOPPERDEM_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # The engine: everything but the command line.
 add_library(hopperdem_core
@@ -54,4 +65,8 @@ endif()
 if(HOPPERDEM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(HOPPERDEM_FUZZ)
+  add_subdirectory(fuzz)
 endif()

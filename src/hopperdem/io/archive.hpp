@@ -68,8 +68,10 @@ public:
       static_assert(!std::is_same_v<Element, bool>, "store flags as char");
       const std::size_t n = size(std::is_trivially_copyable_v<Element> ? sizeof(Element) : 1);
       value.resize(n);
-      if constexpr (std::is_trivially_copyable_v<Element>)
-        std::memcpy(static_cast<void*>(value.data()), take(n * sizeof(Element)), n * sizeof(Element));
+      if constexpr (std::is_trivially_copyable_v<Element>) {
+        if (n > 0)  // an empty vector's data() may be null, which memcpy must not get
+          std::memcpy(static_cast<void*>(value.data()), take(n * sizeof(Element)), n * sizeof(Element));
+      }
       else
         for (auto& element : value) (*this)(element);
     } else {

@@ -205,6 +205,10 @@ std::string particle_csv_header(int dimension) {
 }
 
 std::vector<ParticleRecord> read_particle_csv(const std::filesystem::path& path, int dimension) {
+  return parse_particle_csv(read_whole_file(path), path.string(), dimension);
+}
+
+std::vector<ParticleRecord> parse_particle_csv(std::string_view contents, const std::string& source, int dimension) {
   if (dimension != 2 && dimension != 3) {
     throw std::invalid_argument(
         fmt::format("read_particle_csv: dimension {} is not 2 or 3", dimension));
@@ -212,8 +216,7 @@ std::vector<ParticleRecord> read_particle_csv(const std::filesystem::path& path,
   const std::span<const ColumnSpec> allowed = dimension == 2
                                                   ? std::span<const ColumnSpec>(columns_2d)
                                                   : std::span<const ColumnSpec>(columns_3d);
-  const Reporter reporter(path.string());
-  const std::string contents = read_whole_file(path);
+  const Reporter reporter(source);
 
   std::vector<const ColumnSpec*> layout;
   std::size_t header_line = 0;

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace hopperdem::io {
@@ -24,5 +25,7 @@ std::string particle_csv_header(int dimension);
 // Throws InputError naming the file, line, column and value for: unreadable file, missing
 // column, unparsable or non-finite number, diameter outside (0, 1], duplicate id, no rows.
 std::vector<ParticleRecord> read_particle_csv(const std::filesystem::path& path, int dimension);
+// The same from the file's text; `source` names it in messages.
+std::vector<ParticleRecord> parse_particle_csv(std::string_view contents, const std::string& source, int dimension);
 
 }  // namespace hopperdem::io

@@ -12,6 +12,10 @@
 #include <cstdint>
 #include <vector>
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "hopperdem/io/errors.hpp"
 #include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/particles/particles.hpp"
 
@@ -33,15 +37,25 @@ public:
   // The grid covers [lower, upper]; particles outside are clamped into the border cells
   // (the simulation stops runs whose particles escape long before that matters).
   // cell_size must be at least the largest cut-off plus the skin.
+  static constexpr double kMaxCells = 2e8;
+
   void configure(const Vec<D>& lower, const Vec<D>& upper, double largest_cutoff, double skin) {
     lower_ = lower;
     skin_ = skin;
     cell_size_ = largest_cutoff + skin;
-    cell_count_total_ = 1;
+    double cells = 1;
     for (int k = 0; k < D; ++k) {
-      cells_[k] = std::max(1, static_cast<int>(std::floor((upper[k] - lower[k]) / cell_size_)));
-      cell_count_total_ *= cells_[k];
+      const double across = std::max(1.0, std::floor((upper[k] - lower[k]) / cell_size_));
+      cells *= across;
+      cells_[k] = static_cast<int>(std::min(across, 1e9));
     }
+    // Cells are indexed by int and each costs 8 bytes at every rebuild: refuse a grid that
+    // would not fit instead of overflowing.
+    if (cells > kMaxCells)
+      throw InputError(fmt::format("the container ({} across in cells of {:.3g}) needs {:.3g} neighbour cells, more "
+                                   "than the {:.3g} allowed: is a length in the scenario far too large?",
+                                   fmt::join((upper - lower).c, " x "), cell_size_, cells, kMaxCells));
+    cell_count_total_ = static_cast<int>(cells);
     invalidate();
   }
 

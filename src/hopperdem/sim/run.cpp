@@ -212,6 +212,14 @@ public:
     return write_summary("finished");
   }
 
+  // Where a restored run stands.
+  json describe() const {
+    return {{"dimension", D},
+            {"time", sim_.time()},
+            {"phase", phase_name(sim_.phase())},
+            {"particles", sim_.particles().size()}};
+  }
+
 private:
   // The runner's own state, after the simulation's and the measurements'.
   template <class Archive>
@@ -432,6 +440,39 @@ json run_scenario(const io::Scenario& scenario, const RunOptions& options) {
   return Runner<3>(scenario, options).run();
 }
 
+namespace {
+
+// Restores the run a checkpoint holds, as `resume` does, and hands its Runner to `then`.
+template <class Then>
+json with_restored_run(const io::CheckpointFile& checkpoint, const std::string& source, const RunOptions& options,
+                       Then then) {
+  io::ArchiveReader state(checkpoint.payload, source);
+  std::string version, settings, scenario_source, base;
+  int threads = 0;
+  state(version);
+  state(settings);
+  state(scenario_source);
+  state(base);
+  state(threads);
+  if (version != HOPPERDEM_VERSION)
+    throw CheckpointError(fmt::format("checkpoint '{}' was written by hopperdem {}; this is {}, whose results could "
+                                      "differ: resume it with hopperdem {}",
+                                      source, version, HOPPERDEM_VERSION, version));
+  io::Scenario scenario =
+      io::parse_scenario(settings, scenario_source + " (as saved in " + source + ")", {}, base);
+  if (scenario.settings.dimension != checkpoint.dimension) state.fail("a scenario of another dimension");
+  if (threads < 1 || threads > 1024) state.fail("a thread count outside 1 to 1024");
+  scenario.settings.threads = threads;  // the same partition of the work: the same sums
+  if (checkpoint.dimension == 2) {
+    Runner<2> runner(scenario, options, &state);
+    return then(runner);
+  }
+  Runner<3> runner(scenario, options, &state);
+  return then(runner);
+}
+
+}  // namespace
+
 json resume_run(const RunOptions& options) {
   const fs::path file = options.output_directory / kCheckpointFile;
   if (!fs::exists(file)) {
@@ -439,26 +480,15 @@ json resume_run(const RunOptions& options) {
     throw CheckpointError(fmt::format("'{}' has no {}: {}", options.output_directory.string(), kCheckpointFile,
                                       finished ? "the run there has finished" : "it holds no resumable run"));
   }
-  const io::CheckpointFile checkpoint = io::read_checkpoint(file);
-  io::ArchiveReader state(checkpoint.payload, file.string());
-  std::string version, settings, source, base;
-  int threads = 0;
-  state(version);
-  state(settings);
-  state(source);
-  state(base);
-  state(threads);
-  if (version != HOPPERDEM_VERSION)
-    throw CheckpointError(fmt::format("checkpoint '{}' was written by hopperdem {}; this is {}, whose results could "
-                                      "differ: resume it with hopperdem {}",
-                                      file.string(), version, HOPPERDEM_VERSION, version));
-  io::Scenario scenario = io::parse_scenario(settings, source + " (as saved in " + file.string() + ")", {}, base);
-  if (scenario.settings.dimension != checkpoint.dimension) state.fail("a scenario of another dimension");
-  if (threads < 1) state.fail("a thread count below 1");
-  scenario.settings.threads = threads;  // the same partition of the work: the same sums
-  fs::remove(options.output_directory / "summary.json");  // the run is live again
-  if (checkpoint.dimension == 2) return Runner<2>(scenario, options, &state).run();
-  return Runner<3>(scenario, options, &state).run();
+  return with_restored_run(io::read_checkpoint(file), file.string(), options, [&](auto& runner) {
+    fs::remove(options.output_directory / "summary.json");  // the run is live again
+    return runner.run();
+  });
+}
+
+json inspect_checkpoint(std::string_view bytes, const std::string& source, const RunOptions& options) {
+  return with_restored_run(io::decode_checkpoint(bytes, source), source, options,
+                           [](auto& runner) { return runner.describe(); });
 }
 
 std::string format_report(const json& summary) {

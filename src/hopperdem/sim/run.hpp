@@ -5,6 +5,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hopperdem/io/scenario.hpp"
@@ -46,6 +47,11 @@ nlohmann::ordered_json run_scenario(const io::Scenario& scenario, const RunOptio
 // it had never stopped (same build, same thread count: the checkpoint holds both). Throws
 // CheckpointError for a missing, damaged or incompatible checkpoint.
 nlohmann::ordered_json resume_run(const RunOptions& options);
+
+// Restores the run the bytes of a checkpoint file hold, without running it (every check that
+// resume makes); returns its dimension, time, phase and particle count. The output folder is
+// created but nothing is written to it.
+nlohmann::ordered_json inspect_checkpoint(std::string_view bytes, const std::string& source, const RunOptions& options);
 
 // A few lines for a person: rate, particles, phases, speed.
 std::string format_report(const nlohmann::ordered_json& summary);

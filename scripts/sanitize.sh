@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The test suite under AddressSanitizer and UndefinedBehaviorSanitizer, then each libFuzzer
+# target for FUZZ_SECONDS (default 20) on the corpus in fuzz/corpus/ (clang from Debian).
+# Any error report, crash, leak, hang or failed test fails the script.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh >/dev/null  # the packages the normal build needs
+
+packages=(clang libclang-rt-14-dev libomp-14-dev)
+missing=()
+for p in "${packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo_cmd=""
+  [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+  echo "installing: ${missing[*]}"
+  $sudo_cmd apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+  -DHOPPERDEM_SANITIZE=ON -DHOPPERDEM_FUZZ=ON -DHOPPERDEM_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build build-sanitize
+
+echo "== the test suite under ASan + UBSan"
+ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)"
+
+seconds="${FUZZ_SECONDS:-20}"
+for target in scenario particle_csv checkpoint; do
+  echo "== fuzz_$target for ${seconds} s"
+  found=$(mktemp -d)  # new inputs go here; the corpus in the repository stays as it is
+  # -timeout: an input that takes 10 s is a hang; a crashing input is kept as $found/crash-*
+  if ! ./build-sanitize/fuzz/fuzz_$target -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+      -artifact_prefix="$found/" "$found" "fuzz/corpus/$target" >"$found/log" 2>&1; then
+    cat "$found/log"
+    echo "fuzz_$target failed; the input is in $found (add it to fuzz/corpus/$target once fixed)"
+    exit 1
+  fi
+  tail -n 1 "$found/log"
+  rm -rf "$found"
+done
