@@ -220,16 +220,29 @@ TEST_F(DamagedCheckpoint, DamagedDataWithAValidChecksum) {
   expect_refused(io::encode_checkpoint(2, payload.substr(0, payload.size() / 2)), "damaged");
   expect_refused(io::encode_checkpoint(2, payload + "x"), "after the end");
   expect_refused(io::encode_checkpoint(3, payload), "another dimension");
+  // The payload opens with the writing program's version (length, then text).
+  std::string other_program = payload;
+  const std::string version = HOPPERDEM_VERSION;
+  ASSERT_EQ(other_program.substr(8, version.size()), version);
+  other_program.replace(8, version.size(), std::string(version.size(), '9'));
+  expect_refused(io::encode_checkpoint(2, other_program), "was written by hopperdem 9");
 }
 
 TEST_F(DamagedCheckpoint, MissingOrFinished) {
-  fs::remove(dir_ / "checkpoint.bin");
-  try {
-    resume_run(options_);
-    ADD_FAILURE() << "resumed without a checkpoint";
-  } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("no checkpoint.bin"), std::string::npos) << e.what();
-  }
+  auto expect_message = [&](const std::string& fragment) {
+    try {
+      resume_run(options_);
+      ADD_FAILURE() << "resumed without a checkpoint";
+    } catch (const CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find("no checkpoint.bin: " + fragment), std::string::npos) << e.what();
+    }
+  };
+  EXPECT_EQ(resume_run(options_)["status"], "finished");
+  expect_message("the run there has finished");
+  std::ofstream(dir_ / "summary.json") << R"({"status": "interrupted"})";
+  expect_message("the interrupted run's checkpoint has been removed");
+  fs::remove(dir_ / "summary.json");
+  expect_message("it holds no resumable run");
 }
 
 }  // namespace

@@ -266,6 +266,9 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.fill.initial_speed = real("fill.initial_speed");
   s.fill.max_tries = static_cast<int>(get<std::int64_t>(v, "fill.max_tries"));
   s.fill.bed_speed = real("fill.bed_speed");
+  s.fill.feed = get<bool>(v, "fill.feed");
+  if (s.fill.feed && s.fill.method != FillMethod::gradual)
+    fail(source, "fill.feed = true needs fill.method = \"gradual\" (the feed is the gradual inserter going on)");
   s.fill.lattice_spacing = real("fill.lattice_spacing");
   s.fill.lattice_bottom = real("fill.lattice_bottom");
   const double reach = cutoff_ratio(s.law);

@@ -157,6 +157,9 @@ std::vector<SettingSpec> make_registry() {
                    "density times the fall speed, so high fill rates need it"),
       integer("fill.max_tries", 50, 50, 1, 1e6, "",
               "placement attempts per particle before it is put off"),
+      boolean("fill.feed", false,
+              "keep filling after time.open: bursts go on at fill.rate, topping the hopper up to particles.count "
+              "inside (a continuously fed hopper at a constant level)"),
       positive("fill.bed_speed", 0.5, 0.5, "sqrt(g sigma)",
                "particles slower than this form the bed whose top the slab follows"),
       positive("fill.lattice_spacing", 1.25, 1.25, "sigma",

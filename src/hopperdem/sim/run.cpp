@@ -476,9 +476,15 @@ json with_restored_run(const io::CheckpointFile& checkpoint, const std::string& 
 json resume_run(const RunOptions& options) {
   const fs::path file = options.output_directory / kCheckpointFile;
   if (!fs::exists(file)) {
-    const bool finished = fs::exists(options.output_directory / "summary.json");
+    std::string status;  // what summary.json, if any, says of the run there
+    std::ifstream in(options.output_directory / "summary.json");
+    const json summary = json::parse(in, nullptr, false);
+    if (summary.is_object() && summary.contains("status") && summary["status"].is_string())
+      status = summary["status"].get<std::string>();
     throw CheckpointError(fmt::format("'{}' has no {}: {}", options.output_directory.string(), kCheckpointFile,
-                                      finished ? "the run there has finished" : "it holds no resumable run"));
+                                      status == "finished"      ? "the run there has finished"
+                                      : status == "interrupted" ? "the interrupted run's checkpoint has been removed"
+                                                                : "it holds no resumable run"));
   }
   return with_restored_run(io::read_checkpoint(file), file.string(), options, [&](auto& runner) {
     fs::remove(options.output_directory / "summary.json");  // the run is live again

@@ -29,6 +29,7 @@ struct FillSettings {
   double initial_speed = 4.0; // downward speed at insertion, added to the random part
   int max_tries = 50;         // placement attempts per particle and burst
   double bed_speed = 0.5;     // a particle slower than this counts as part of the bed
+  bool feed = false;          // go on inserting after t_open, up to `count` inside
   double lattice_spacing = 1.1;
   double lattice_bottom = 10.0;  // height of the lowest lattice layer
   std::string file;              // initial particles (FillMethod::file)

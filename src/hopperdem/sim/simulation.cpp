@@ -532,6 +532,10 @@ void Simulation<D>::advance_phase() {
            "consider a later time.open");
   }
   if (phase_ == Phase::discharge) {
+    if (settings_.fill.feed && time_ + 0.5 * settings_.step >= next_burst_time_) {
+      next_burst_time_ = std::max(next_burst_time_, time_);  // the feed starts at t_open, not where filling stopped
+      insert_burst();
+    }
     if (time_ + 0.5 * settings_.step >= settings_.stop) {
       phase_ = Phase::done;
       note("t_stop reached");
@@ -599,7 +603,10 @@ void Simulation<D>::insert_burst() {
   const FillSettings& fill = settings_.fill;
   next_burst_time_ += fill.interval;
   burst_carry_ += fill.rate * fill.interval;
-  const auto remaining = static_cast<std::uint64_t>(settings_.count) - inserted_;
+  // Filling: up to `count` inserted; feeding (fill.feed, after t_open): up to `count` inside.
+  const auto count = static_cast<std::uint64_t>(settings_.count);
+  const std::uint64_t remaining = phase_ == Phase::discharge ? count - std::min<std::uint64_t>(count, particles_inside())
+                                                             : count - inserted_;
   const auto wanted = std::min<std::uint64_t>(static_cast<std::uint64_t>(burst_carry_), remaining);
   burst_carry_ -= static_cast<double>(wanted);
 
