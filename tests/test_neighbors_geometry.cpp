@@ -234,9 +234,11 @@ TEST(WallContacts, SharedEdgeIsOneContact2D) { check_shared_edge_is_one_contact<
 TEST(WallContacts, SharedEdgeIsOneContact3D) { check_shared_edge_is_one_contact<3>(); }
 
 // ------------------------------------------------------------------ the experiment
+// With `feed`, the inserter goes on after t_open and keeps the hopper topped up (fill.feed).
 template <int D>
-void check_mass_conservation() {
+void check_mass_conservation(bool feed = false) {
   Settings s = scenes::small_hopper(D);
+  s.fill.feed = feed;
   Simulation<D> sim(s);
   std::size_t checks = 0;
   while (sim.phase() != Phase::done) {
@@ -253,9 +255,15 @@ void check_mass_conservation() {
       if (!present.count(e.id)) inserted += e.mass;  // removed below the outlet
     ASSERT_EQ(sim.inserted(), sim.particles_inside() + sim.discharge_events().size());
     EXPECT_NEAR(inside + sim.discharged_mass(), inserted, 1e-9 * inserted);
+    if (feed && sim.phase() == Phase::discharge) {
+      EXPECT_GT(sim.particles_inside(), static_cast<std::size_t>(s.count / 2)) << "t = " << sim.time();
+    }
     ++checks;
   }
-  EXPECT_EQ(sim.inserted(), static_cast<std::uint64_t>(s.count));
+  if (feed)
+    EXPECT_GT(sim.inserted(), static_cast<std::uint64_t>(s.count) + sim.discharge_events().size() / 2);
+  else
+    EXPECT_EQ(sim.inserted(), static_cast<std::uint64_t>(s.count));
   EXPECT_GT(sim.discharge_events().size(), static_cast<std::size_t>(s.count / 3)) << "the hopper discharges";
   std::set<ParticleId> ids;
   for (const auto& e : sim.discharge_events()) {
@@ -266,6 +274,8 @@ void check_mass_conservation() {
 }
 TEST(Experiment, MassIsConserved2D) { check_mass_conservation<2>(); }
 TEST(Experiment, MassIsConserved3D) { check_mass_conservation<3>(); }
+TEST(Experiment, FedHopperStaysFullAndConservesMass2D) { check_mass_conservation<2>(true); }
+TEST(Experiment, FedHopperStaysFullAndConservesMass3D) { check_mass_conservation<3>(true); }
 
 }  // namespace
 }  // namespace hopperdem
