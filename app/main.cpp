@@ -110,7 +110,8 @@ int main(int argc, char** argv) {
   reproduce->add_option("--out,-o", reproduce_out, "output folder")->capture_default_str();
   reproduce->add_option("--jobs,-j", reproduce_options.jobs, "runs side by side")->check(CLI::PositiveNumber);
   reproduce->add_option("--study", reproduce_options.study, "a study instead of the figures: conventions");
-  reproduce->add_flag("--reuse", reproduce_options.reuse, "keep finished runs already in the output folder");
+  reproduce->add_flag("--reuse", reproduce_options.reuse,
+                     "keep finished runs already in the output folder and resume interrupted ones");
   reproduce->add_flag("--no-plot", [&](std::int64_t) { reproduce_options.plots = false; }, "skip the pictures");
 
   CLI11_PARSE(app, argc, argv);

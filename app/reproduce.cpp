@@ -372,14 +372,11 @@ struct Job {
   fs::path directory;
 };
 
-bool finished(const fs::path& directory) {
+// What summary.json says of the run in `directory`: "finished", "interrupted", or "" (none).
+std::string run_status(const fs::path& directory) {
   std::ifstream in(directory / "summary.json");
-  if (!in) return false;
-  try {
-    return json::parse(in).value("status", "") == "finished";
-  } catch (const json::exception&) {
-    return false;
-  }
+  const json summary = json::parse(in, nullptr, false);
+  return summary.is_object() ? summary.value("status", "") : "";
 }
 
 // Runs the jobs, at most `jobs` at a time, each as `hopperdem run` with its log beside it.
@@ -389,17 +386,21 @@ void run_all(const std::vector<Job>& all, const ReproduceOptions& options, const
   std::map<pid_t, std::pair<const Job*, Clock::time_point>> running;
   std::size_t next = 0, done = 0;
   const std::size_t total = all.size();
-  auto launch = [&](const Job& job) {
+  // A run, or with --reuse the resumption of an interrupted one (its checkpoint holds the rest).
+  auto launch = [&](const Job& job, bool resume) {
     fs::create_directories(job.directory.parent_path());
     std::vector<std::string> args = {self.string(), "run", (scenarios / job.spec.scenario).string(), "--out",
                                      job.directory.string(), "--quiet"};
+    if (resume) args = {self.string(), "resume", job.directory.string(), "--quiet"};
     if (!options.plots) args.push_back("--no-plot");
-    // Side-by-side runs share the cores instead of each taking all of them.
-    args.push_back("--set");
-    args.push_back(fmt::format("simulation.threads={}", std::max(1, resolve_threads(0) / options.jobs)));
-    for (const auto& o : job.spec.overrides) {
+    if (!resume) {
+      // Side-by-side runs share the cores instead of each taking all of them.
       args.push_back("--set");
-      args.push_back(o);
+      args.push_back(fmt::format("simulation.threads={}", std::max(1, resolve_threads(0) / options.jobs)));
+      for (const auto& o : job.spec.overrides) {
+        args.push_back("--set");
+        args.push_back(o);
+      }
     }
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -414,17 +415,18 @@ void run_all(const std::vector<Job>& all, const ReproduceOptions& options, const
       throw std::runtime_error("cannot start " + self.string());
     posix_spawn_file_actions_destroy(&actions);
     running[pid] = {&job, Clock::now()};
-    std::cout << fmt::format("  started  {}\n", job.spec.name) << std::flush;
+    std::cout << fmt::format("  {}  {}\n", resume ? "resumed" : "started", job.spec.name) << std::flush;
   };
   while (done < total) {
     while (next < total && static_cast<int>(running.size()) < options.jobs) {
       const Job& job = all[next++];
-      if (options.reuse && finished(job.directory)) {
+      const std::string status = options.reuse ? run_status(job.directory) : "";
+      if (status == "finished") {
         ++done;
         std::cout << fmt::format("[{}/{}] {} (kept from an earlier run)\n", done, total, job.spec.name);
         continue;
       }
-      launch(job);
+      launch(job, status == "interrupted" && fs::exists(job.directory / "checkpoint.bin"));
     }
     if (running.empty()) continue;
     int status = 0;
@@ -446,11 +448,9 @@ Summaries load_summaries(const std::vector<Job>& jobs) {
   Summaries s;
   for (const auto& job : jobs) {
     std::ifstream in(job.directory / "summary.json");
-    if (!in) continue;
-    try {
-      s[job.spec.name] = json::parse(in);
-    } catch (const json::exception&) {
-    }
+    json summary = json::parse(in, nullptr, false);
+    // An interrupted run's measurements are partial: its figure is reported as missing.
+    if (summary.is_object() && summary.value("status", "") == "finished") s[job.spec.name] = std::move(summary);
   }
   return s;
 }
