@@ -216,7 +216,7 @@ TEST_F(DamagedCheckpoint, DamagedDataWithAValidChecksum) {
   // Payload bytes changed and the checksum recomputed (as a bug or a hand edit would): the
   // reader's own checks catch lengths and ranges.
   const io::CheckpointFile file = io::decode_checkpoint(good_, "good");
-  std::string payload = file.payload;
+  std::string payload(file.payload());
   expect_refused(io::encode_checkpoint(2, payload.substr(0, payload.size() / 2)), "damaged");
   expect_refused(io::encode_checkpoint(2, payload + "x"), "after the end");
   expect_refused(io::encode_checkpoint(3, payload), "another dimension");

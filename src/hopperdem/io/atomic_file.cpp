@@ -16,26 +16,27 @@ namespace {
 
 std::error_code last_error() { return {errno, std::generic_category()}; }
 
-// Writes all of `contents` and forces it to disk, so the rename never publishes a file whose
-// data is still only in the page cache.
-std::error_code write_and_sync(int descriptor, std::string_view contents) {
-  while (!contents.empty()) {
-    const ssize_t written = ::write(descriptor, contents.data(), contents.size());
-    if (written < 0) {
-      if (errno == EINTR) continue;
-      return last_error();  // e.g. ENOSPC after a partial write on a full disk
+// Writes all of the parts in order and forces them to disk, so the rename never publishes a
+// file whose data is still only in the page cache.
+std::error_code write_and_sync(int descriptor, std::initializer_list<std::string_view> parts) {
+  for (std::string_view contents : parts)
+    while (!contents.empty()) {
+      const ssize_t written = ::write(descriptor, contents.data(), contents.size());
+      if (written < 0) {
+        if (errno == EINTR) continue;
+        return last_error();  // e.g. ENOSPC after a partial write on a full disk
+      }
+      // A regular file never accepts zero bytes of a non-empty write; guard against spinning.
+      if (written == 0) return std::make_error_code(std::errc::io_error);
+      contents.remove_prefix(static_cast<std::size_t>(written));
     }
-    // A regular file never accepts zero bytes of a non-empty write; guard against spinning.
-    if (written == 0) return std::make_error_code(std::errc::io_error);
-    contents.remove_prefix(static_cast<std::size_t>(written));
-  }
   if (::fsync(descriptor) != 0) return last_error();
   return {};
 }
 
 // Returns the reason instead of throwing, so each caller can word the message for its user.
 std::error_code try_write_file_atomically(const std::filesystem::path& path,
-                                          std::string_view contents) {
+                                          std::initializer_list<std::string_view> parts) {
   // Same folder as the target, so the rename stays on one file system and is atomic; the pid
   // keeps two runs writing into one folder from sharing a temporary file.
   std::filesystem::path temporary = path;
@@ -43,7 +44,7 @@ std::error_code try_write_file_atomically(const std::filesystem::path& path,
 
   const int descriptor = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (descriptor < 0) return last_error();
-  std::error_code error = write_and_sync(descriptor, contents);
+  std::error_code error = write_and_sync(descriptor, parts);
   if (::close(descriptor) != 0 && !error) error = last_error();
   if (!error) std::filesystem::rename(temporary, path, error);
   if (error) {
@@ -56,7 +57,11 @@ std::error_code try_write_file_atomically(const std::filesystem::path& path,
 }  // namespace
 
 void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
-  if (const std::error_code error = try_write_file_atomically(path, contents)) {
+  write_file_atomically(path, {contents});
+}
+
+void write_file_atomically(const std::filesystem::path& path, std::initializer_list<std::string_view> parts) {
+  if (const std::error_code error = try_write_file_atomically(path, parts)) {
     throw OutputError(fmt::format("cannot write '{}': {}", path.string(), error.message()));
   }
 }
@@ -68,7 +73,7 @@ void prepare_output_directory(const std::filesystem::path& dir) {
   // instead of after hours of simulation at the first snapshot.
   if (!error) {
     const std::filesystem::path probe = dir / (".write-probe." + std::to_string(::getpid()));
-    error = try_write_file_atomically(probe, "probe\n");
+    error = try_write_file_atomically(probe, {"probe\n"});
     if (!error) std::filesystem::remove(probe, error);
   }
   if (error) {

@@ -2,12 +2,15 @@
 // Outputs are written to a temporary file beside the target and renamed over it, so a crash
 // never leaves a half-written file under the final name.
 #include <filesystem>
+#include <initializer_list>
 #include <string_view>
 
 namespace hopperdem::io {
 
 // Writes `contents` to `path` atomically; throws OutputError naming the path on failure.
 void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
+// The same for a file made of several parts, written one after another (no joined copy).
+void write_file_atomically(const std::filesystem::path& path, std::initializer_list<std::string_view> parts);
 
 // Creates `dir` (and parents) and checks that a file can be written in it; throws OutputError.
 void prepare_output_directory(const std::filesystem::path& dir);

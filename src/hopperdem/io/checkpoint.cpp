@@ -37,19 +37,23 @@ std::uint32_t crc_of(std::string_view bytes) {
 
 }  // namespace
 
-std::string encode_checkpoint(int dimension, std::string_view payload) {
+std::string_view CheckpointFile::payload() const { return std::string_view(bytes).substr(sizeof(Header)); }
+
+std::string checkpoint_header(int dimension, std::string_view payload) {
   Header header{};
   std::memcpy(header.magic, kMagic, sizeof kMagic);
   header.version = kCheckpointFormatVersion;
   header.dimension = static_cast<std::uint32_t>(dimension);
   header.payload_bytes = payload.size();
   header.crc = crc_of(payload);
-  std::string bytes(reinterpret_cast<const char*>(&header), sizeof header);
-  bytes.append(payload);
-  return bytes;
+  return std::string(reinterpret_cast<const char*>(&header), sizeof header);
 }
 
-CheckpointFile decode_checkpoint(std::string_view bytes, const std::string& source) {
+std::string encode_checkpoint(int dimension, std::string_view payload) {
+  return checkpoint_header(dimension, payload) + std::string(payload);
+}
+
+CheckpointFile decode_checkpoint(std::string bytes, const std::string& source) {
   auto fail = [&](const std::string& what) { throw CheckpointError(fmt::format("checkpoint '{}' {}", source, what)); };
   Header header;
   if (bytes.size() < sizeof header) {
@@ -69,20 +73,20 @@ CheckpointFile decode_checkpoint(std::string_view bytes, const std::string& sour
     fail(fmt::format("is truncated: {} of its {} bytes of data are there", available, header.payload_bytes));
   if (available > header.payload_bytes)
     fail(fmt::format("has {} bytes after its end (two files written into one?)", available - header.payload_bytes));
-  const std::string_view payload = bytes.substr(sizeof header);
-  if (crc_of(payload) != header.crc) fail("is corrupted: its checksum (CRC-32) does not match its data");
-  return {static_cast<int>(header.dimension), std::string(payload)};
+  CheckpointFile file{static_cast<int>(header.dimension), std::move(bytes)};
+  if (crc_of(file.payload()) != header.crc) fail("is corrupted: its checksum (CRC-32) does not match its data");
+  return file;
 }
 
 void write_checkpoint(const std::filesystem::path& path, int dimension, std::string_view payload) {
-  write_file_atomically(path, encode_checkpoint(dimension, payload));
+  write_file_atomically(path, {checkpoint_header(dimension, payload), payload});
 }
 
 CheckpointFile read_checkpoint(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CheckpointError(fmt::format("cannot read checkpoint '{}': no such file or not readable", path.string()));
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return decode_checkpoint(bytes, path.string());
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return decode_checkpoint(std::move(bytes), path.string());
 }
 
 }  // namespace hopperdem::io

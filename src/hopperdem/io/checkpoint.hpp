@@ -11,15 +11,20 @@ namespace hopperdem::io {
 
 inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
 
+// A checked checkpoint file: its bytes and where the payload lies in them (not copied: a
+// checkpoint of millions of particles is large).
 struct CheckpointFile {
   int dimension = 3;
-  std::string payload;
+  std::string bytes;
+  std::string_view payload() const;
 };
 
-// The file's bytes for a payload (what write_checkpoint writes).
+// The file's header for a payload: the file is the header, then the payload.
+std::string checkpoint_header(int dimension, std::string_view payload);
+// The whole file's bytes (header and payload), for tests and the fuzzer.
 std::string encode_checkpoint(int dimension, std::string_view payload);
-// Checks and unwraps the bytes of a checkpoint file; `source` names it in errors.
-CheckpointFile decode_checkpoint(std::string_view bytes, const std::string& source);
+// Checks the bytes of a checkpoint file; `source` names it in errors.
+CheckpointFile decode_checkpoint(std::string bytes, const std::string& source);
 
 void write_checkpoint(const std::filesystem::path& path, int dimension, std::string_view payload);
 CheckpointFile read_checkpoint(const std::filesystem::path& path);

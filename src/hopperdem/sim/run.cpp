@@ -446,7 +446,7 @@ namespace {
 template <class Then>
 json with_restored_run(const io::CheckpointFile& checkpoint, const std::string& source, const RunOptions& options,
                        Then then) {
-  io::ArchiveReader state(checkpoint.payload, source);
+  io::ArchiveReader state(checkpoint.payload(), source);
   std::string version, settings, scenario_source, base;
   int threads = 0;
   state(version);
@@ -493,7 +493,7 @@ json resume_run(const RunOptions& options) {
 }
 
 json inspect_checkpoint(std::string_view bytes, const std::string& source, const RunOptions& options) {
-  return with_restored_run(io::decode_checkpoint(bytes, source), source, options,
+  return with_restored_run(io::decode_checkpoint(std::string(bytes), source), source, options,
                            [](auto& runner) { return runner.describe(); });
 }
 
