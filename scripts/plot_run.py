@@ -65,8 +65,8 @@ PATCH_ORDER = ("wall_left", "wall_right", "cylinder", "wedge_left", "wedge_right
 def save_figure(fig, path: Path, dpi: int) -> None:
     """Writes the picture beside its name and renames it over, so no half-written file is left."""
     path = Path(path)
-    temporary = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
-    fig.savefig(temporary, dpi=dpi)
+    temporary = path.with_name(f"{path.name}.tmp.{os.getpid()}")  # the pattern hopperdem clears after a crash
+    fig.savefig(temporary, dpi=dpi, format=path.suffix.lstrip("."))
     os.replace(temporary, path)
 
 

@@ -278,11 +278,13 @@ TEST_F(CommandLine, KilledRunResumesFromItsLastPeriodicCheckpoint) {
   exit_code_of(pid);
   EXPECT_FALSE(fs::exists(cut / "summary.json"));
   ASSERT_TRUE(fs::exists(cut / "checkpoint.bin"));
-  for (const auto& entry : fs::directory_iterator(cut))  // every file whole: no temporary left as the output
-    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
+  // Killed in a write, it may leave that write's temporary file, never a half-written output.
+  std::ofstream(cut / "snapshots" / "snapshot_00009.vtp.tmp.12345") << "<VTKFile half written";
   const Result resumed = run("resume " + cut.string() + " --no-plot");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   expect_same_outputs(full, cut);
+  for (const auto& entry : fs::recursive_directory_iterator(cut))  // resuming clears the temporaries
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
 }
 
 TEST_F(CommandLine, SecondSignalExitsAtOnce) {

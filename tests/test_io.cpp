@@ -20,6 +20,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
@@ -46,6 +48,7 @@ std::vector<std::string> names_in(const fs::path& dir) {
   for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
     names.push_back(entry.path().filename().string());
   }
+  std::sort(names.begin(), names.end());  // directory order is the file system's
   return names;
 }
 
@@ -302,6 +305,13 @@ TEST_F(IoTest, FailedRenameRemovesTemporary) {
   fs::create_directories(path / "occupied");  // a non-empty folder cannot be renamed over
   EXPECT_THROW(write_file_atomically(path, "data"), OutputError);
   EXPECT_EQ(names_in(dir_), std::vector<std::string>{"target"});
+}
+
+// What a killed writer leaves (NAME.tmp.PID) goes; every other name stays.
+TEST_F(IoTest, StaleTemporariesAreRemovedAndNothingElse) {
+  for (const char* name : {"a.csv.tmp.123", "b.tmp.csv", "c.tmp.", "d.csv", "e.tmp.12x"}) std::ofstream(dir_ / name) << "x";
+  remove_stale_temporaries(dir_);
+  EXPECT_EQ(names_in(dir_), (std::vector<std::string>{"b.tmp.csv", "c.tmp.", "d.csv", "e.tmp.12x"}));
 }
 
 // A file size limit makes write() stop part way, like a full disk does.

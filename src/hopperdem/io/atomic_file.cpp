@@ -66,6 +66,16 @@ void write_file_atomically(const std::filesystem::path& path, std::initializer_l
   }
 }
 
+void remove_stale_temporaries(const std::filesystem::path& dir) {
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, error)) {
+    const std::string name = entry.path().filename().string();
+    const std::size_t at = name.rfind(".tmp.");
+    if (at == std::string::npos || at + 5 == name.size() || !entry.is_regular_file(error)) continue;
+    if (name.find_first_not_of("0123456789", at + 5) == std::string::npos) std::filesystem::remove(entry.path(), error);
+  }
+}
+
 void prepare_output_directory(const std::filesystem::path& dir) {
   std::error_code error;
   std::filesystem::create_directories(dir, error);

@@ -12,6 +12,10 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view c
 // The same for a file made of several parts, written one after another (no joined copy).
 void write_file_atomically(const std::filesystem::path& path, std::initializer_list<std::string_view> parts);
 
+// Removes the temporary files a killed writer left in `dir` (not its subfolders): names that
+// end in ".tmp.<pid>", as write_file_atomically makes them. The finished files are untouched.
+void remove_stale_temporaries(const std::filesystem::path& dir);
+
 // Creates `dir` (and parents) and checks that a file can be written in it; throws OutputError.
 void prepare_output_directory(const std::filesystem::path& dir);
 

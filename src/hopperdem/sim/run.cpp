@@ -125,6 +125,7 @@ public:
     for (double t : times)
       if (t > 0 && t <= s.stop + 1e-9) snapshot_times_.push_back(t);
     fs::create_directories(directory_ / "snapshots");
+    for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
     show_progress_ = options.progress && isatty(fileno(stderr));
     next_row_ = s.timeseries_interval;
     if (state) {
