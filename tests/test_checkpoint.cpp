@@ -7,14 +7,12 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <unistd.h>
 
 #include "hopperdem/io/checkpoint.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/scenario.hpp"
 #include "hopperdem/sim/run.hpp"
+#include "test_files.hpp"
 
 namespace hopperdem {
 namespace {
@@ -37,21 +35,8 @@ std::string scenario_text(int dimension) {
          "[output]\nsnapshot_interval = 1\nsnapshot_csv = true\ncontact_csv = true\ntimeseries_interval = 0.05\n";
 }
 
-// A folder of this test's own: ctest runs the tests side by side.
-fs::path test_directory() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = std::string("hopperdem_") + info->test_suite_name() + "_" + info->name();
-  for (char& c : name)
-    if (c == '/') c = '_';
-  return fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-}
-
-std::string read(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
+using test_support::own_test_directory;
+using test_support::read_file;
 
 // Every output file, and summary.json without its wall-clock parts.
 void expect_same_outputs(const fs::path& expected, const fs::path& actual) {
@@ -62,11 +47,11 @@ void expect_same_outputs(const fs::path& expected, const fs::path& actual) {
     if (relative == "summary.json" || relative == "run.json") continue;
     ++files;
     ASSERT_TRUE(fs::exists(actual / relative)) << relative;
-    EXPECT_TRUE(read(entry.path()) == read(actual / relative)) << relative << " differs";
+    EXPECT_TRUE(read_file(entry.path()) == read_file(actual / relative)) << relative << " differs";
   }
   EXPECT_GT(files, 10u);
-  auto a = nlohmann::json::parse(read(expected / "summary.json"));
-  auto b = nlohmann::json::parse(read(actual / "summary.json"));
+  auto a = nlohmann::json::parse(read_file(expected / "summary.json"));
+  auto b = nlohmann::json::parse(read_file(actual / "summary.json"));
   EXPECT_EQ(b["status"], "finished");
   EXPECT_TRUE(b.contains("resumed_at"));
   for (auto* s : {&a, &b}) {
@@ -84,7 +69,7 @@ std::function<bool()> after_steps(std::uint64_t steps) {
 
 class Resume : public ::testing::TestWithParam<int> {
 protected:
-  void SetUp() override { dir_ = test_directory(); }
+  void SetUp() override { dir_ = own_test_directory(); }
 
   // The scenario on `threads` threads (part of the saved state), run once without a stop.
   void run_uninterrupted(int threads) {
@@ -108,7 +93,7 @@ protected:
     auto summary = run_scenario(scenario_, options);
     EXPECT_EQ(summary["status"], "interrupted");
     EXPECT_TRUE(fs::exists(options.output_directory / "checkpoint.bin"));
-    EXPECT_EQ(nlohmann::json::parse(read(options.output_directory / "summary.json"))["status"], "interrupted");
+    EXPECT_EQ(nlohmann::json::parse(read_file(options.output_directory / "summary.json"))["status"], "interrupted");
     for (std::size_t k = 1; k < interruptions.size(); ++k) {
       options.interrupted = after_steps(interruptions[k]);
       EXPECT_EQ(resume_run(options)["status"], "interrupted");
@@ -160,7 +145,7 @@ INSTANTIATE_TEST_SUITE_P(Dimensions, Resume, ::testing::Values(2, 3),
 class DamagedCheckpoint : public ::testing::Test {
 protected:
   void SetUp() override {
-    dir_ = test_directory();
+    dir_ = own_test_directory();
     fs::remove_all(dir_);
     scenario_ = io::parse_scenario(scenario_text(2), "damaged-test.toml", {"simulation.threads=1"});
     options_.output_directory = dir_;
@@ -168,7 +153,7 @@ protected:
     options_.interrupted = after_steps(2500);
     run_scenario(scenario_, options_);
     options_.interrupted = nullptr;
-    good_ = read(dir_ / "checkpoint.bin");
+    good_ = read_file(dir_ / "checkpoint.bin");
     ASSERT_GT(good_.size(), 1000u);
   }
   void TearDown() override { fs::remove_all(dir_); }

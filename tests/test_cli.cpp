@@ -18,6 +18,8 @@
 #include <memory>
 #include <string>
 
+#include "test_files.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -27,15 +29,18 @@ struct Result {
   std::string output;
 };
 
-Result run(const std::string& arguments) {
-  const std::string command = std::string(HOPPERDEM_BINARY) + " " + arguments + " 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
+// Runs a shell command line, its stderr with its stdout.
+Result run_shell(const std::string& command) {
+  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen((command + " 2>&1").c_str(), "r"), pclose);
   std::string output;
   std::array<char, 4096> buffer;
   while (fgets(buffer.data(), buffer.size(), pipe.get())) output += buffer.data();
   const int status = pclose(pipe.release());
   return {WEXITSTATUS(status), output};
 }
+
+// Runs hopperdem with `arguments`.
+Result run(const std::string& arguments) { return run_shell(std::string(HOPPERDEM_BINARY) + " " + arguments); }
 
 // Starts hopperdem with `arguments`, its output into `log`; returns the process id.
 pid_t start(const std::vector<std::string>& arguments, const fs::path& log) {
@@ -67,16 +72,12 @@ void wait_for_progress(const fs::path& out) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
 }
 
-std::string contents(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using hopperdem::test_support::read_file;
 
 class CommandLine : public ::testing::Test {
 protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("hopperdem_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = hopperdem::test_support::own_test_directory();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -94,9 +95,9 @@ protected:
   // The outputs a resumed run must reproduce byte for byte.
   void expect_same_outputs(const fs::path& expected, const fs::path& actual) {
     for (const char* name : {"timeseries.csv", "discharge.csv", "slices.csv", "snapshots.csv", "wall_stress.csv"})
-      EXPECT_TRUE(contents(expected / name) == contents(actual / name)) << name << " differs";
-    EXPECT_TRUE(contents(expected / "snapshots" / "snapshot_00020.vtp") ==
-                contents(actual / "snapshots" / "snapshot_00020.vtp"));
+      EXPECT_TRUE(read_file(expected / name) == read_file(actual / name)) << name << " differs";
+    EXPECT_TRUE(read_file(expected / "snapshots" / "snapshot_00020.vtp") ==
+                read_file(actual / "snapshots" / "snapshot_00020.vtp"));
   }
   void TearDown() override { fs::remove_all(dir_); }
 
@@ -249,8 +250,8 @@ TEST_F(CommandLine, SignalCheckpointsAndResumeFinishesTheSameRun) {
     const pid_t pid = start({"run", file.string(), "--out", cut.string(), "--no-plot"}, dir_ / "log.txt");
     wait_for_progress(cut);
     kill(pid, signal_number);
-    ASSERT_EQ(exit_code_of(pid), 128 + signal_number) << contents(dir_ / "log.txt");
-    EXPECT_NE(contents(dir_ / "log.txt").find("hopperdem resume " + cut.string()), std::string::npos);
+    ASSERT_EQ(exit_code_of(pid), 128 + signal_number) << read_file(dir_ / "log.txt");
+    EXPECT_NE(read_file(dir_ / "log.txt").find("hopperdem resume " + cut.string()), std::string::npos);
     const auto summary = nlohmann::json::parse(std::ifstream(cut / "summary.json"));
     EXPECT_EQ(summary["status"], "interrupted");
     EXPECT_LT(summary["checkpoint"]["time"].get<double>(), 40.0);
@@ -316,16 +317,11 @@ TEST_F(CommandLine, ResumeErrors) {
 // naming the file, and no summary.json.
 TEST_F(CommandLine, FullDiskFailsCleanlyNamingTheFile) {
   const fs::path out = dir_ / "out";
-  const std::string command = "bash -c \"trap '' XFSZ; ulimit -f 40; exec " + std::string(HOPPERDEM_BINARY) + " run " +
-                              long_scenario().string() + " --out " + out.string() + " --no-plot\" 2>&1";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(command.c_str(), "r"), pclose);
-  std::string output;
-  std::array<char, 4096> buffer;
-  while (fgets(buffer.data(), buffer.size(), pipe.get())) output += buffer.data();
-  const int status = pclose(pipe.release());
-  EXPECT_EQ(WEXITSTATUS(status), 4) << output;
-  EXPECT_NE(output.find("cannot write '" + out.string()), std::string::npos) << output;
-  EXPECT_NE(output.find("File too large"), std::string::npos) << output;
+  const Result r = run_shell("bash -c \"trap '' XFSZ; ulimit -f 40; exec " + std::string(HOPPERDEM_BINARY) + " run " +
+                              long_scenario().string() + " --out " + out.string() + " --no-plot\"");
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_NE(r.output.find("cannot write '" + out.string()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("File too large"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out / "summary.json"));
 }
 

@@ -12,7 +12,6 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -26,18 +25,14 @@
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
 #include "hopperdem/io/vtk.hpp"
+#include "test_files.hpp"
 
 namespace hopperdem::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string read_text(const fs::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  std::ostringstream contents;
-  contents << file.rdbuf();
-  return contents.str();
-}
+using hopperdem::test_support::read_file;
 
 void write_text(const fs::path& path, const std::string& contents) {
   std::ofstream(path, std::ios::binary) << contents;
@@ -52,14 +47,10 @@ std::vector<std::string> names_in(const fs::path& dir) {
   return names;
 }
 
-// Each test gets its own folder, named after the process and the test so parallel ctest
-// runs never share one.
 class IoTest : public ::testing::Test {
 protected:
   void SetUp() override {
-    const ::testing::TestInfo* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("hopperdem_test_io_" + std::to_string(::getpid()) + "_" +
-                                        test->test_suite_name() + "_" + test->name());
+    dir_ = hopperdem::test_support::own_test_directory();
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -280,7 +271,7 @@ TEST_F(IoTest, AtomicWriteReplacesContentsAndLeavesNoTemporary) {
   const fs::path path = dir_ / "out.txt";
   write_file_atomically(path, "first version, longer than the second\n");
   write_file_atomically(path, "second\n");
-  EXPECT_EQ(read_text(path), "second\n");
+  EXPECT_EQ(read_file(path), "second\n");
   EXPECT_EQ(names_in(dir_), std::vector<std::string>{"out.txt"});
 }
 
@@ -426,7 +417,7 @@ TEST_F(IoTest, VtpStoresPointsAndArraysIn2D) {
   const fs::path path = dir_ / "snap.vtp";
   write_vtp(path, {2, 3, id, position, velocity, omega, diameter});
 
-  const std::string xml = read_text(path);
+  const std::string xml = read_file(path);
   EXPECT_NE(xml.find("<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
                      "header_type=\"UInt64\">"),
             std::string::npos);
@@ -450,7 +441,7 @@ TEST_F(IoTest, VtpStoresPointsIn3D) {
   const Particles particles(3, 2);
   const fs::path path = dir_ / "snap3.vtp";
   write_vtp(path, particles.view());
-  const std::string xml = read_text(path);
+  const std::string xml = read_file(path);
   const std::vector<double> points = data_array_doubles(xml, "Points");
   ASSERT_EQ(points.size(), particles.position.size());
   for (std::size_t index = 0; index < points.size(); ++index) {
@@ -466,7 +457,7 @@ TEST_F(IoTest, VtpStoresPointsIn3D) {
 TEST_F(IoTest, VtpWithoutParticlesIsValid) {
   const fs::path path = dir_ / "empty.vtp";
   write_vtp(path, {3, 0, {}, {}, {}, {}, {}});
-  const std::string xml = read_text(path);
+  const std::string xml = read_file(path);
   EXPECT_NE(xml.find("NumberOfPoints=\"0\""), std::string::npos);
   EXPECT_TRUE(data_array_words(xml, "Points").empty());
   EXPECT_TRUE(data_array_words(xml, "offsets").empty());
@@ -487,7 +478,7 @@ TEST_F(IoTest, PvdListsSnapshotsInOrder) {
   index.add(0.25, "snap_000001.vtp");
   index.add(0.1 + 0.2, "a&b \"quoted\".vtp");
 
-  const std::string xml = read_text(path);
+  const std::string xml = read_file(path);
   EXPECT_NE(xml.find("<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">"),
             std::string::npos);
   const std::size_t first =
