@@ -372,13 +372,6 @@ struct Job {
   fs::path directory;
 };
 
-// What summary.json says of the run in `directory`: "finished", "interrupted", or "" (none).
-std::string run_status(const fs::path& directory) {
-  std::ifstream in(directory / "summary.json");
-  const json summary = json::parse(in, nullptr, false);
-  return summary.is_object() ? summary.value("status", "") : "";
-}
-
 // Runs the jobs, at most `jobs` at a time, each as `hopperdem run` with its log beside it.
 void run_all(const std::vector<Job>& all, const ReproduceOptions& options, const fs::path& self,
              const fs::path& scenarios) {

@@ -152,10 +152,7 @@ public:
     archive(threads);
     sim_.save(archive);
     measurements_.transfer(archive);
-    double elapsed_so_far = elapsed();
-    std::swap(elapsed_so_far, elapsed_before_);  // the wall time so far, saved as if before
     transfer(archive);
-    std::swap(elapsed_so_far, elapsed_before_);
     io::write_checkpoint(directory_ / kCheckpointFile, D, archive.bytes());
     write_outputs();
     last_checkpoint_ = Clock::now();
@@ -235,7 +232,9 @@ private:
     archive(events_written_);
     archive(snapshot_index_);
     archive(last_snapshot_time_);
-    archive(elapsed_before_);
+    double wall_seconds = Archive::loading ? 0.0 : elapsed();  // saved: the wall time so far; loaded: that of the sessions before
+    archive(wall_seconds);
+    if constexpr (Archive::loading) elapsed_before_ = wall_seconds;
     archive(resumed_at_);
     if constexpr (Archive::loading)
       if (next_snapshot_ > snapshot_times_.size() || events_written_ > sim_.discharge_events().size())
@@ -474,14 +473,18 @@ json with_restored_run(const io::CheckpointFile& checkpoint, const std::string& 
 
 }  // namespace
 
+std::string run_status(const fs::path& run_directory) {
+  std::ifstream in(run_directory / "summary.json");
+  const json summary = json::parse(in, nullptr, false);
+  return summary.is_object() && summary.contains("status") && summary["status"].is_string()
+             ? summary["status"].get<std::string>()
+             : "";
+}
+
 json resume_run(const RunOptions& options) {
   const fs::path file = options.output_directory / kCheckpointFile;
   if (!fs::exists(file)) {
-    std::string status;  // what summary.json, if any, says of the run there
-    std::ifstream in(options.output_directory / "summary.json");
-    const json summary = json::parse(in, nullptr, false);
-    if (summary.is_object() && summary.contains("status") && summary["status"].is_string())
-      status = summary["status"].get<std::string>();
+    const std::string status = run_status(options.output_directory);
     throw CheckpointError(fmt::format("'{}' has no {}: {}", options.output_directory.string(), kCheckpointFile,
                                       status == "finished"      ? "the run there has finished"
                                       : status == "interrupted" ? "the interrupted run's checkpoint has been removed"

@@ -43,6 +43,9 @@ DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::v
 // "status" is "finished" or "interrupted".
 nlohmann::ordered_json run_scenario(const io::Scenario& scenario, const RunOptions& options);
 
+// What RUN_DIR/summary.json says of the run there: "finished", "interrupted", or "" (none).
+std::string run_status(const std::filesystem::path& run_directory);
+
 // Goes on with the run in options.output_directory from its checkpoint.bin, bit for bit as if
 // it had never stopped (same build, same thread count: the checkpoint holds both). Throws
 // CheckpointError for a missing, damaged or incompatible checkpoint.
