@@ -1,4 +1,4 @@
-// Micro-benchmarks: the contact kernel for each normal law, and the neighbour-list rebuild.
+// Micro-benchmarks: the contact kernel for each normal law (and the linear tangential model), and the neighbour-list rebuild.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -13,8 +13,8 @@ namespace {
 
 // One contact at a time over a spread of overlaps and velocities (SPEC §3): the arithmetic
 // of the hot loop without memory traffic.
-template <class Law>
-void BM_ContactKernel(benchmark::State& state, Law law) {
+template <class Law, class Tangential>
+void BM_ContactKernel(benchmark::State& state, Law law, Tangential tangential) {
   std::mt19937_64 random(1);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::vector<ContactGeometry<3>> contacts;
@@ -28,15 +28,16 @@ void BM_ContactKernel(benchmark::State& state, Law law) {
   const MaterialPair material;
   for (auto _ : state)
     for (std::size_t k = 0; k < contacts.size(); ++k) {
-      auto f = contact_force(law, contacts[k], history[k], material, 1e-3, counters);
+      auto f = contact_force(law, tangential, contacts[k], history[k], material, 1e-3, counters);
       benchmark::DoNotOptimize(f);
     }
   state.SetItemsProcessed(state.iterations() * contacts.size());
 }
-BENCHMARK_CAPTURE(BM_ContactKernel, hertz, HertzLaw{});
-BENCHMARK_CAPTURE(BM_ContactKernel, ci_n36, ContinuousLaw{36, 1.2});
-BENCHMARK_CAPTURE(BM_ContactKernel, ci_n144, ContinuousLaw{144, 1.2});
-BENCHMARK_CAPTURE(BM_ContactKernel, hooke, HookeLaw{});
+BENCHMARK_CAPTURE(BM_ContactKernel, hertz, HertzLaw{}, MindlinTangential{});
+BENCHMARK_CAPTURE(BM_ContactKernel, ci_n36, ContinuousLaw{36, 1.2}, MindlinTangential{});
+BENCHMARK_CAPTURE(BM_ContactKernel, ci_n144, ContinuousLaw{144, 1.2}, MindlinTangential{});
+BENCHMARK_CAPTURE(BM_ContactKernel, hooke, HookeLaw{}, MindlinTangential{});
+BENCHMARK_CAPTURE(BM_ContactKernel, hooke_linear, HookeLaw{}, LinearTangential{});
 
 // A full rebuild of the pair list for a packed 3D hopper (binning, search, history merge).
 void BM_NeighborRebuild(benchmark::State& state) {

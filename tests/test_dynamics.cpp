@@ -159,8 +159,10 @@ TEST(RestingParticle, PlaneWallOverlapCarriesTheWeight) {
 // slipping at (5/7) g sin θ (sphere) or (2/3) g sin θ (disc) while tan θ < (7/2) μ_w (sphere)
 // or 3 μ_w (disc), and slides at g (sin θ − μ_w cos θ) above that (PHYSICS §4).
 template <int D>
-double incline_acceleration(double degrees, double wall_friction, LeverArm lever = LeverArm::diameter_ratio) {
+double incline_acceleration(double degrees, double wall_friction, LeverArm lever = LeverArm::diameter_ratio,
+                            TangentialModel tangential = MindlinTangential{}) {
   Settings s = scenes::quiet_box(D, HookeLaw{2000.0});
+  s.tangential = tangential;
   s.box = {400.0, 10.0, 10.0};
   const double theta = degrees * std::numbers::pi / 180.0;
   s.gravity.assign(D, 0.0);
@@ -205,6 +207,30 @@ TEST(Incline, SphereJustBelowTheThresholdStillRolls) {
   const double theta = std::atan(3.5 * 0.3) - 0.05;
   EXPECT_NEAR(incline_acceleration<3>(theta * 180 / std::numbers::pi, 0.3), 5.0 / 7.0 * std::sin(theta),
               0.01 * std::sin(theta));
+}
+
+// The linear tangential spring (contact.tangential = "linear") obeys the same rigid-body
+// limits: rolling at 5/7 g sin θ below tan θ = 7/2 μ_w, sliding at g (sin θ − μ_w cos θ) above.
+TEST(Incline, SphereRollsAtFiveSeventhsLinearSpring) {
+  const double theta = 30 * std::numbers::pi / 180;
+  EXPECT_NEAR(incline_acceleration<3>(30, 0.3, LeverArm::diameter_ratio, LinearTangential{}),
+              5.0 / 7.0 * std::sin(theta), 0.01 * std::sin(theta));
+}
+TEST(Incline, SphereJustBelowTheThresholdRollsLinearSpring) {
+  const double theta = std::atan(3.5 * 0.3) - 0.05;
+  EXPECT_NEAR(incline_acceleration<3>(theta * 180 / std::numbers::pi, 0.3, LeverArm::radius, LinearTangential{}),
+              5.0 / 7.0 * std::sin(theta), 0.01 * std::sin(theta));
+}
+TEST(Incline, SphereSlidesAboveTheThresholdLinearSpring) {
+  const double theta = 50 * std::numbers::pi / 180;
+  const double sliding = std::sin(theta) - 0.3 * std::cos(theta);
+  EXPECT_NEAR(incline_acceleration<3>(50, 0.3, LeverArm::diameter_ratio, LinearTangential{}), sliding,
+              0.01 * sliding);
+}
+TEST(Incline, DiscRollsAtTwoThirdsLinearSpring) {
+  const double theta = 30 * std::numbers::pi / 180;
+  EXPECT_NEAR(incline_acceleration<2>(30, 0.3, LeverArm::diameter_ratio, LinearTangential{}),
+              2.0 / 3.0 * std::sin(theta), 0.01 * std::sin(theta));
 }
 
 TEST(RunHealth, BlowUpStopsWithADiagnosis) {

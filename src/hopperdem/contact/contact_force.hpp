@@ -1,11 +1,15 @@
 #pragma once
 // One contact, particle–particle or particle–wall, composed in the fixed order of SPEC §3:
-// geometry → elastic normal force → normal damping → no-attraction clamp → Mindlin-type
-// tangential force with memory → damping → Coulomb cap. Pure functions; the tangential
-// history is an explicit argument so the caller decides where it lives.
+// geometry → elastic normal force → normal damping → no-attraction clamp → tangential force
+// with memory → damping → Coulomb cap. The normal law and the tangential model are two slots
+// (as LAMMPS's GranularModel composes normal, damping and tangential sub-models): each a small
+// type, the loops templates on both, so a contact has no branch on either. Pure functions; the
+// tangential history is an explicit argument so the caller decides where it lives.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string_view>
+#include <variant>
 
 #include "hopperdem/contact/normal_laws.hpp"
 #include "hopperdem/math/vec.hpp"
@@ -18,6 +22,7 @@ struct MaterialPair {
   double displacement_ratio = 0.73; // δ_R: δ_max = δ_R δ_n (eq. 13)
   double normal_damping = 0.5;      // c_n, fraction of critical damping (eq. 9)
   double tangential_damping = 0.5;  // c_t (eq. 11)
+  double tangential_stiffness = 0.0;  // k_t of the linear tangential model; 0: 2/7 of the contact's k_N
 };
 
 // The choices SPEC leaves open ("conventions"), each a setting; the defaults are SPEC's.
@@ -77,6 +82,8 @@ struct ContactResult {
   Vec<D> force_on_i;   // −F_n n + F_t (SPEC §3.4)
   Vec<D> tangential;   // F_t, for the torques
   double elastic_normal = 0;
+  double total_normal = 0;      // F_n, damped and clamped
+  double normal_stiffness = 0;  // k_N
 };
 
 namespace detail {
@@ -92,6 +99,23 @@ inline double dashpot(double fraction, double mass, double stiffness, double dt,
   }
   return gamma;
 }
+// Rotates a stored δ_t onto the current tangent plane, keeping its magnitude (eq. 18).
+template <int D>
+void rotate_onto_tangent_plane(Vec<D>& displacement, const Vec<D>& normal) {
+  const double stored = norm2(displacement);
+  if (stored > 0.0) {
+    displacement -= dot(displacement, normal) * normal;
+    const double projected = norm2(displacement);
+    if (projected > 0.0) displacement *= std::sqrt(stored / projected);
+  }
+}
+
+// μ times the normal force the Coulomb cap is taken against (a convention).
+inline double coulomb_limit(const MaterialPair& material, double elastic_normal, double total_normal,
+                            const ContactConventions& conventions) {
+  return material.friction *
+         std::max(conventions.coulomb_cap == CoulombCap::total ? total_normal : elastic_normal, 0.0);
+}
 }  // namespace detail
 
 // Mindlin-type friction with memory (SPEC §3.3, eqs 10–14, 17–18). Updates δ_t in place and
@@ -102,12 +126,7 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
                                 const MaterialPair& material, double dt, ContactCounters& counters,
                                 const ContactConventions& conventions = {}) {
   // 3: rotate the stored δ_t onto the current tangent plane, keeping its magnitude (eq. 18).
-  const double stored = norm2(displacement);
-  if (stored > 0.0) {
-    displacement -= dot(displacement, normal) * normal;
-    const double projected = norm2(displacement);
-    if (projected > 0.0) displacement *= std::sqrt(stored / projected);
-  }
+  detail::rotate_onto_tangent_plane(displacement, normal);
   displacement += tangential_velocity * dt;
 
   // 4: gross sliding at δ_max = δ_R δ_n (eq. 13).
@@ -142,16 +161,94 @@ Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, cons
   force -= tangential_velocity *
            detail::dashpot(material.tangential_damping, effective_mass, stiffness, dt, conventions, counters);
   // Coulomb cap (convention: on the total tangential force, against μ F_n).
-  const double cap =
-      material.friction * std::max(conventions.coulomb_cap == CoulombCap::total ? total_normal : elastic_normal, 0.0);
+  const double cap = detail::coulomb_limit(material, elastic_normal, total_normal, conventions);
   const double force_magnitude2 = norm2(force);
   if (force_magnitude2 > cap * cap) force *= cap / std::sqrt(force_magnitude2);
   return force;
 }
 
+// The linear tangential spring with a Coulomb cap (Cundall & Strack 1979; LAMMPS
+// gran/hooke/history, LIGGGHTS tangential history): F_t = −k_t δ_t − γ_t v_t, δ_t carried and
+// rotated as in the Mindlin model. Where |F_t| would exceed μ F_n it is capped, and δ_t is
+// reset to the displacement that gives the capped force with the same dashpot term, so the
+// spring holds exactly μ F_n while sliding (as pair_gran_hooke_history does). Not SPEC's model:
+// an option (contact.tangential = "linear") for cross-code comparison.
+// k_t: the setting, or 2/7 of the contact's normal stiffness (LAMMPS's NULL): with it a
+// sphere's tangential and normal contact periods are equal.
+inline double linear_tangential_stiffness(const MaterialPair& material, double normal_stiffness) {
+  return material.tangential_stiffness > 0.0 ? material.tangential_stiffness : 2.0 / 7.0 * normal_stiffness;
+}
+
+template <int D>
+Vec<D> linear_tangential_force(Vec<D>& displacement, const Vec<D>& normal, const Vec<D>& tangential_velocity,
+                               double elastic_normal, double total_normal, double normal_stiffness,
+                               double effective_mass, const MaterialPair& material, double dt,
+                               ContactCounters& counters, const ContactConventions& conventions = {}) {
+  detail::rotate_onto_tangent_plane(displacement, normal);
+  displacement += tangential_velocity * dt;
+  const double stiffness = linear_tangential_stiffness(material, normal_stiffness);
+  if (stiffness <= 0.0) {  // no spring to hold a displacement
+    displacement = {};
+    return {};
+  }
+  const double gamma =
+      detail::dashpot(material.tangential_damping, effective_mass, stiffness, dt, conventions, counters);
+  Vec<D> force = displacement * -stiffness - tangential_velocity * gamma;
+  const double cap = detail::coulomb_limit(material, elastic_normal, total_normal, conventions);
+  const double force_magnitude2 = norm2(force);
+  if (force_magnitude2 > cap * cap) {
+    const double scale = cap / std::sqrt(force_magnitude2);
+    // −k_t δ' − γ v = scale (−k_t δ − γ v)  ⇔  δ' = scale (δ + γ v/k_t) − γ v/k_t
+    const Vec<D> dashpot_displacement = tangential_velocity * (gamma / stiffness);
+    displacement = scale * (displacement + dashpot_displacement) - dashpot_displacement;
+    force *= scale;
+    ++counters.sliding;
+  }
+  return force;
+}
+
+// The tangential slot. A model's `force` sees the contact after the normal force; its
+// `displacement_limit` is the |δ_t| at which the contact slides, for the δ_t/δ_max records.
+template <int D>
+struct TangentialContact {
+  Vec<D> normal;
+  Vec<D> velocity;  // tangential relative velocity v_t
+  double elastic_normal, total_normal, overlap, normal_stiffness, effective_mass;
+};
+
+struct MindlinTangential {  // SPEC §3.3 (the default)
+  static constexpr std::string_view name = "mindlin";
+  template <int D>
+  Vec<D> force(Vec<D>& displacement, const TangentialContact<D>& c, const MaterialPair& material, double dt,
+               ContactCounters& counters, const ContactConventions& conventions) const {
+    return mindlin_tangential_force(displacement, c.normal, c.velocity, c.elastic_normal, c.total_normal, c.overlap,
+                                    c.effective_mass, material, dt, counters, conventions);
+  }
+  double displacement_limit(const MaterialPair& material, double overlap, double, double) const {
+    return material.displacement_ratio * overlap;  // δ_max = δ_R δ_n (eq. 13)
+  }
+};
+
+struct LinearTangential {
+  static constexpr std::string_view name = "linear";
+  template <int D>
+  Vec<D> force(Vec<D>& displacement, const TangentialContact<D>& c, const MaterialPair& material, double dt,
+               ContactCounters& counters, const ContactConventions& conventions) const {
+    return linear_tangential_force(displacement, c.normal, c.velocity, c.elastic_normal, c.total_normal,
+                                   c.normal_stiffness, c.effective_mass, material, dt, counters, conventions);
+  }
+  double displacement_limit(const MaterialPair& material, double, double total_normal, double normal_stiffness) const {
+    const double stiffness = linear_tangential_stiffness(material, normal_stiffness);
+    return stiffness > 0.0 ? material.friction * std::max(total_normal, 0.0) / stiffness : 0.0;  // μ F_n / k_t
+  }
+};
+
+using TangentialModel = std::variant<MindlinTangential, LinearTangential>;
+
 // The whole contact (SPEC §3.1–3.4). `displacement` is this contact's stored δ_t.
-template <int D, class Law>
-ContactResult<D> contact_force(const Law& law, const ContactGeometry<D>& g, Vec<D>& displacement,
+template <int D, class Law, class Tangential>
+ContactResult<D> contact_force(const Law& law, const Tangential& tangential_model, const ContactGeometry<D>& g,
+                               Vec<D>& displacement,
                                const MaterialPair& material, double dt, ContactCounters& counters,
                                const ContactConventions& conventions = {}) {
   const auto [elastic, stiffness] = law.response(g.separation, g.shape);  // F_N, k_N (eqs 1–5)
@@ -162,15 +259,16 @@ ContactResult<D> contact_force(const Law& law, const ContactGeometry<D>& g, Vec<
   if (conventions.no_attraction) total_normal = std::max(total_normal, 0.0);
   const Vec<D> tangential_velocity = g.relative_velocity - approach_speed * g.normal;
   const double overlap = g.cutoff - g.separation;  // δ_n measured from the cut-off
-  const Vec<D> tangential =
-      mindlin_tangential_force(displacement, g.normal, tangential_velocity, elastic, total_normal, overlap,
-                               g.effective_mass, material, dt, counters, conventions);
+  const Vec<D> tangential = tangential_model.force(
+      displacement, TangentialContact<D>{g.normal, tangential_velocity, elastic, total_normal, overlap, stiffness,
+                                         g.effective_mass},
+      material, dt, counters, conventions);
   ++counters.contacts;
   counters.largest_overlap = std::max(counters.largest_overlap, g.shape.sigma - g.separation);
   counters.largest_normal_force = std::max(counters.largest_normal_force, elastic);
   // Squared here, rooted once per pass by the caller (no extra square root per contact).
   counters.largest_tangential_force2 = std::max(counters.largest_tangential_force2, norm2(tangential));
-  return {tangential - total_normal * g.normal, tangential, elastic};
+  return {tangential - total_normal * g.normal, tangential, elastic, total_normal, stiffness};
 }
 
 }  // namespace hopperdem

@@ -232,10 +232,12 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                              : real("contact.ci.cutoff_separation");
     s.law = ContinuousLaw{n, ratio};
   }
+  if (text("contact.tangential") == "linear") s.tangential = LinearTangential{};
   s.particle_pair = {real("contact.friction"), real("contact.displacement_ratio"), real("contact.normal_damping"),
-                     real("contact.tangential_damping")};
+                     real("contact.tangential_damping"), real("contact.tangential_stiffness")};
   s.wall_pair = {real("contact.wall_friction"), real("contact.wall_displacement_ratio"),
-                 real("contact.wall_normal_damping"), real("contact.wall_tangential_damping")};
+                 real("contact.wall_normal_damping"), real("contact.wall_tangential_damping"),
+                 real("contact.wall_tangential_stiffness")};
 
   ContactConventions& c = s.conventions;
   c.damping = text("contact.damping_model") == "absolute" ? DampingModel::absolute : DampingModel::critical_fraction;

@@ -84,6 +84,15 @@ std::vector<SettingSpec> make_registry() {
       choice(
           "contact.law", "ci", {"hertz", "ci", "hooke"},
           "elastic normal force: Hertz (eq. 1), continuous inverse power (eq. 2), Hooke (eq. 3)"),
+      choice("contact.tangential", "mindlin", {"mindlin", "linear"},
+             "tangential force: the Mindlin-type curve with memory (SPEC section 3.3, eq. 10), or a linear spring "
+             "F_t = -k_t delta_t - gamma_t v_t capped at mu F_n, delta_t reset on sliding (Cundall-Strack; LAMMPS "
+             "gran/hooke/history, LIGGGHTS tangential history)"),
+      non_negative("contact.tangential_stiffness", 0, 0, "mg/sigma",
+                   "k_t of contact.tangential = linear, particle-particle; 0: 2/7 of the contact's normal stiffness "
+                   "k_N (LAMMPS's NULL; for Hooke 2/7 k)"),
+      non_negative("contact.wall_tangential_stiffness", 0, 0, "mg/sigma",
+                   "k_t of contact.tangential = linear, particle-wall; 0: 2/7 of the contact's k_N"),
       non_negative("contact.friction", 0.6, 0.6, "",
                    "mu, particle-particle coefficient of friction"),
       non_negative("contact.wall_friction", 0.3, 0.3, "",

@@ -52,6 +52,7 @@ struct Settings {
 
   // contact
   NormalLaw law = ContinuousLaw{};
+  TangentialModel tangential = MindlinTangential{};
   MaterialPair particle_pair;
   MaterialPair wall_pair{0.3, 0.37, 0.5, 0.5};
   ContactConventions conventions;

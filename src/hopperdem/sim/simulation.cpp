@@ -234,17 +234,17 @@ void Simulation<D>::compute_forces() {
   }
   for (auto& c : thread_counters_) c = {};
   for (auto& r : thread_records_) r.clear();
-  // Dispatch on the law once per force pass, not per contact.
+  // Dispatch on the normal law and the tangential model once per force pass, not per contact.
   std::visit(
-      [&](const auto& law) {
+      [&](const auto& law, const auto& tangential) {
         auto t0 = Clock::now();
-        pair_forces(law);
+        pair_forces(law, tangential);
         stage_times_.pair_forces += seconds_since(t0);
         t0 = Clock::now();
-        wall_forces(law);
+        wall_forces(law, tangential);
         stage_times_.wall_forces += seconds_since(t0);
       },
-      settings_.law);
+      settings_.law, settings_.tangential);
   counters_ = {};
   records_.clear();
   for (int t = 0; t < threads_; ++t) {  // in thread order: deterministic
@@ -257,8 +257,8 @@ void Simulation<D>::compute_forces() {
 // One particle–particle contact of the pair list (SPEC §3), accumulated into `force` and
 // `torque` (the particle arrays, or a thread's private buffers).
 template <int D>
-template <class Law>
-void Simulation<D>::pair_contact(const Law& law, std::size_t k, Vec<D>* force, Spin<D>* torque,
+template <class Law, class Tangential>
+void Simulation<D>::pair_contact(const Law& law, const Tangential& tangential, std::size_t k, Vec<D>* force, Spin<D>* torque,
                                  ContactCounters& counters, std::vector<ContactRecord<D>>& records) {
   Particles<D>& p = particles_;
   const MaterialPair& material = settings_.particle_pair;
@@ -290,27 +290,29 @@ void Simulation<D>::pair_contact(const Law& law, std::size_t k, Vec<D>* force, S
                                     cutoff,
                                     1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
                                     velocity_i - velocity_j};
-  const ContactResult<D> f = contact_force(law, geometry, history, material, settings_.step, counters, conventions);
+  const ContactResult<D> f =
+      contact_force(law, tangential, geometry, history, material, settings_.step, counters, conventions);
   force[i] += f.force_on_i;
   force[j] -= f.force_on_i;
   torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
   torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
   if (recording_ == Recording::all)
     records.push_back({false, p.id[i], p.id[j], p.position[i] + lever_i * normal, normal, f.force_on_i,
-                       f.elastic_normal, f.tangential, history, material.displacement_ratio * (cutoff - r)});
+                       f.elastic_normal, f.tangential, history,
+                       tangential.displacement_limit(material, cutoff - r, f.total_normal, f.normal_stiffness)});
 }
 
 // The pair loop. With several threads each works on a contiguous share of the list into its
 // own force buffers, which are then added in thread order: the result is the same for a given
 // thread count, and differs between thread counts only by rounding.
 template <int D>
-template <class Law>
-void Simulation<D>::pair_forces(const Law& law) {
+template <class Law, class Tangential>
+void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
   Particles<D>& p = particles_;
   const std::size_t pairs = neighbors_.pairs().size(), n = p.size();
   if (threads_ == 1) {
     for (std::size_t k = 0; k < pairs; ++k)
-      pair_contact(law, k, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
+      pair_contact(law, tangential, k, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
     return;
   }
 #pragma omp parallel num_threads(threads_)
@@ -327,7 +329,8 @@ void Simulation<D>::pair_forces(const Law& law) {
     }
     ContactCounters counters;  // on this thread's stack: the threads' counters would share cache lines
 #pragma omp for schedule(static)
-    for (std::size_t k = 0; k < pairs; ++k) pair_contact(law, k, force, torque, counters, thread_records_[t]);
+    for (std::size_t k = 0; k < pairs; ++k)
+      pair_contact(law, tangential, k, force, torque, counters, thread_records_[t]);
     thread_counters_[t].merge(counters);
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
@@ -343,8 +346,8 @@ void Simulation<D>::pair_forces(const Law& law) {
 // and the history handed on when the nearest point moves to the neighbouring patch. Each
 // particle's contacts and histories are its own, so particles are independent.
 template <int D>
-template <class Law>
-void Simulation<D>::wall_forces(const Law& law) {
+template <class Law, class Tangential>
+void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
   struct Candidate {
     int patch;
     Vec<D> point;
@@ -420,7 +423,8 @@ void Simulation<D>::wall_forces(const Law& law) {
                                           cutoff_ratio_ * shape.sigma,
                                           p.mass[i],  // m_eff = m_i (SPEC §4)
                                           p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
-        const ContactResult<D> f = contact_force(law, geometry, displacement, material, dt, counters, conventions);
+        const ContactResult<D> f =
+            contact_force(law, tangential, geometry, displacement, material, dt, counters, conventions);
         p.force[i] += f.force_on_i;
         p.torque[i] += cross(lever * normal, f.tangential);
         fresh.patch[c] = static_cast<std::int16_t>(contact.patch);
@@ -428,7 +432,8 @@ void Simulation<D>::wall_forces(const Law& law) {
         if (recording_ != Recording::none)
           records.push_back({true, p.id[i], static_cast<std::uint64_t>(contact.patch), contact.point, normal,
                              f.force_on_i, f.elastic_normal, f.tangential, displacement,
-                             material.displacement_ratio * (geometry.cutoff - separation)});
+                             tangential.displacement_limit(material, geometry.cutoff - separation, f.total_normal,
+                                                           f.normal_stiffness)});
       }
       old = fresh;  // contacts not seen this step have ended: their histories go
     }

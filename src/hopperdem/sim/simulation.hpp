@@ -111,14 +111,14 @@ private:
   template <class Archive>
   void transfer(Archive& archive);
   void compute_forces();
-  template <class Law>
-  void pair_contact(const Law& law, std::size_t k, Vec<D>* force, Spin<D>* torque, ContactCounters& counters,
+  template <class Law, class Tangential>
+  void pair_contact(const Law& law, const Tangential& tangential, std::size_t k, Vec<D>* force, Spin<D>* torque, ContactCounters& counters,
                     std::vector<ContactRecord<D>>& records);
-  template <class Law>
-  void pair_forces(const Law& law);
+  template <class Law, class Tangential>
+  void pair_forces(const Law& law, const Tangential& tangential);
   void sort_particles();
-  template <class Law>
-  void wall_forces(const Law& law);
+  template <class Law, class Tangential>
+  void wall_forces(const Law& law, const Tangential& tangential);
   void check_health() const;
   void count_and_remove_discharged();
   void advance_phase();
