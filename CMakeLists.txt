@@ -43,6 +43,7 @@ add_library(hopperdem_core
   src/hopperdem/io/scenario.cpp
   src/hopperdem/geometry/hopper.cpp
   src/hopperdem/sim/simulation.cpp
+  src/hopperdem/sim/memory.cpp
   src/hopperdem/sim/run.cpp
 )
 target_include_directories(hopperdem_core PUBLIC src)

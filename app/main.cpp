@@ -154,9 +154,11 @@ int main(int argc, char** argv) {
       if (app.got_subcommand("check")) {
         std::cout << "# " << scenario_file << ": valid. Resolved settings (defaults included):\n\n"
                   << hopperdem::io::resolved_as_toml(scenario)
-                  << fmt::format("\n# derived: contact cut-off {:.4g} sigma_ij; time-step limit {:.4g} ({})\n",
+                  << fmt::format("\n# derived: contact cut-off {:.4g} sigma_ij; time-step limit {:.4g} ({})\n"
+                                 "# memory: about {} (this machine has {})\n",
                                  hopperdem::cutoff_ratio(scenario.settings.law), scenario.time_step_limit,
-                                 scenario.time_step_detail);
+                                 scenario.time_step_detail, scenario.memory.describe(),
+                                 hopperdem::format_bytes(hopperdem::machine_memory()));
         return 0;
       }
       options.output_directory = output_directory;

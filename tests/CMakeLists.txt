@@ -6,6 +6,7 @@ add_executable(hopperdem_tests
   test_contact_laws.cpp
   test_friction.cpp
   test_linear_tangential.cpp
+  test_memory.cpp
   test_dynamics.cpp
   test_neighbors_geometry.cpp
   test_theory.cpp

@@ -174,6 +174,32 @@ TEST_F(CommandLine, TimeStepTooLargeNamesTheLimit) {
   EXPECT_NE(r.output.find("time.step = 0.01 is too large"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("allowed: time.step <="), std::string::npos) << r.output;
 }
+// Refused before it starts, by check and by run: a scenario that cannot fit in memory, with
+// the estimate and the machine's memory; a neighbour grid too large to index.
+TEST_F(CommandLine, ScenarioTooLargeForMemoryIsRefusedWithTheEstimate) {
+  const std::string too_many = " --set simulation.dimension=3 --set particles.count=200000000";
+  const Result r = run("check " + scenario("").string() + too_many);
+  EXPECT_EQ(r.exit_code, 1);
+  for (const char* fragment : {"this run needs about", "GiB", "pair list", "more than this machine's",
+                               "particles.count = 200000000"})
+    EXPECT_NE(r.output.find(fragment), std::string::npos) << fragment << "\n" << r.output;
+  const fs::path out = dir_ / "out";
+  const Result started = run("run " + scenario("").string() + too_many + " --out " + out.string());
+  EXPECT_EQ(started.exit_code, 1);
+  EXPECT_NE(started.output.find("this run needs about"), std::string::npos) << started.output;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+}
+TEST_F(CommandLine, CheckPrintsTheMemoryEstimate) {
+  const Result r = run("check " + scenario("").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("# memory: about"), std::string::npos) << r.output;
+}
+TEST_F(CommandLine, CheckRefusesAGridTooLargeToIndex) {
+  const Result r = run("check " + scenario("").string() + " --set hopper.diameter=1e5 --set hopper.height=1e5");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("neighbour cells"), std::string::npos) << r.output;
+}
+
 TEST_F(CommandLine, InvalidTomlNamesTheLine) {
   const fs::path file = dir_ / "broken.toml";
   std::ofstream(file) << "[hopper]\ndiameter = = 3\n";

@@ -82,6 +82,14 @@ TEST(Restitution, AbsoluteDampingCoefficient) {
   EXPECT_NEAR(head_on_restitution(coefficient, 2e-5, absolute), clamped_restitution(zeta), 5e-4);
 }
 
+// γ per unit mass (LAMMPS's γ_n): γ = c m_eff gives ζ = c √m_eff / (2√k).
+TEST(Restitution, MassProportionalDampingCoefficient) {
+  ContactConventions per_mass;
+  per_mass.damping = DampingModel::mass_proportional;
+  const double zeta = 0.3, coefficient = zeta * 2 * std::sqrt(500.0 / 0.5);  // m_eff = 1/2, k = 500
+  EXPECT_NEAR(head_on_restitution(coefficient, 2e-5, per_mass), clamped_restitution(zeta), 5e-4);
+}
+
 TEST(Restitution, UndampedCollisionIsElastic) {
   Settings s = scenes::quiet_box(2);
   Simulation<2> sim(s);

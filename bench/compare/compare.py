@@ -1,14 +1,24 @@
 #!/usr/bin/python3
-"""hopperdem against LAMMPS and LIGGGHTS: the same problem, in one invocation.
+"""hopperdem against LAMMPS and LIGGGHTS: the same problem at equal physics, in one invocation.
 
 The problem: the discharge of a 3D flat-bottomed cylindrical hopper (D = 14, B = 9 by default;
---scale multiplies D and the particle count), Hooke normal force with tangential history,
-mu = 0.6, mu_w = 0.3, k_n = 500, normal damping ratio 0.5, dt = 0.001, starting from one
-settled packing that hopperdem makes once (fill.method = file for hopperdem, read_data for
-LAMMPS and LIGGGHTS), discharged for --steps steps. Printed: particle-steps per second of each code with
-1 and 2 threads/ranks, their ratios, and the discharge rates side by side.
+--scale multiplies D, the height and the particle count), starting from one settled packing
+that hopperdem makes once (fill.method = file for hopperdem, read_data for LAMMPS and
+LIGGGHTS), discharged for --steps steps. The contact is the same in the three codes: Hooke
+normal force k_n = 500 with a linear tangential spring k_t = 2/7 k_n, Coulomb-capped with the
+history reset on sliding (hopperdem contact.tangential = "linear"; LAMMPS gran/hooke/history;
+LIGGGHTS hooke/stiffness tangential history), dashpots per unit mass gamma_n = 34.1 (damping
+ratio 0.5 for the mean pair), gamma_t = gamma_n/2, mu = 0.6, mu_w = 0.3, dt = 0.001, walls as
+sphere-plane contacts, contact points at the radius, no clamp on attraction.
 
-    /usr/bin/python3 bench/compare/compare.py [--steps N] [--scale S] [--json FILE]
+hopperdem also runs SPEC's own model (the paper's CI law n = 36 with Mindlin friction and
+mirror walls) from the same packing, as its own rows; --baseline BINARY runs those rows with
+another hopperdem binary too (the commit before a change), for the ratio in one invocation.
+
+Printed: particle-steps per second of each code with 1 and 2 threads/ranks, their ratios and
+the discharge rates side by side; --json writes the records.
+
+    /usr/bin/python3 bench/compare/compare.py [--steps N] [--scale S] [--baseline BIN] [--json FILE]
 
 Installs LAMMPS and LIGGGHTS from Debian (apt-get) if they are missing.
 """
@@ -27,7 +37,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 HOPPERDEM = ROOT / "build" / "hopperdem"
 K_N, MU, MU_W, DT = 500.0, 0.6, 0.3, 0.001
+GAMMA_N = 2 * 0.5 * math.sqrt(K_N / 0.43)  # per unit mass: damping ratio 0.5 for the mean pair (m_eff = 0.43)
+GAMMA_T = GAMMA_N / 2  # LAMMPS's NULL
 DENSITY = 6.0 / math.pi  # a sphere of diameter 1 has mass 1 (SPEC section 1)
+
+# hopperdem's settings for the contact the three codes share, and for SPEC's own model.
+EQUAL_PHYSICS = ["contact.law=hooke", f"contact.hooke.stiffness={K_N}", "contact.tangential=linear",
+                 "contact.wall_model=plane", "contact.lever_arm=radius", "contact.no_attraction=false",
+                 "contact.damping_model=mass_proportional", "contact.damping_limit=false",
+                 f"contact.normal_damping={GAMMA_N}", f"contact.tangential_damping={GAMMA_T}",
+                 f"contact.wall_normal_damping={GAMMA_N}", f"contact.wall_tangential_damping={GAMMA_T}",
+                 f"contact.friction={MU}", f"contact.wall_friction={MU_W}"]
+# examples/paper-3d-ff.toml as it is (CI n = 36, Mindlin, mirror walls) at the time step its check
+# allows for particles from a file (it assumes they may fall from the top of the hopper).
+SPEC_MODEL, SPEC_STEP = [], 0.00075
 
 
 def ensure_installed():
@@ -45,39 +68,42 @@ def geometry(scale):
 
 
 def settle(work, geo):
-    """A settled Hooke packing made by hopperdem (filled gradually, gate closed)."""
+    """A settled packing made by hopperdem with the shared contact (filled gradually, gate closed)."""
     out = work / "settle"
     packing = work / "packing.csv"
     if packing.exists():
         return packing
-    fill_time = geo["count"] / 200.0 + 5
-    subprocess.run([str(HOPPERDEM), "run", str(ROOT / "examples" / "paper-3d-ff.toml"), "--out", str(out),
-                    "--quiet", "--no-plot",
-                    "--set", "contact.law=hooke", "--set", "contact.wall_model=plane",
-                    "--set", f"hopper.diameter={geo['diameter']}", "--set", f"hopper.height={geo['height']}",
-                    "--set", f"particles.count={geo['count']}",
-                    "--set", f"time.open={fill_time}", "--set", f"time.stop={fill_time + 0.01}",
-                    "--set", "output.snapshot_interval=0", "--set", "simulation.threads=2"],
-                   check=True, stdout=subprocess.DEVNULL)
+    rate = 200.0 * (geo["diameter"] / 14.0) ** 2  # the feed scales with the cross-section
+    fill_time = geo["count"] / rate + 5
+    command = [str(HOPPERDEM), "run", str(ROOT / "examples" / "paper-3d-ff.toml"), "--out", str(out),
+               "--quiet", "--no-plot",
+               "--set", f"hopper.diameter={geo['diameter']}", "--set", f"hopper.height={geo['height']}",
+               "--set", f"particles.count={geo['count']}", "--set", f"fill.rate={rate}",
+               "--set", f"time.open={fill_time}", "--set", f"time.stop={fill_time + 0.01}",
+               "--set", "output.snapshot_interval=0", "--set", "simulation.threads=2"]
+    for setting in EQUAL_PHYSICS:
+        command += ["--set", setting]
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     rows = list(csv.DictReader(open(out / "snapshots.csv")))
     static = next(r for r in rows if r["label"] == "static")
     shutil.copy(out / static["particles"], packing)
     return packing
 
 
-def run_hopperdem(work, geo, packing, steps, threads):
-    out = work / f"hopperdem-{threads}"
+def run_hopperdem(work, geo, packing, steps, threads, physics, binary=HOPPERDEM, label="hopperdem", dt=DT):
+    out = work / f"{label}-{threads}"
+    command = [str(binary), "run", str(ROOT / "examples" / "paper-3d-ff.toml"), "--out", str(out),
+               "--quiet", "--no-plot",
+               "--set", "fill.method=file", "--set", f"particles.file={packing}",
+               "--set", f"hopper.diameter={geo['diameter']}", "--set", f"hopper.height={geo['height']}",
+               "--set", f"time.step={dt}", "--set", "time.open=0", "--set", f"time.stop={steps * dt}",
+               "--set", f"discharge.rate_skip={steps * dt / 2}",  # all codes: the second half
+               "--set", "output.snapshot_interval=0", "--set", "output.snapshot_csv=false",
+               "--set", f"simulation.threads={threads}"]
+    for setting in physics:
+        command += ["--set", setting]
     start = time.monotonic()
-    subprocess.run([str(HOPPERDEM), "run", str(ROOT / "examples" / "paper-3d-ff.toml"), "--out", str(out),
-                    "--quiet", "--no-plot",
-                    "--set", "fill.method=file", "--set", f"particles.file={packing}",
-                    "--set", "contact.law=hooke", "--set", "contact.wall_model=plane",
-                    "--set", f"hopper.diameter={geo['diameter']}", "--set", f"hopper.height={geo['height']}",
-                    "--set", "time.open=0", "--set", f"time.stop={steps * DT}",
-                    "--set", f"discharge.rate_skip={steps * DT / 2}",  # both codes: the second half
-                    "--set", "output.snapshot_interval=0", "--set", "output.snapshot_csv=false",
-                    "--set", f"simulation.threads={threads}"],
-                   check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     wall = time.monotonic() - start
     summary = json.load(open(out / "summary.json"))
     return {"particle_steps_per_second": summary["performance"]["particle_steps_per_second"],
@@ -187,8 +213,7 @@ def run_liggghts(work, geo, packing, steps, ranks):
     data, script, stl = work / "packing-liggghts.data", work / "in.liggghts", work / "base.stl"
     lammps_data(packing, data, geo, types=2)
     annulus_stl(stl, geo["orifice"] / 2, geo["diameter"] / 2)
-    gamman = 2 * 0.5 * math.sqrt(K_N / 0.43)
-    script.write_text(LIGGGHTS_INPUT.format(data=data, kn=K_N, kt=2 / 7 * K_N, gamman=gamman, gammat=gamman / 2,
+    script.write_text(LIGGGHTS_INPUT.format(data=data, kn=K_N, kt=2 / 7 * K_N, gamman=GAMMA_N, gammat=GAMMA_T,
                                             mu=MU, mu_w=MU_W, dt=DT, radius=geo["diameter"] / 2, stl=stl,
                                             chunks=steps // 100))
     command = ["liggghts", "-in", str(script), "-log", str(work / f"liggghts-{ranks}.log")]
@@ -215,8 +240,7 @@ def lammps_data(packing, path, geo, types=1):
 def run_lammps(work, geo, packing, steps, ranks):
     data, script = work / "packing.data", work / "in.hopper"
     lammps_data(packing, data, geo)
-    gamman = 2 * 0.5 * math.sqrt(K_N / 0.43)  # damping ratio 0.5 for the mean pair (m_eff = 0.43)
-    script.write_text(LAMMPS_INPUT.format(data=data, kn=K_N, gamman=gamman, mu=MU, mu_w=MU_W, dt=DT,
+    script.write_text(LAMMPS_INPUT.format(data=data, kn=K_N, gamman=GAMMA_N, mu=MU, mu_w=MU_W, dt=DT,
                                           radius=geo["diameter"] / 2, orifice_radius=geo["orifice"] / 2,
                                           height=geo["height"] + 4, steps=steps))
     command = ["lmp", "-in", str(script), "-log", str(work / f"lammps-{ranks}.log"), "-screen", "none"]
@@ -234,6 +258,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--scale", type=float, default=1.0)
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--baseline", type=Path, help="another hopperdem binary: SPEC's model run with it too")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--work", type=Path, default=ROOT / "results" / "compare")
     args = parser.parse_args()
@@ -245,23 +271,37 @@ def main():
     work.mkdir(parents=True, exist_ok=True)
     packing = settle(work, geo)
     n = sum(1 for _ in open(packing)) - 1
+    hopperdem = lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, EQUAL_PHYSICS)
+    runs = [("hopperdem", "hooke", "linear", hopperdem), ("lammps", "hooke", "linear", run_lammps),
+            ("liggghts", "hooke", "linear", run_liggghts),
+            ("hopperdem", "ci", "mindlin", lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, SPEC_MODEL,
+                                                                                label="hopperdem-spec", dt=SPEC_STEP))]
+    if args.baseline:
+        runs.append(("baseline", "ci", "mindlin",
+                     lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, SPEC_MODEL, args.baseline, "baseline-spec",
+                                                          dt=SPEC_STEP)))
     records = []
-    for threads in (1, 2):
-        for code, runner in (("hopperdem", run_hopperdem), ("lammps", run_lammps), ("liggghts", run_liggghts)):
+    for threads in args.threads:
+        for code, law, tangential, runner in runs:
             result = runner(work, geo, packing, args.steps, threads)
-            records.append({"code": code, "threads": threads, "law": "hooke/history", "particles": n, **result})
-            print(f"{code:10s} {threads} thread(s): {result['particle_steps_per_second']:.3g} particle-steps/s, "
+            records.append({"code": code, "threads": threads, "law": law, "tangential": tangential,
+                            "particles": n, **result})
+            print(f"{code:10s} {law:5s} {tangential:7s} {threads} thread(s): "
+                  f"{result['particle_steps_per_second']:.3g} particle-steps/s, "
                   f"discharge rate {result['discharge_rate'] or float('nan'):.1f}", flush=True)
     print(f"\n{n} spheres, D = {geo['diameter']:g}, B = {geo['orifice']:g}, {args.steps} steps of {DT}")
-    print(f"{'code':10s} {'threads':>7s} {'particle-steps/s':>17s} {'hopperdem/it':>13s} {'rate W':>8s}")
+    print(f"{'code':10s} {'model':13s} {'threads':>7s} {'particle-steps/s':>17s} {'hopperdem/it':>13s} {'rate W':>8s}")
     for r in records:
-        ours = next(x for x in records if x["code"] == "hopperdem" and x["threads"] == r["threads"])
+        # hopperdem against the same physics at the same thread count
+        ours = next(x for x in records if x["code"] == "hopperdem" and x["threads"] == r["threads"]
+                    and x["tangential"] == r["tangential"])
         ratio = ours["particle_steps_per_second"] / r["particle_steps_per_second"]
-        print(f"{r['code']:10s} {r['threads']:7d} {r['particle_steps_per_second']:17.4g} {ratio:13.2f} "
-              f"{(r['discharge_rate'] or float('nan')):8.1f}")
+        print(f"{r['code']:10s} {r['law'] + '+' + r['tangential']:13s} {r['threads']:7d} "
+              f"{r['particle_steps_per_second']:17.4g} {ratio:13.2f} {(r['discharge_rate'] or float('nan')):8.1f}")
     if args.json:
-        args.json.write_text(json.dumps([{k: r[k] for k in ("code", "threads", "law", "particles",
-                                                           "particle_steps_per_second", "discharge_rate")}
+        args.json.write_text(json.dumps([{k: r[k] for k in ("code", "threads", "law", "tangential", "particles",
+                                                           "particle_steps_per_second", "discharge_rate",
+                                                           "wall_seconds")}
                                          for r in records], indent=2) + "\n")
     return 0
 

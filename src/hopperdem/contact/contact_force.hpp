@@ -26,7 +26,8 @@ struct MaterialPair {
 };
 
 // The choices SPEC leaves open ("conventions"), each a setting; the defaults are SPEC's.
-enum class DampingModel { critical_fraction, absolute };  // γ = 2c√(m_eff k) (SPEC) or γ = c
+// γ = 2c√(m_eff k) (SPEC), γ = c, or γ = c m_eff (LAMMPS's and LIGGGHTS's γ per unit mass)
+enum class DampingModel { critical_fraction, absolute, mass_proportional };
 enum class DampingSlope { initial, current };   // tangential dashpot from k_T0 (SPEC) or the local slope
 enum class CoulombCap { total, elastic };       // |F_t| ≤ μ F_n with damping (SPEC) or ≤ μ F_N
 enum class LeverArm { diameter_ratio, radius }; // a_i = r d_i/(d_i + d_j), wall: h (SPEC); or a_i = R_i
@@ -87,12 +88,13 @@ struct ContactResult {
 };
 
 namespace detail {
-// A dashpot coefficient: a fraction of critical damping 2c√(m k) or c itself, limited to
+// A dashpot coefficient: a fraction of critical damping 2c√(m k), c itself or c m, limited to
 // m/Δt, the largest an explicit step integrates stably.
 inline double dashpot(double fraction, double mass, double stiffness, double dt, const ContactConventions& conventions,
                       ContactCounters& counters) {
-  double gamma = conventions.damping == DampingModel::critical_fraction ? 2.0 * fraction * std::sqrt(mass * stiffness)
-                                                                        : fraction;
+  double gamma = fraction;
+  if (conventions.damping == DampingModel::critical_fraction) gamma = 2.0 * fraction * std::sqrt(mass * stiffness);
+  else if (conventions.damping == DampingModel::mass_proportional) gamma = fraction * mass;
   if (conventions.limit_damping && gamma * dt > mass) {
     gamma = mass / dt;
     ++counters.damping_limited;

@@ -240,7 +240,10 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                  real("contact.wall_tangential_stiffness")};
 
   ContactConventions& c = s.conventions;
-  c.damping = text("contact.damping_model") == "absolute" ? DampingModel::absolute : DampingModel::critical_fraction;
+  const std::string damping = text("contact.damping_model");
+  c.damping = damping == "absolute"            ? DampingModel::absolute
+              : damping == "mass_proportional" ? DampingModel::mass_proportional
+                                               : DampingModel::critical_fraction;
   c.tangential_slope =
       text("contact.tangential_damping_slope") == "current" ? DampingSlope::current : DampingSlope::initial;
   c.coulomb_cap = text("contact.coulomb_cap") == "elastic" ? CoulombCap::elastic : CoulombCap::total;
@@ -384,6 +387,11 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
     fail(source, fmt::format("time.step = {} is too large for the stiffest contact this run can reach; allowed: "
                              "time.step <= {:.4g} ({})",
                              scenario.settings.step, scenario.time_step_limit, scenario.time_step_detail));
+  scenario.memory = estimate_memory(scenario.settings);
+  if (const double machine = machine_memory(); machine > 0 && scenario.memory.total() > machine)
+    fail(source, fmt::format("this run needs about {} of memory, more than this machine's {}: reduce "
+                             "particles.count = {} (or run it on a larger machine)",
+                             scenario.memory.describe(), format_bytes(machine), scenario.settings.count));
   return scenario;
 }
 

@@ -9,6 +9,7 @@
 #include <variant>
 #include <vector>
 
+#include "hopperdem/sim/memory.hpp"
 #include "hopperdem/sim/settings.hpp"
 
 namespace hopperdem::io {
@@ -37,6 +38,7 @@ struct Scenario {
   std::string source;                                          // file name, for messages
   double time_step_limit = 0;
   std::string time_step_detail;
+  MemoryEstimate memory;  // what the run will hold; checked against the machine's memory
 };
 
 // Reads, overrides ("key.path=value", value in TOML syntax; bare words are strings) and

@@ -107,9 +107,9 @@ std::vector<SettingSpec> make_registry() {
       non_negative("contact.wall_normal_damping", 0.5, 0.5, "", "c_n for particle-wall contacts"),
       non_negative("contact.wall_tangential_damping", 0.5, 0.5, "",
                    "c_t for particle-wall contacts"),
-      choice("contact.damping_model", "critical_fraction", {"critical_fraction", "absolute"},
+      choice("contact.damping_model", "critical_fraction", {"critical_fraction", "absolute", "mass_proportional"},
              "convention: damping coefficients are fractions of critical damping, gamma = 2c sqrt(m_eff k) (SPEC), "
-             "or absolute, gamma = c"),
+             "absolute, gamma = c, or per unit mass, gamma = c m_eff (LAMMPS's and LIGGGHTS's gamma_n, gamma_t)"),
       choice("contact.tangential_damping_slope", "initial", {"initial", "current"},
              "convention: the tangential dashpot uses the Mindlin curve's initial slope k_T0 = 3 mu F_N/(2 "
              "delta_max) (SPEC) or its current slope"),

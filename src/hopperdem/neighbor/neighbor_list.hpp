@@ -108,6 +108,7 @@ public:
   const std::vector<Vec<D>>& history() const { return history_; }
   const std::vector<PairKey>& keys() const { return keys_; }
   std::uint64_t rebuilds() const { return rebuilds_; }
+  int cell_count() const { return cell_count_total_; }
   double skin() const { return skin_; }
 
   // Saves or loads the list itself, not just the histories: a resumed run must sum its forces

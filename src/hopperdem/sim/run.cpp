@@ -425,7 +425,9 @@ void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
   record["started"] = utc_now();
   record["derived"] = {{"cutoff_ratio", cutoff_ratio(scenario.settings.law)},
                        {"time_step_limit", scenario.time_step_limit},
-                       {"time_step_check", scenario.time_step_detail}};
+                       {"time_step_check", scenario.time_step_detail},
+                       {"memory_estimate_bytes", scenario.memory.total()},
+                       {"memory_estimate", scenario.memory.describe()}};
   record["settings"] = json::parse(io::resolved_as_json(scenario));
   io::write_file_atomically(options.output_directory / "run.json", record.dump(2) + "\n");
 }

@@ -36,12 +36,31 @@ double lattice_top_height(const Settings& s) {
   return s.fill.lattice_bottom + s.fill.lattice_spacing * (s.count / per_layer + 2);
 }
 
+}  // namespace
+
 template <int D>
 Container<D> build_container(const Settings& s) {
   return s.container == ContainerKind::hopper ? build_hopper<D>(s.hopper) : build_box<D>(s.box);
 }
+template Container<2> build_container(const Settings&);
+template Container<3> build_container(const Settings&);
 
-}  // namespace
+template <int D>
+void configure_neighbor_grid(NeighborList<D>& list, const Settings& settings, const Container<D>& container) {
+  // The grid covers the container, the fall to the removal depth and room above the top
+  // (lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
+  Vec<D> lower = container.lower, upper = container.upper;
+  for (int k = 0; k < D - 1; ++k) {
+    lower[k] -= 1.0;
+    upper[k] += 1.0;
+  }
+  lower[D - 1] = -settings.removal_depth - 2.0;
+  const double lattice_top = settings.fill.method == FillMethod::lattice ? lattice_top_height(settings) : 0.0;
+  upper[D - 1] = std::max(container.top(), lattice_top) + 10.0;
+  list.configure(lower, upper, cutoff_ratio(settings.law), settings.skin);
+}
+template void configure_neighbor_grid(NeighborList<2>&, const Settings&, const Container<2>&);
+template void configure_neighbor_grid(NeighborList<3>&, const Settings&, const Container<3>&);
 
 template <int D>
 Simulation<D>::Simulation(const Settings& settings, io::ArchiveReader* state)
@@ -56,17 +75,7 @@ Simulation<D>::Simulation(const Settings& settings, io::ArchiveReader* state)
   thread_counters_.resize(threads_);
   thread_records_.resize(threads_);
 
-  // The grid covers the container, the fall to the removal depth and room above the top
-  // (lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
-  Vec<D> lower = container_.lower, upper = container_.upper;
-  for (int k = 0; k < D - 1; ++k) {
-    lower[k] -= 1.0;
-    upper[k] += 1.0;
-  }
-  lower[D - 1] = -settings.removal_depth - 2.0;
-  const double lattice_top = settings.fill.method == FillMethod::lattice ? lattice_top_height(settings) : 0.0;
-  upper[D - 1] = std::max(container_.top(), lattice_top) + 10.0;
-  neighbors_.configure(lower, upper, cutoff_ratio_, settings.skin);
+  configure_neighbor_grid(neighbors_, settings, container_);
 
   if (state) {
     transfer(*state);

@@ -172,6 +172,12 @@ private:
   std::vector<std::string> log_;
 };
 
+// The run's container, and its neighbour grid (which refuses a grid too large to index).
+template <int D>
+Container<D> build_container(const Settings& settings);
+template <int D>
+void configure_neighbor_grid(NeighborList<D>& list, const Settings& settings, const Container<D>& container);
+
 // Largest stable Δt for these settings (SPEC §5 and PHYSICS §4): stability_factor ·
 // √(m_eff/k_max), with k_max the stiffness at the larger of the design load and the
 // overlap an impact at the fastest expected speed reaches. `detail` receives how.

@@ -1,0 +1,78 @@
+#include "hopperdem/sim/memory.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "hopperdem/sim/simulation.hpp"
+
+namespace hopperdem {
+
+namespace {
+
+// Neighbour pairs per particle: half the particles of a settled bed (solid fraction 0.64 in
+// 3D, 0.82 in 2D, of particles σ = 1) within the neighbour reach, cut-off plus skin.
+double pairs_per_particle(int dimension, double reach) {
+  if (dimension == 2) return 0.5 * (0.82 / (std::numbers::pi / 4)) * std::numbers::pi * reach * reach;
+  return 0.5 * (0.64 / (std::numbers::pi / 6)) * (4.0 / 3.0) * std::numbers::pi * reach * reach * reach;
+}
+
+template <int D>
+MemoryEstimate estimate(const Settings& s) {
+  NeighborList<D> grid;
+  configure_neighbor_grid(grid, s, build_container<D>(s));
+  const double n = std::max(s.count, 0);
+  const double threads = resolve_threads(s.threads);
+  const double reach = cutoff_ratio(s.law) + s.skin;
+  const double pairs = n * pairs_per_particle(D, reach);
+  const double contacts = n * pairs_per_particle(D, cutoff_ratio(s.law));
+
+  MemoryEstimate m;
+  // Particles<D>: five vectors, four scalars, id, flag, wall histories; the list's reference
+  // position, cell index and slot; a removal flag; each extra thread's force and torque buffer;
+  // a sort's key and order.
+  const double per_particle = 3.0 * sizeof(Vec<D>) + 2.0 * sizeof(Spin<D>) + 4.0 * sizeof(double) +
+                              sizeof(ParticleId) + 2.0 + sizeof(WallHistory<D>) + sizeof(Vec<D>) + 2.0 * sizeof(int) +
+                              (threads - 1.0) * (sizeof(Vec<D>) + sizeof(Spin<D>)) + 20.0;
+  m.particles = n * per_particle;
+  // Each pair: indices, id key and history, plus its copy in a thread's part while rebuilding;
+  // each contact's history carried over a rebuild.
+  using Pair = typename NeighborList<D>::Pair;
+  m.pairs = pairs * (2.0 * sizeof(Pair) + sizeof(PairKey) + sizeof(Vec<D>)) +
+            contacts * (sizeof(PairKey) + sizeof(Vec<D>) + sizeof(std::uint32_t));
+  m.grid = static_cast<double>(grid.cell_count()) * 3.0 * sizeof(int);
+  // A snapshot lists every contact twice (the threads' lists and their merge).
+  m.records = s.snapshot_times.empty() && s.snapshot_interval <= 0 ? 0.0 : 2.0 * contacts * sizeof(ContactRecord<D>);
+  // The discharge events and their CSV rows (~40 characters), a time-series row (~150) per interval.
+  const double rows = s.timeseries_interval > 0 ? s.stop / s.timeseries_interval : 0.0;
+  m.outputs = n * (sizeof(DischargeEvent) + 40.0) + rows * 150.0;
+  return m;
+}
+
+}  // namespace
+
+MemoryEstimate estimate_memory(const Settings& settings) {
+  return settings.dimension == 2 ? estimate<2>(settings) : estimate<3>(settings);
+}
+
+double machine_memory() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+}
+
+std::string format_bytes(double bytes) {
+  if (bytes >= 1024.0 * 1024 * 1024) return fmt::format("{:.3g} GiB", bytes / (1024.0 * 1024 * 1024));
+  if (bytes >= 1024.0 * 1024) return fmt::format("{:.3g} MiB", bytes / (1024.0 * 1024));
+  return fmt::format("{:.3g} kB", bytes / 1024.0);
+}
+
+std::string MemoryEstimate::describe() const {
+  return fmt::format("{}: particles {}, pair list {}, neighbour grid {}, snapshot contacts {}, outputs {}",
+                     format_bytes(total()), format_bytes(particles), format_bytes(pairs), format_bytes(grid),
+                     format_bytes(records), format_bytes(outputs));
+}
+
+}  // namespace hopperdem
