@@ -19,10 +19,15 @@ find_package(nlohmann_json REQUIRED)
 find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of checkpoints
 find_package(OpenMP)
+find_package(hwy REQUIRED)  # Google Highway: the vector pair pass, dispatched at run time
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # sqrt as one instruction: no errno to set (the results are the same, correctly rounded).
 add_compile_options(-fno-math-errno)
+# No fused multiply-adds unless the code asks: g++ fuses a*b + c by default wherever the target
+# has FMA (the vector pass's AVX2/AVX-512 targets, aarch64, -march=native), and a fused result
+# rounds differently. Unfused, the vector pass gives the scalar loop's bits on every machine.
+add_compile_options(-ffp-contract=off)
 
 if(HOPPERDEM_SANITIZE OR HOPPERDEM_FUZZ)
   # Any undefined behaviour is an error that stops the test, not a message that scrolls past.
@@ -35,6 +40,7 @@ endif()
 
 # The engine: everything but the command line.
 add_library(hopperdem_core
+  src/hopperdem/contact/pair_kernel.cpp
   src/hopperdem/io/atomic_file.cpp
   src/hopperdem/io/checkpoint.cpp
   src/hopperdem/io/particle_csv.cpp
@@ -49,7 +55,8 @@ add_library(hopperdem_core
 target_include_directories(hopperdem_core PUBLIC src)
 target_compile_definitions(hopperdem_core PUBLIC
   HOPPERDEM_VERSION="${PROJECT_VERSION}" HOPPERDEM_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
-target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB)
+target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB
+                      hwy::hwy)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(hopperdem_core PUBLIC OpenMP::OpenMP_CXX)
 endif()

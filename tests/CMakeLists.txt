@@ -7,6 +7,7 @@ add_executable(hopperdem_tests
   test_friction.cpp
   test_linear_tangential.cpp
   test_memory.cpp
+  test_vector_pass.cpp
   test_dynamics.cpp
   test_neighbors_geometry.cpp
   test_theory.cpp

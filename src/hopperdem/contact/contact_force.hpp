@@ -92,9 +92,9 @@ namespace detail {
 // m/Δt, the largest an explicit step integrates stably.
 inline double dashpot(double fraction, double mass, double stiffness, double dt, const ContactConventions& conventions,
                       ContactCounters& counters) {
-  double gamma = fraction;
-  if (conventions.damping == DampingModel::critical_fraction) gamma = 2.0 * fraction * std::sqrt(mass * stiffness);
-  else if (conventions.damping == DampingModel::mass_proportional) gamma = fraction * mass;
+  double gamma = conventions.damping == DampingModel::critical_fraction ? 2.0 * fraction * std::sqrt(mass * stiffness)
+                 : conventions.damping == DampingModel::absolute        ? fraction
+                                                                        : fraction * mass;
   if (conventions.limit_damping && gamma * dt > mass) {
     gamma = mass / dt;
     ++counters.damping_limited;
@@ -103,7 +103,7 @@ inline double dashpot(double fraction, double mass, double stiffness, double dt,
 }
 // Rotates a stored δ_t onto the current tangent plane, keeping its magnitude (eq. 18).
 template <int D>
-void rotate_onto_tangent_plane(Vec<D>& displacement, const Vec<D>& normal) {
+[[gnu::always_inline]] inline void rotate_onto_tangent_plane(Vec<D>& displacement, const Vec<D>& normal) {
   const double stored = norm2(displacement);
   if (stored > 0.0) {
     displacement -= dot(displacement, normal) * normal;
@@ -113,7 +113,7 @@ void rotate_onto_tangent_plane(Vec<D>& displacement, const Vec<D>& normal) {
 }
 
 // μ times the normal force the Coulomb cap is taken against (a convention).
-inline double coulomb_limit(const MaterialPair& material, double elastic_normal, double total_normal,
+[[gnu::always_inline]] inline double coulomb_limit(const MaterialPair& material, double elastic_normal, double total_normal,
                             const ContactConventions& conventions) {
   return material.friction *
          std::max(conventions.coulomb_cap == CoulombCap::total ? total_normal : elastic_normal, 0.0);

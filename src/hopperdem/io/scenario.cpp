@@ -205,6 +205,7 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
     fail(source, fmt::format("setting 'simulation.gravity' has {} components; a {}D run needs {}", s.gravity.size(),
                              s.dimension, s.dimension));
   s.max_speed = real("simulation.max_speed");
+  s.vector_pass = get<bool>(v, "simulation.vector_pass");
   s.count = static_cast<int>(get<std::int64_t>(v, "particles.count"));
   s.polydispersity = real("particles.polydispersity");
 

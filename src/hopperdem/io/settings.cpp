@@ -54,6 +54,9 @@ std::vector<SettingSpec> make_registry() {
       integer("simulation.threads", 0, 0, 0, 1024, "",
               "OpenMP threads; 0 = every core. Results are reproducible for a given count and differ between "
               "counts only by rounding"),
+      boolean("simulation.vector_pass", true,
+              "particle-particle forces a SIMD vector of contacts at a time (AVX-512, AVX2, ... chosen at run time); "
+              "the results are the same to the last bit as with false, one contact at a time (the reference)"),
       positive("simulation.max_speed", 100, 100, "sqrt(g sigma)",
                "a particle faster than this stops the run with a diagnosis (blow-up guard)"),
 

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "hopperdem/contact/pair_kernel.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/particles/particles.hpp"
@@ -30,9 +31,7 @@ struct PairKey {
 template <int D>
 class NeighborList {
 public:
-  struct Pair {
-    std::uint32_t i, j;
-  };
+  using Pair = PairIndices;
 
   // The grid covers [lower, upper]; particles outside are clamped into the border cells
   // (the simulation stops runs whose particles escape long before that matters).

@@ -39,6 +39,7 @@ struct Settings {
   int dimension = 3;
   std::uint64_t seed = 1;
   int threads = 1;  // OpenMP threads; 0: every core
+  bool vector_pass = true;  // particle–particle forces a vector of contacts at a time (same bits as one at a time)
   std::vector<double> gravity;  // resolved to dimension components
 
   // particles

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "hopperdem/contact/pair_kernel.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
 
@@ -313,15 +314,28 @@ void Simulation<D>::pair_contact(const Law& law, const Tangential& tangential, s
 
 // The pair loop. With several threads each works on a contiguous share of the list into its
 // own force buffers, which are then added in thread order: the result is the same for a given
-// thread count, and differs between thread counts only by rounding.
+// thread count, and differs between thread counts only by rounding. A share goes through the
+// vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop) unless the contacts
+// are to be listed for a measurement, the law is one it lacks, or simulation.vector_pass is off.
 template <int D>
 template <class Law, class Tangential>
 void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
   Particles<D>& p = particles_;
   const std::size_t pairs = neighbors_.pairs().size(), n = p.size();
+  const bool vector = settings_.vector_pass && recording_ != Recording::all && vector_pass_covers(settings_.law);
+  auto share = [&](std::size_t begin, std::size_t end, Vec<D>* force, Spin<D>* torque, ContactCounters& counters,
+                   std::vector<ContactRecord<D>>& records) {
+    if (!vector) {
+      for (std::size_t k = begin; k < end; ++k) pair_contact(law, tangential, k, force, torque, counters, records);
+      return;
+    }
+    vector_pair_pass(PairPass<D>{p.position.data(), p.velocity.data(), p.angular_velocity.data(), p.diameter.data(),
+                                 p.inverse_mass.data(), neighbors_.pairs().data(), neighbors_.history().data(), begin,
+                                 end, law, tangential, settings_.particle_pair, settings_.conventions, cutoff_ratio_,
+                                 settings_.step, force, torque, &counters});
+  };
   if (threads_ == 1) {
-    for (std::size_t k = 0; k < pairs; ++k)
-      pair_contact(law, tangential, k, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
+    share(0, pairs, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
     return;
   }
 #pragma omp parallel num_threads(threads_)
@@ -337,10 +351,9 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
       torque = thread_torque_[t].data();
     }
     ContactCounters counters;  // on this thread's stack: the threads' counters would share cache lines
-#pragma omp for schedule(static)
-    for (std::size_t k = 0; k < pairs; ++k)
-      pair_contact(law, tangential, k, force, torque, counters, thread_records_[t]);
+    share(pairs * t / threads_, pairs * (t + 1) / threads_, force, torque, counters, thread_records_[t]);
     thread_counters_[t].merge(counters);
+#pragma omp barrier
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i)
       for (int u = 1; u < threads_; ++u) {

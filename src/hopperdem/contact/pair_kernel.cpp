@@ -1,0 +1,438 @@
+// The vector pair pass (pair_kernel.hpp). Compiled once per instruction set by Highway's
+// foreach_target; each operation below mirrors one of contact_force.hpp and normal_laws.hpp
+// in the same order (no fused multiply-adds, std::max's choice on ties), which is what keeps
+// the results bit-identical to the scalar reference. A change to the contact there must be
+// made here too: the tests VectorPairPass.* compare the two on every law and model.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "hopperdem/contact/pair_kernel.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "hopperdem/contact/pair_kernel.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace hopperdem::HWY_NAMESPACE {
+namespace {
+
+namespace hn = hwy::HWY_NAMESPACE;
+using DF = hn::ScalableTag<double>;
+using DI = hn::RebindToSigned<DF>;
+using V = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using M = hn::Mask<DF>;
+
+constexpr std::size_t kBlock = 128;  // pairs listed, then computed, then added, at a time
+
+template <int D>
+struct VVec {
+  V c[D];
+};
+// The angular quantity: a vector in 3D, a scalar in 2D.
+template <int D>
+using VSpin = std::conditional_t<D == 3, VVec<3>, V>;
+
+// std::max(a, b): b if a < b, else a (so a zero's sign and a NaN go as in the scalar code).
+HWY_INLINE V max_of(V a, V b) { return hn::IfThenElse(hn::Lt(a, b), b, a); }
+
+template <int D>
+HWY_INLINE V dot(const VVec<D>& a, const VVec<D>& b) {
+  V s = hn::Zero(DF());  // the scalar dot starts from 0: 0 + (−0) is +0
+  for (int k = 0; k < D; ++k) s = hn::Add(s, hn::Mul(a.c[k], b.c[k]));
+  return s;
+}
+template <int D>
+HWY_INLINE VVec<D> scaled(const VVec<D>& a, V s) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = hn::Mul(a.c[k], s);
+  return r;
+}
+template <int D>
+HWY_INLINE VVec<D> plus(const VVec<D>& a, const VVec<D>& b) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = hn::Add(a.c[k], b.c[k]);
+  return r;
+}
+template <int D>
+HWY_INLINE VVec<D> minus(const VVec<D>& a, const VVec<D>& b) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = hn::Sub(a.c[k], b.c[k]);
+  return r;
+}
+template <int D>
+HWY_INLINE VVec<D> zeros() {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = hn::Zero(DF());
+  return r;
+}
+template <int D>
+HWY_INLINE VVec<D> select(M m, const VVec<D>& yes, const VVec<D>& no) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = hn::IfThenElse(m, yes.c[k], no.c[k]);
+  return r;
+}
+template <int D>
+HWY_INLINE VVec<D> zero_unless(M m, const VVec<D>& a) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = hn::IfThenElseZero(m, a.c[k]);
+  return r;
+}
+// w × r (math/vec.hpp's cross for an angular quantity and a vector)
+HWY_INLINE VVec<3> spin_cross(const VVec<3>& a, const VVec<3>& b) {
+  return {{hn::Sub(hn::Mul(a.c[1], b.c[2]), hn::Mul(a.c[2], b.c[1])),
+           hn::Sub(hn::Mul(a.c[2], b.c[0]), hn::Mul(a.c[0], b.c[2])),
+           hn::Sub(hn::Mul(a.c[0], b.c[1]), hn::Mul(a.c[1], b.c[0]))}};
+}
+HWY_INLINE VVec<2> spin_cross(V w, const VVec<2>& r) { return {{hn::Mul(hn::Neg(w), r.c[1]), hn::Mul(w, r.c[0])}}; }
+// a × b of two vectors, as an angular quantity
+HWY_INLINE VVec<3> torque_cross(const VVec<3>& a, const VVec<3>& b) { return spin_cross(a, b); }
+HWY_INLINE V torque_cross(const VVec<2>& a, const VVec<2>& b) {
+  return hn::Sub(hn::Mul(a.c[0], b.c[1]), hn::Mul(a.c[1], b.c[0]));
+}
+
+// --- the normal laws (normal_laws.hpp: response) ---
+struct Response {
+  V force, stiffness;
+};
+HWY_INLINE Response response(const HookeLaw& law, V r, V sigma, V) {
+  const V spring = hn::Set(DF(), law.spring);
+  return {hn::Mul(spring, hn::Sub(sigma, r)), spring};
+}
+HWY_INLINE Response response(const HertzLaw& law, V r, V sigma, V reduced_radius) {
+  const V overlap = hn::Sub(sigma, r);
+  const V root = hn::Sqrt(hn::Mul(reduced_radius, overlap));
+  return {hn::Mul(hn::Mul(hn::Set(DF(), 4.0 / 3.0 * law.modulus), root), overlap),
+          hn::Mul(hn::Set(DF(), 2.0 * law.modulus), root)};
+}
+HWY_INLINE Response response(const ContinuousLaw& law, V r, V sigma, V) {
+  V x = hn::Div(sigma, r), f = hn::Set(DF(), 1.0);  // integer_power, the same squarings
+  for (auto n = static_cast<unsigned>(law.exponent + 1.0); n; n >>= 1u) {
+    if (n & 1u) f = hn::Mul(f, x);
+    x = hn::Mul(x, x);
+  }
+  return {f, hn::Div(hn::Mul(hn::Set(DF(), law.exponent + 1.0), f), r)};
+}
+
+// What the contact's lanes count (ContactCounters), kept as vectors until the pass ends.
+struct LaneCounters {
+  std::uint64_t sliding = 0, damping_limited = 0;
+  V largest_overlap, largest_normal, largest_tangential2;
+};
+
+// detail::dashpot; a limited dashpot is counted on the lanes `counted`.
+struct Dashpot {
+  DampingModel model;
+  bool limit;
+  double dt;
+  V operator()(double fraction, V mass, V stiffness, M counted, std::uint64_t& limited) const {
+    const DF d;
+    V gamma = model == DampingModel::critical_fraction
+                  ? hn::Mul(hn::Set(d, 2.0 * fraction), hn::Sqrt(hn::Mul(mass, stiffness)))
+              : model == DampingModel::absolute ? hn::Set(d, fraction)
+                                                : hn::Mul(hn::Set(d, fraction), mass);
+    if (limit) {
+      const M over = hn::Gt(hn::Mul(gamma, hn::Set(d, dt)), mass);
+      gamma = hn::IfThenElse(over, hn::Div(mass, hn::Set(d, dt)), gamma);
+      limited += hn::CountTrue(d, hn::And(over, counted));
+    }
+    return gamma;
+  }
+};
+
+// detail::rotate_onto_tangent_plane
+template <int D>
+HWY_INLINE VVec<D> rotate_onto_tangent_plane(const VVec<D>& displacement, const VVec<D>& normal) {
+  const DF d;
+  const V stored = dot(displacement, displacement);
+  const M nonzero = hn::Gt(stored, hn::Zero(d));
+  const VVec<D> projected = minus(displacement, scaled(normal, dot(displacement, normal)));
+  const V projected2 = dot(projected, projected);
+  const M rescale = hn::And(nonzero, hn::Gt(projected2, hn::Zero(d)));
+  const VVec<D> rescaled = scaled(projected, hn::Sqrt(hn::Div(stored, projected2)));
+  return select(nonzero, select(rescale, rescaled, projected), displacement);
+}
+
+// detail::coulomb_limit
+HWY_INLINE V coulomb_limit(const MaterialPair& material, V elastic, V total, CoulombCap cap) {
+  return hn::Mul(hn::Set(DF(), material.friction), max_of(cap == CoulombCap::total ? total : elastic, hn::Zero(DF())));
+}
+
+template <int D>
+struct TangentialLanes {
+  VVec<D> normal, velocity;
+  V elastic, total, overlap, normal_stiffness, mass;
+  M valid;  // lanes that hold a contact (the last vector of a block may be short)
+};
+
+// mindlin_tangential_force
+template <int D>
+HWY_INLINE VVec<D> tangential_force(const MindlinTangential&, VVec<D>& displacement, const TangentialLanes<D>& c,
+                                    const MaterialPair& material, const ContactConventions& conventions,
+                                    const Dashpot& dashpot, LaneCounters& counters) {
+  const DF d;
+  const V zero = hn::Zero(d);
+  displacement = plus(rotate_onto_tangent_plane(displacement, c.normal), scaled(c.velocity, hn::Set(d, dashpot.dt)));
+  const V limit = hn::Mul(hn::Set(d, material.displacement_ratio), c.overlap);
+  const M no_limit = hn::Le(limit, zero);
+  displacement = select(no_limit, zeros<D>(), displacement);
+  if (material.friction <= 0.0) return zeros<D>();
+  const M live = hn::AndNot(no_limit, c.valid);  // the lanes the scalar code goes on with
+  const V inverse_limit = hn::Div(hn::Set(d, 1.0), limit);
+  const V magnitude2 = dot(displacement, displacement);
+  const V magnitude = hn::Sqrt(magnitude2);
+  const V inverse_magnitude = hn::IfThenElseZero(hn::Gt(magnitude2, zero), hn::Div(hn::Set(d, 1.0), magnitude));
+  const M sliding = hn::Gt(magnitude2, hn::Mul(limit, limit));
+  displacement = select(sliding, scaled(displacement, hn::Mul(limit, inverse_magnitude)), displacement);
+  const V used = hn::IfThenElse(sliding, limit, magnitude);
+  const V inverse_used = hn::IfThenElse(sliding, inverse_limit, inverse_magnitude);
+  counters.sliding += hn::CountTrue(d, hn::And(sliding, live));
+  const V remaining = max_of(hn::Sub(hn::Set(d, 1.0), hn::Mul(used, inverse_limit)), zero);
+  const V root = hn::Sqrt(remaining);
+  const V coefficient = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, -material.friction), c.elastic),
+                                        hn::Sub(hn::Set(d, 1.0), hn::Mul(remaining, root))),
+                                inverse_used);
+  VVec<D> force = scaled(displacement, coefficient);
+  const V initial_stiffness = hn::Mul(hn::Mul(hn::Set(d, 1.5 * material.friction), c.elastic), inverse_limit);
+  const V stiffness =
+      conventions.tangential_slope == DampingSlope::initial ? initial_stiffness : hn::Mul(initial_stiffness, root);
+  force = minus(force, scaled(c.velocity, dashpot(material.tangential_damping, c.mass, stiffness, live,
+                                                  counters.damping_limited)));
+  const V cap = coulomb_limit(material, c.elastic, c.total, conventions.coulomb_cap);
+  const V force2 = dot(force, force);
+  force = select(hn::Gt(force2, hn::Mul(cap, cap)), scaled(force, hn::Div(cap, hn::Sqrt(force2))), force);
+  return zero_unless(hn::Not(no_limit), force);
+}
+
+// linear_tangential_force
+template <int D>
+HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displacement, const TangentialLanes<D>& c,
+                                    const MaterialPair& material, const ContactConventions& conventions,
+                                    const Dashpot& dashpot, LaneCounters& counters) {
+  const DF d;
+  const V zero = hn::Zero(d);
+  displacement = plus(rotate_onto_tangent_plane(displacement, c.normal), scaled(c.velocity, hn::Set(d, dashpot.dt)));
+  const V stiffness = material.tangential_stiffness > 0.0 ? hn::Set(d, material.tangential_stiffness)
+                                                          : hn::Mul(hn::Set(d, 2.0 / 7.0), c.normal_stiffness);
+  const M no_spring = hn::Le(stiffness, zero);
+  const M live = hn::AndNot(no_spring, c.valid);
+  const V gamma = dashpot(material.tangential_damping, c.mass, stiffness, live, counters.damping_limited);
+  VVec<D> force = minus(scaled(displacement, hn::Neg(stiffness)), scaled(c.velocity, gamma));
+  const V cap = coulomb_limit(material, c.elastic, c.total, conventions.coulomb_cap);
+  const V force2 = dot(force, force);
+  const M sliding = hn::Gt(force2, hn::Mul(cap, cap));
+  const V scale = hn::Div(cap, hn::Sqrt(force2));
+  const VVec<D> dashpot_displacement = scaled(c.velocity, hn::Div(gamma, stiffness));
+  displacement = select(sliding, minus(scaled(plus(displacement, dashpot_displacement), scale), dashpot_displacement),
+                        displacement);
+  force = select(sliding, scaled(force, scale), force);
+  counters.sliding += hn::CountTrue(d, hn::And(sliding, live));
+  displacement = select(no_spring, zeros<D>(), displacement);
+  return select(no_spring, zeros<D>(), force);
+}
+
+// A block's contacts, listed by the first step: their pair entries and particle slots
+// (as gather indices: slot · components), padded to whole vectors.
+struct Listed {
+  alignas(64) std::int64_t entry[kBlock + HWY_MAX_BYTES / 8], i[kBlock + HWY_MAX_BYTES / 8], j[kBlock + HWY_MAX_BYTES / 8];
+};
+
+template <int D>
+struct Results {  // the third step's input, per listed contact
+  static constexpr int kSpin = D == 3 ? 3 : 1;
+  alignas(64) double force[D][kBlock], torque_i[kSpin][kBlock], torque_j[kSpin][kBlock], history[D][kBlock];
+};
+
+template <int D>
+HWY_INLINE VVec<D> gather_vec(const Vec<D>* base, VI slot_times_d) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k)
+    r.c[k] = hn::GatherIndex(DF(), base[0].c.data(), hn::Add(slot_times_d, hn::Set(DI(), k)));
+  return r;
+}
+template <int D>
+HWY_INLINE VSpin<D> gather_spin(const Spin<D>* base, VI slot) {
+  if constexpr (D == 3) return gather_vec<3>(base, hn::Add(hn::Add(slot, slot), slot));
+  else return hn::GatherIndex(DF(), base, slot);
+}
+template <int D>
+HWY_INLINE VI times_d(VI slot) {
+  if constexpr (D == 3) return hn::Add(hn::Add(slot, slot), slot);
+  else return hn::Add(slot, slot);
+}
+
+template <int D, class Law, class Tangential>
+void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
+  const DF d;
+  const DI di;
+  const std::size_t lanes = hn::Lanes(d);
+  const MaterialPair& material = p.material;
+  const ContactConventions& conventions = p.conventions;
+  const Dashpot dashpot{conventions.damping, conventions.limit_damping, p.dt};
+  const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
+  LaneCounters counters{0, 0, hn::Zero(d), hn::Zero(d), hn::Zero(d)};
+  std::uint64_t contacts = 0;
+  Listed listed;
+  Results<D> out;
+
+  for (std::size_t block = p.begin; block < p.end; block += kBlock) {
+    const std::size_t block_end = std::min(block + kBlock, p.end);
+    // 1: list the pairs in contact; a pair beyond its cut-off loses its history (SPEC §3.3).
+    std::size_t n = 0;
+    for (std::size_t k = block; k < block_end; ++k) {
+      const std::uint32_t i = p.pairs[k].i, j = p.pairs[k].j;
+      const double r2 = norm2(p.position[j] - p.position[i]);
+      const double cutoff = p.cutoff_ratio * (0.5 * (p.diameter[i] + p.diameter[j]));
+      const bool touching = r2 < cutoff * cutoff;
+      listed.entry[n] = static_cast<std::int64_t>(k);
+      listed.i[n] = i;
+      listed.j[n] = j;
+      n += touching;
+      if (!touching) p.history[k] = {};
+    }
+    if (n == 0) continue;
+    for (std::size_t m = n; m < n + lanes; ++m) {  // pad with the first contact (results unused)
+      listed.entry[m] = listed.entry[0];
+      listed.i[m] = listed.i[0];
+      listed.j[m] = listed.j[0];
+    }
+
+    // 2: the contacts, a vector at a time (pair_contact, contact_force).
+    for (std::size_t m = 0; m < n; m += lanes) {
+      const M valid = hn::FirstN(d, n - m);
+      const VI i = hn::LoadU(di, listed.i + m), j = hn::LoadU(di, listed.j + m);
+      const VI entry = hn::LoadU(di, listed.entry + m);
+      const VI i_d = times_d<D>(i), j_d = times_d<D>(j);
+      const VVec<D> xi = gather_vec<D>(p.position, i_d), xj = gather_vec<D>(p.position, j_d);
+      const V di_ = hn::GatherIndex(d, p.diameter, i), dj = hn::GatherIndex(d, p.diameter, j);
+      const VVec<D> separation_vector = minus(xj, xi);
+      const V r2 = dot(separation_vector, separation_vector);
+      const V diameter_sum = hn::Add(di_, dj);
+      const V sigma = hn::Mul(hn::Set(d, 0.5), diameter_sum);
+      const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), sigma);
+      const V r = hn::Sqrt(r2);
+      const VVec<D> normal = scaled(separation_vector, hn::Div(hn::Set(d, 1.0), r));
+      const V inverse_sum = hn::Div(hn::Set(d, 1.0), diameter_sum);
+      const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
+      const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
+      const VVec<D> arm_i = scaled(normal, lever_i), arm_j = scaled(normal, lever_j);
+      const VVec<D> velocity_i =
+          plus(gather_vec<D>(p.velocity, i_d), spin_cross(gather_spin<D>(p.angular_velocity, i), arm_i));
+      const VVec<D> velocity_j =
+          minus(gather_vec<D>(p.velocity, j_d), spin_cross(gather_spin<D>(p.angular_velocity, j), arm_j));
+      const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), di_), dj), inverse_sum);
+      const V mass = hn::Div(hn::Set(d, 1.0), hn::Add(hn::GatherIndex(d, p.inverse_mass, i),
+                                                        hn::GatherIndex(d, p.inverse_mass, j)));
+      const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
+
+      const Response normal_response = response(law, r, sigma, reduced_radius);
+      const V approach_speed = dot(relative_velocity, normal);
+      const V damping = dashpot(material.normal_damping, mass, normal_response.stiffness, valid,
+                                counters.damping_limited);
+      V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
+      if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
+      const VVec<D> tangential_velocity = minus(relative_velocity, scaled(normal, approach_speed));
+      VVec<D> displacement = gather_vec<D>(p.history, times_d<D>(entry));
+      const TangentialLanes<D> lanes_in{normal,
+                                        tangential_velocity,
+                                        normal_response.force,
+                                        total,
+                                        hn::Sub(cutoff, r),
+                                        normal_response.stiffness,
+                                        mass,
+                                        valid};
+      const VVec<D> tangential_force_i =
+          tangential_force(tangential, displacement, lanes_in, material, conventions, dashpot, counters);
+      counters.largest_overlap =
+          max_of(counters.largest_overlap, hn::IfThenElseZero(valid, hn::Sub(sigma, r)));
+      counters.largest_normal = max_of(counters.largest_normal, hn::IfThenElseZero(valid, normal_response.force));
+      counters.largest_tangential2 = max_of(counters.largest_tangential2,
+                                            hn::IfThenElseZero(valid, dot(tangential_force_i, tangential_force_i)));
+      const VVec<D> force_on_i = minus(tangential_force_i, scaled(normal, total));
+      for (int k = 0; k < D; ++k) {
+        hn::StoreU(force_on_i.c[k], d, out.force[k] + m);
+        hn::StoreU(displacement.c[k], d, out.history[k] + m);
+      }
+      if constexpr (D == 3) {
+        const VVec<3> ti = torque_cross(arm_i, tangential_force_i), tj = torque_cross(arm_j, tangential_force_i);
+        for (int k = 0; k < 3; ++k) {
+          hn::StoreU(ti.c[k], d, out.torque_i[k] + m);
+          hn::StoreU(tj.c[k], d, out.torque_j[k] + m);
+        }
+      } else {
+        hn::StoreU(torque_cross(arm_i, tangential_force_i), d, out.torque_i[0] + m);
+        hn::StoreU(torque_cross(arm_j, tangential_force_i), d, out.torque_j[0] + m);
+      }
+    }
+
+    // 3: added to the particles in list order, histories stored.
+    for (std::size_t m = 0; m < n; ++m) {
+      const auto i = static_cast<std::size_t>(listed.i[m]), j = static_cast<std::size_t>(listed.j[m]);
+      Vec<D>& history = p.history[listed.entry[m]];
+      Vec<D> f;
+      for (int k = 0; k < D; ++k) {
+        history[k] = out.history[k][m];
+        f[k] = out.force[k][m];
+      }
+      p.force[i] += f;
+      p.force[j] -= f;
+      if constexpr (D == 3) {
+        p.torque[i] += Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}};
+        p.torque[j] += Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}};
+      } else {
+        p.torque[i] += out.torque_i[0][m];
+        p.torque[j] += out.torque_j[0][m];
+      }
+    }
+    contacts += n;
+  }
+
+  ContactCounters& c = *p.counters;
+  c.contacts += contacts;
+  c.sliding += counters.sliding;
+  c.damping_limited += counters.damping_limited;
+  alignas(64) double lane[HWY_MAX_BYTES / sizeof(double)];
+  auto fold = [&](V v, double& into) {
+    hn::Store(v, d, lane);
+    for (std::size_t k = 0; k < lanes; ++k) into = std::max(into, lane[k]);
+  };
+  fold(counters.largest_overlap, c.largest_overlap);
+  fold(counters.largest_normal, c.largest_normal_force);
+  fold(counters.largest_tangential2, c.largest_tangential_force2);
+}
+
+template <int D>
+void dispatch(const PairPass<D>& p) {
+  std::visit([&](const auto& law, const auto& tangential) { pass<D>(p, law, tangential); }, p.law, p.tangential);
+}
+
+}  // namespace
+
+void PairPass2(const PairPass<2>& p) { dispatch<2>(p); }
+void PairPass3(const PairPass<3>& p) { dispatch<3>(p); }
+const char* TargetName() { return hwy::TargetName(HWY_TARGET); }
+
+}  // namespace hopperdem::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace hopperdem {
+
+HWY_EXPORT(PairPass2);
+HWY_EXPORT(PairPass3);
+HWY_EXPORT(TargetName);
+
+bool vector_pass_covers(const NormalLaw& law) {
+  const auto* ci = std::get_if<ContinuousLaw>(&law);
+  if (!ci) return true;
+  const double power = ci->exponent + 1.0;
+  return power == std::floor(power) && power <= 1024.0;  // as ContinuousLaw::force
+}
+void vector_pair_pass(const PairPass<2>& pass) { HWY_DYNAMIC_DISPATCH(PairPass2)(pass); }
+void vector_pair_pass(const PairPass<3>& pass) { HWY_DYNAMIC_DISPATCH(PairPass3)(pass); }
+const char* vector_target() { return HWY_DYNAMIC_DISPATCH(TargetName)(); }
+
+}  // namespace hopperdem
+#endif

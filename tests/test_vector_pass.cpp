@@ -1,0 +1,142 @@
+// The vector pair pass (contact/pair_kernel.hpp) against the scalar loop over contact_force:
+// the same forces, torques, histories and counters to the last bit, for every normal law and
+// tangential model, in 2D and 3D, under every convention, on one thread and on two.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <string>
+
+#include <hwy/targets.h>
+
+#include "hopperdem/contact/pair_kernel.hpp"
+#include "hopperdem/sim/simulation.hpp"
+#include "scenes.hpp"
+
+namespace hopperdem {
+namespace {
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+struct Case {
+  std::string name;
+  NormalLaw law;
+  TangentialModel tangential;
+  ContactConventions conventions;
+};
+
+// A packed hopper discharging for `steps` steps (contacts made, slid, broken and deleted, the
+// list rebuilt and renumbered by removals) with the vector pass and without.
+template <int D>
+void expect_same_bits(const Case& c, int threads = 1) {
+  auto scene = scenes::packed_hopper<D>(D == 3 ? 800 : 400, D == 3 ? 5.0 : 6.0, threads);
+  Settings& s = scene.settings;
+  s.law = c.law;
+  s.tangential = c.tangential;
+  s.conventions = c.conventions;
+  s.step = std::holds_alternative<HertzLaw>(c.law) ? 5e-4 : 1e-3;
+  const int steps = static_cast<int>(0.4 / s.step);
+  s.removal_depth = 0.1;  // removals early in the run
+  s.open = s.step;
+  const bool limited_case = c.name.find("limited") != std::string::npos;
+  if (limited_case) s.particle_pair.normal_damping = s.particle_pair.tangential_damping = 500.0;         // discharging once the particles are in (an empty hopper at t = 0 would be done)
+  s.sort_interval = 3;
+  Settings scalar = s;
+  scalar.vector_pass = false;
+  Simulation<D> fast(s), reference(scalar);
+  // Thrown about and downwards, so that contacts slide and particles leave within the steps.
+  std::mt19937_64 random(11);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (const auto& [x, diameter] : scene.particles) {
+    Vec<D> v;
+    for (int k = 0; k < D; ++k) v[k] = unit(random);
+    v[D - 1] -= 2.5;
+    fast.add_particle(x, v, Spin<D>{}, diameter);
+    reference.add_particle(x, v, Spin<D>{}, diameter);
+  }
+  std::uint64_t sliding = 0, limited = 0;
+  for (int step = 0; step < steps; ++step) {
+    fast.step();
+    reference.step();
+    const ContactCounters &a = fast.counters(), &b = reference.counters();
+    ASSERT_EQ(a.contacts, b.contacts) << c.name << ", step " << step;
+    ASSERT_EQ(a.sliding, b.sliding) << c.name << ", step " << step;
+    ASSERT_EQ(a.damping_limited, b.damping_limited) << c.name << ", step " << step;
+    ASSERT_EQ(a.largest_overlap, b.largest_overlap) << c.name << ", step " << step;
+    ASSERT_EQ(a.largest_normal_force, b.largest_normal_force) << c.name << ", step " << step;
+    ASSERT_EQ(a.largest_tangential_force2, b.largest_tangential_force2) << c.name << ", step " << step;
+    sliding += a.sliding;
+    limited += a.damping_limited;
+  }
+  const Particles<D>&p = fast.particles(), &q = reference.particles();
+  EXPECT_TRUE(same_bits(p.position, q.position)) << c.name;
+  EXPECT_TRUE(same_bits(p.velocity, q.velocity)) << c.name;
+  EXPECT_TRUE(same_bits(p.angular_velocity, q.angular_velocity)) << c.name;
+  EXPECT_TRUE(same_bits(p.force, q.force)) << c.name;
+  EXPECT_TRUE(same_bits(p.torque, q.torque)) << c.name;
+  EXPECT_TRUE(same_bits(fast.neighbors().history(), reference.neighbors().history())) << c.name;
+  // The run exercised what it checks: contacts that slid, particles removed.
+  EXPECT_GT(sliding, 0u) << c.name;
+  EXPECT_LT(p.size(), scene.particles.size()) << c.name;
+  if (limited_case) EXPECT_GT(limited, 0u) << c.name;
+}
+
+std::vector<Case> cases() {
+  ContactConventions spec, other;
+  other.damping = DampingModel::mass_proportional;
+  other.tangential_slope = DampingSlope::current;
+  other.coulomb_cap = CoulombCap::elastic;
+  other.lever_arm = LeverArm::radius;
+  other.no_attraction = false;
+  std::vector<Case> all;
+  const std::pair<const char*, NormalLaw> laws[] = {
+      {"hooke", HookeLaw{500.0}}, {"hertz", HertzLaw{5000.0}}, {"ci36", ContinuousLaw{36.0, 1.2}}};
+  for (const auto& [law_name, law] : laws)
+    for (const auto& [model_name, model] :
+         {std::pair<const char*, TangentialModel>{"mindlin", MindlinTangential{}}, {"linear", LinearTangential{}}})
+      for (const auto& [convention_name, conventions] : {std::pair{"spec", spec}, std::pair{"other", other}})
+        all.push_back({std::string(law_name) + "+" + model_name + "/" + convention_name, law, model, conventions});
+  ContactConventions absolute;
+  absolute.damping = DampingModel::absolute;  // with dashpots beyond m_eff/Δt (below): the limit acts
+  all.push_back({"ci36+mindlin/absolute-limited", ContinuousLaw{36.0, 1.2}, MindlinTangential{}, absolute});
+  all.push_back({"hooke+linear/absolute-limited", HookeLaw{500.0}, LinearTangential{}, absolute});
+  return all;
+}
+
+TEST(VectorPairPass, SameBitsAsTheScalarLoop3D) {
+  for (const Case& c : cases()) expect_same_bits<3>(c);
+}
+TEST(VectorPairPass, SameBitsAsTheScalarLoop2D) {
+  for (const Case& c : cases()) expect_same_bits<2>(c);
+}
+TEST(VectorPairPass, SameBitsAsTheScalarLoopTwoThreads) {
+  expect_same_bits<3>({"ci36+mindlin/spec", ContinuousLaw{36.0, 1.2}, MindlinTangential{}, {}}, 2);
+  expect_same_bits<3>({"hooke+linear/spec", HookeLaw{500.0}, LinearTangential{}, {}}, 2);
+}
+
+// Every instruction set this build made and this CPU runs (AVX-512, AVX2, SSE4, ...) gives
+// the same bits: a run is the same on any machine.
+TEST(VectorPairPass, SameBitsOnEveryInstructionSet) {
+  const auto targets = hwy::SupportedAndGeneratedTargets();
+  EXPECT_GE(targets.size(), 2u);
+  for (const std::int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    SCOPED_TRACE(vector_target());
+    expect_same_bits<3>({"ci36+mindlin/spec", ContinuousLaw{36.0, 1.2}, MindlinTangential{}, {}});
+    expect_same_bits<2>({"hooke+linear/other", HookeLaw{500.0}, LinearTangential{}, cases()[3].conventions});
+  }
+  hwy::SetSupportedTargetsForTest(0);  // back to the CPU's own
+}
+
+TEST(VectorPairPass, CoversEveryLawButANonIntegerPower) {
+  EXPECT_TRUE(vector_pass_covers(HookeLaw{}));
+  EXPECT_TRUE(vector_pass_covers(ContinuousLaw{36.0, 1.2}));
+  EXPECT_FALSE(vector_pass_covers(ContinuousLaw{36.5, 1.2}));
+  EXPECT_NE(std::string(vector_target()), "");
+}
+
+}  // namespace
+}  // namespace hopperdem
