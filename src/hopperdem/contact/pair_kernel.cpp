@@ -276,32 +276,21 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
   std::uint64_t contacts = 0;
   Listed listed;
   Results<D> out;
+  std::uint64_t in_contact[kBlock];  // per vector of the block: the lanes in contact
 
   for (std::size_t block = p.begin; block < p.end; block += kBlock) {
     const std::size_t block_end = std::min(block + kBlock, p.end);
-    // 1: list the pairs in contact; a pair beyond its cut-off loses its history (SPEC §3.3).
-    std::size_t n = 0;
-    for (std::size_t k = block; k < block_end; ++k) {
-      const std::uint32_t i = p.pairs[k].i, j = p.pairs[k].j;
-      const double r2 = norm2(p.position[j] - p.position[i]);
-      const double cutoff = p.cutoff_ratio * (0.5 * (p.diameter[i] + p.diameter[j]));
-      const bool touching = r2 < cutoff * cutoff;
-      listed.entry[n] = static_cast<std::int64_t>(k);
-      listed.i[n] = i;
-      listed.j[n] = j;
-      n += touching;
-      if (!touching) p.history[k] = {};
-    }
-    if (n == 0) continue;
-    for (std::size_t m = n; m < n + lanes; ++m) {  // pad with the first contact (results unused)
-      listed.entry[m] = listed.entry[0];
-      listed.i[m] = listed.i[0];
-      listed.j[m] = listed.j[0];
+    // 1: the block's entries as gather indices, padded to whole vectors with the first.
+    const std::size_t n = block_end - block;
+    for (std::size_t m = 0; m < n + lanes; ++m) {
+      const std::size_t k = m < n ? block + m : block;
+      listed.entry[m] = static_cast<std::int64_t>(k);
+      listed.i[m] = p.pairs[k].i;
+      listed.j[m] = p.pairs[k].j;
     }
 
     // 2: the contacts, a vector at a time (pair_contact, contact_force).
     for (std::size_t m = 0; m < n; m += lanes) {
-      const M valid = hn::FirstN(d, n - m);
       const VI i = hn::LoadU(di, listed.i + m), j = hn::LoadU(di, listed.j + m);
       const VI entry = hn::LoadU(di, listed.entry + m);
       const VI i_d = times_d<D>(i), j_d = times_d<D>(j);
@@ -312,6 +301,13 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const V diameter_sum = hn::Add(di_, dj);
       const V sigma = hn::Mul(hn::Set(d, 0.5), diameter_sum);
       const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), sigma);
+      // In contact: inside the cut-off (beyond it the history is deleted, SPEC §3.3).
+      const M valid = hn::And(hn::FirstN(d, n - m), hn::Lt(r2, hn::Mul(cutoff, cutoff)));
+      std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
+      hn::StoreMaskBits(d, valid, bits);
+      std::uint64_t lane_bits = 0;
+      for (std::size_t b = 0; b * 8 < lanes; ++b) lane_bits |= std::uint64_t{bits[b]} << (8 * b);
+      in_contact[m / lanes] = lane_bits;
       const V r = hn::Sqrt(r2);
       const VVec<D> normal = scaled(separation_vector, hn::Div(hn::Set(d, 1.0), r));
       const V inverse_sum = hn::Div(hn::Set(d, 1.0), diameter_sum);
@@ -353,7 +349,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VVec<D> force_on_i = minus(tangential_force_i, scaled(normal, total));
       for (int k = 0; k < D; ++k) {
         hn::StoreU(force_on_i.c[k], d, out.force[k] + m);
-        hn::StoreU(displacement.c[k], d, out.history[k] + m);
+        hn::StoreU(hn::IfThenElseZero(valid, displacement.c[k]), d, out.history[k] + m);
       }
       if constexpr (D == 3) {
         const VVec<3> ti = torque_cross(arm_i, tangential_force_i), tj = torque_cross(arm_j, tangential_force_i);
@@ -367,26 +363,26 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       }
     }
 
-    // 3: added to the particles in list order, histories stored.
-    for (std::size_t m = 0; m < n; ++m) {
-      const auto i = static_cast<std::size_t>(listed.i[m]), j = static_cast<std::size_t>(listed.j[m]);
-      Vec<D>& history = p.history[listed.entry[m]];
-      Vec<D> f;
-      for (int k = 0; k < D; ++k) {
-        history[k] = out.history[k][m];
-        f[k] = out.force[k][m];
+    // 3: histories stored (zero for the pairs not in contact); forces added in list order.
+    for (std::size_t m = 0; m < n; ++m)
+      for (int k = 0; k < D; ++k) p.history[block + m][k] = out.history[k][m];
+    for (std::size_t v = 0; v * lanes < n; ++v)
+      for (std::uint64_t bits = in_contact[v]; bits; bits &= bits - 1) {
+        const std::size_t m = v * lanes + static_cast<std::size_t>(__builtin_ctzll(bits));
+        const auto i = static_cast<std::size_t>(listed.i[m]), j = static_cast<std::size_t>(listed.j[m]);
+        Vec<D> f;
+        for (int k = 0; k < D; ++k) f[k] = out.force[k][m];
+        p.force[i] += f;
+        p.force[j] -= f;
+        if constexpr (D == 3) {
+          p.torque[i] += Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}};
+          p.torque[j] += Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}};
+        } else {
+          p.torque[i] += out.torque_i[0][m];
+          p.torque[j] += out.torque_j[0][m];
+        }
+        ++contacts;
       }
-      p.force[i] += f;
-      p.force[j] -= f;
-      if constexpr (D == 3) {
-        p.torque[i] += Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}};
-        p.torque[j] += Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}};
-      } else {
-        p.torque[i] += out.torque_i[0][m];
-        p.torque[j] += out.torque_j[0][m];
-      }
-    }
-    contacts += n;
   }
 
   ContactCounters& c = *p.counters;
