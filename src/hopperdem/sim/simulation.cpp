@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <sstream>
 
@@ -383,6 +384,9 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
   const double dt = settings_.step;
   const std::size_t n = p.size();
   bool overfull = false;
+  const bool every_patch = patches.size() > 64;
+  if (!every_patch && (wall_candidates_rebuild_ != neighbors_.rebuilds() || wall_candidates_.size() != n))
+    find_wall_candidates();
 
 #pragma omp parallel num_threads(threads_) reduction(|| : overfull)
   {
@@ -394,17 +398,23 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
     for (std::size_t i = 0; i < n; ++i) {
       const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
       int found = 0;
-      for (std::size_t w = 0; w < patches.size() && found <= WallHistory<D>::kCapacity; ++w) {
-        if (!patches[w].active || !patches[w].may_touch(p.position[i], reach)) continue;
+      auto consider = [&](std::size_t w) {
+        if (!patches[w].active || !patches[w].may_touch(p.position[i], reach)) return;
         const Vec<D> point = patches[w].nearest(p.position[i]);
         const double distance2 = norm2(point - p.position[i]);
-        if (distance2 >= reach * reach) continue;
+        if (distance2 >= reach * reach) return;
         bool shared_edge = false;  // same point as an earlier patch of the same surface
         for (int c = 0; c < found; ++c)
           shared_edge |= patches[candidates[c].patch].surface == patches[w].surface &&
                          norm2(candidates[c].point - point) < 1e-20;
         if (!shared_edge) candidates[found++] = {static_cast<int>(w), point, distance2};
-      }
+      };
+      // The patches it may touch, in order (most particles: none); beyond 64 patches, all.
+      if (every_patch)
+        for (std::size_t w = 0; w < patches.size() && found <= WallHistory<D>::kCapacity; ++w) consider(w);
+      else
+        for (std::uint64_t near = wall_candidates_[i]; near && found <= WallHistory<D>::kCapacity; near &= near - 1)
+          consider(static_cast<std::size_t>(std::countr_zero(near)));
       if (found > WallHistory<D>::kCapacity) {
         overfull = true;
         found = WallHistory<D>::kCapacity;
@@ -464,6 +474,29 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
   if (overfull)
     throw SimulationError(fmt::format("t = {:.4f}: a particle touches more than {} wall patches at once", time_,
                                       WallHistory<D>::kCapacity));
+}
+
+// The wall patches each particle may touch before the next neighbour rebuild: those within its
+// reach plus the skin. Between rebuilds a particle moves less than half the skin from where
+// the list was built, and this is found at that build or later, so less than the skin from
+// here. Removal (renumbering) and a rebuild make it anew. Up to 64 patches (one bit each).
+template <int D>
+void Simulation<D>::find_wall_candidates() {
+  const Particles<D>& p = particles_;
+  const auto& patches = container_.patches;
+  const std::size_t n = p.size();
+  wall_candidates_.resize(n);
+  wall_candidates_rebuild_ = neighbors_.rebuilds();
+  const double skin = neighbors_.skin();
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double reach = 0.5 * cutoff_ratio_ * p.diameter[i] + skin;
+    std::uint64_t near = 0;
+    for (std::size_t w = 0; w < patches.size(); ++w)
+      if (patches[w].may_touch(p.position[i], reach) && norm2(patches[w].nearest(p.position[i]) - p.position[i]) < reach * reach)
+        near |= std::uint64_t{1} << w;
+    wall_candidates_[i] = near;
+  }
 }
 
 // ---------------------------------------------------------------- run health

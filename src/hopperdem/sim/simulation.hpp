@@ -119,6 +119,7 @@ private:
   void sort_particles();
   template <class Law, class Tangential>
   void wall_forces(const Law& law, const Tangential& tangential);
+  void find_wall_candidates();
   void check_health() const;
   void count_and_remove_discharged();
   void advance_phase();
@@ -154,6 +155,10 @@ private:
   std::size_t discharged_not_removed_ = 0;
   double inside_mass_at_open_ = 0.0;
   std::vector<char> removal_flags_;
+  // per particle, the wall patches it may touch (bit w: patch w), as of neighbour rebuild
+  // number wall_candidates_rebuild_ and the particles then present
+  std::vector<std::uint64_t> wall_candidates_;
+  std::uint64_t wall_candidates_rebuild_ = ~std::uint64_t{0};
 
   ContactCounters counters_;
   Recording recording_ = Recording::none;
