@@ -252,6 +252,14 @@ HWY_INLINE VVec<D> gather_vec(const Vec<D>* base, VI slot_times_d) {
     r.c[k] = hn::GatherIndex(DF(), base[0].c.data(), hn::Add(slot_times_d, hn::Set(DI(), k)));
   return r;
 }
+// Consecutive Vec<D>, one lane each.
+template <int D>
+HWY_INLINE VVec<D> load_interleaved(const Vec<D>* first) {
+  VVec<D> r;
+  if constexpr (D == 3) hn::LoadInterleaved3(DF(), first[0].c.data(), r.c[0], r.c[1], r.c[2]);
+  else hn::LoadInterleaved2(DF(), first[0].c.data(), r.c[0], r.c[1]);
+  return r;
+}
 template <int D>
 HWY_INLINE VSpin<D> gather_spin(const Spin<D>* base, VI slot) {
   if constexpr (D == 3) return gather_vec<3>(base, hn::Add(hn::Add(slot, slot), slot));
@@ -295,14 +303,17 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VI entry = hn::LoadU(di, listed.entry + m);
       const VI i_d = times_d<D>(i), j_d = times_d<D>(j);
       const VVec<D> xi = gather_vec<D>(p.position, i_d), xj = gather_vec<D>(p.position, j_d);
-      const V di_ = hn::GatherIndex(d, p.diameter, i), dj = hn::GatherIndex(d, p.diameter, j);
+      const std::size_t first = block + m;  // the vector's entries are consecutive
+      const M in_block = hn::FirstN(d, n - m);
+      const V di_ = hn::MaskedLoad(in_block, d, p.constants->diameter_i.data() + first);
+      const V dj = hn::MaskedLoad(in_block, d, p.constants->diameter_j.data() + first);
       const VVec<D> separation_vector = minus(xj, xi);
       const V r2 = dot(separation_vector, separation_vector);
       const V diameter_sum = hn::Add(di_, dj);
       const V sigma = hn::Mul(hn::Set(d, 0.5), diameter_sum);
       const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), sigma);
       // In contact: inside the cut-off (beyond it the history is deleted, SPEC §3.3).
-      const M valid = hn::And(hn::FirstN(d, n - m), hn::Lt(r2, hn::Mul(cutoff, cutoff)));
+      const M valid = hn::And(in_block, hn::Lt(r2, hn::Mul(cutoff, cutoff)));
       std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
       hn::StoreMaskBits(d, valid, bits);
       std::uint64_t lane_bits = 0;
@@ -310,7 +321,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       in_contact[m / lanes] = lane_bits;
       const V r = hn::Sqrt(r2);
       const VVec<D> normal = scaled(separation_vector, hn::Div(hn::Set(d, 1.0), r));
-      const V inverse_sum = hn::Div(hn::Set(d, 1.0), diameter_sum);
+      const V inverse_sum = hn::MaskedLoad(in_block, d, p.constants->inverse_diameter_sum.data() + first);
       const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
       const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
       const VVec<D> arm_i = scaled(normal, lever_i), arm_j = scaled(normal, lever_j);
@@ -319,8 +330,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VVec<D> velocity_j =
           minus(gather_vec<D>(p.velocity, j_d), spin_cross(gather_spin<D>(p.angular_velocity, j), arm_j));
       const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), di_), dj), inverse_sum);
-      const V mass = hn::Div(hn::Set(d, 1.0), hn::Add(hn::GatherIndex(d, p.inverse_mass, i),
-                                                        hn::GatherIndex(d, p.inverse_mass, j)));
+      const V mass = hn::MaskedLoad(in_block, d, p.constants->effective_mass.data() + first);
       const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
       const Response normal_response = response(law, r, sigma, reduced_radius);
@@ -330,7 +340,8 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
       if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
       const VVec<D> tangential_velocity = minus(relative_velocity, scaled(normal, approach_speed));
-      VVec<D> displacement = gather_vec<D>(p.history, times_d<D>(entry));
+      VVec<D> displacement = first + lanes <= p.end ? load_interleaved<D>(p.history + first)
+                                                    : gather_vec<D>(p.history, times_d<D>(entry));
       const TangentialLanes<D> lanes_in{normal,
                                         tangential_velocity,
                                         normal_response.force,

@@ -81,11 +81,13 @@ public:
       pairs_[out] = {new_index_[pair.i], new_index_[pair.j]};
       keys_[out] = keys_[k];
       history_[out] = history_[k];
+      constants_.move(k, out);
       ++out;
     }
     pairs_.resize(out);
     keys_.resize(out);
     history_.resize(out);
+    constants_.resize(out);
   }
 
   // Rebuilds if needed; returns true if it did.
@@ -103,6 +105,7 @@ public:
   std::int64_t cell_key(const Vec<D>& x) const { return cell_of(x); }
 
   const std::vector<Pair>& pairs() const { return pairs_; }
+  const PairConstants& constants() const { return constants_; }
   std::vector<Vec<D>>& history() { return history_; }
   const std::vector<Vec<D>>& history() const { return history_; }
   const std::vector<PairKey>& keys() const { return keys_; }
@@ -113,7 +116,8 @@ public:
   // Saves or loads the list itself, not just the histories: a resumed run must sum its forces
   // in the same order as the uninterrupted one to be bit-for-bit the same.
   template <class Archive>
-  void transfer(Archive& archive, std::size_t particle_count) {
+  void transfer(Archive& archive, const Particles<D>& particles) {
+    const std::size_t particle_count = particles.size();
     archive(pairs_);
     archive(keys_);
     archive(history_);
@@ -126,6 +130,7 @@ public:
       if (valid_ && reference_.size() != particle_count) archive.fail("neighbour reference positions do not match the particles");
       for (const Pair& pair : pairs_)
         if (pair.i >= particle_count || pair.j >= particle_count) archive.fail("a pair of particles that do not exist");
+      find_constants(particles);  // derived from the particles: found again, not saved
     }
   }
 
@@ -235,12 +240,19 @@ public:
       for (std::uint32_t e = bucket_start_[lo]; e < bucket_start_[lo + 1]; ++e)
         if (carried_[e].key.hi == keys_[k].hi) history_[k] = carried_[e].displacement;
     }
+    find_constants(p, threads);
     reference_ = p.position;
     valid_ = true;
     ++rebuilds_;
   }
 
 private:
+  void find_constants(const Particles<D>& p, int threads = 1) {
+    const std::size_t n = pairs_.size();
+    constants_.resize(n);
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t k = 0; k < n; ++k) constants_.set(k, p, pairs_[k].i, pairs_[k].j);
+  }
 
   template <class Visit>
   void visit_stencil(const int* coords, Visit&& visit) const {
@@ -288,6 +300,7 @@ private:
   std::vector<PairKey> keys_;
   std::vector<Vec<D>> history_;
   std::vector<Vec<D>> reference_;
+  PairConstants constants_;
   // scratch kept between rebuilds to avoid reallocation
   std::vector<Carried> carried_;
   std::vector<std::uint32_t> bucket_start_, fill_buckets_;  // carried_ by lower id
