@@ -20,7 +20,7 @@ void BM_ContactKernel(benchmark::State& state, Law law, Tangential tangential) {
   std::vector<ContactGeometry<3>> contacts;
   for (int k = 0; k < 1024; ++k) {
     const double r = 0.93 + 0.06 * unit(random);
-    contacts.push_back({Vec3{{0, 0, 1}}, r, {0.95, 0.2375}, law.cutoff_ratio() * 0.95, 0.4,
+    contacts.push_back({Vec3{{0, 0, 1}}, r, 1.0 / r, {0.95, 0.2375}, law.cutoff_ratio() * 0.95, 0.4,
                         Vec3{{0.1 * unit(random), 0.1 * unit(random), 0.05 * unit(random)}}});
   }
   std::vector<Vec3> history(contacts.size());

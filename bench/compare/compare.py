@@ -49,7 +49,8 @@ EQUAL_PHYSICS = ["contact.law=hooke", f"contact.hooke.stiffness={K_N}", "contact
                  f"contact.wall_normal_damping={GAMMA_N}", f"contact.wall_tangential_damping={GAMMA_T}",
                  f"contact.friction={MU}", f"contact.wall_friction={MU_W}"]
 # examples/paper-3d-ff.toml as it is (CI n = 36, Mindlin, mirror walls) at the time step its check
-# allows for particles from a file (it assumes they may fall from the top of the hopper).
+# allows for particles from a file (it assumes they may fall from the top of the hopper, so a
+# taller hopper needs a shorter step).
 SPEC_MODEL, SPEC_STEP = [], 0.00075
 
 
@@ -132,7 +133,9 @@ region hopper union 3 side base channel
 fix walls all wall/gran/region hooke/history {kn} NULL {gamman} NULL {mu_w} 1 region hopper
 region sink block INF INF INF INF -30 -3 side in
 fix sink all evaporate 10 100000 sink 4357
-variable m equal mass(all)
+# the mass above the outlet plane: discharged mass as hopperdem counts it (at the outlet, not at the sink)
+region above block INF INF INF INF 0 INF side in
+variable m equal mass(all,above)
 thermo_style custom step atoms v_m
 thermo 100
 run {steps}
@@ -164,7 +167,8 @@ fix base all mesh/surface file {stl} type 2
 fix basewall all wall/gran model hooke/stiffness tangential history mesh n_meshes 1 meshes base
 fix integrate all nve/sphere
 region sink block INF INF INF INF -31 -3 units box
-variable m equal mass(all)
+region above block INF INF INF INF 0 INF units box
+variable m equal mass(all,above)
 thermo_style custom step atoms v_m
 thermo 100
 # particles 3 sigma below the outlet are deleted between chunks of 100 steps
@@ -194,7 +198,8 @@ def annulus_stl(path, inner, outer, segments=64):
 
 
 def parse_log(log):
-    """Particle-steps per second over the timed loops and the discharge rate over the second half."""
+    """Particle-steps per second over the timed loops and the discharge rate over the second half
+    (the fall of the mass above the outlet plane, as hopperdem counts discharge)."""
     loops = re.findall(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms", log)
     seconds = sum(float(t) for t, _, _ in loops)
     particle_steps = sum(int(m) * int(k) for _, m, k in loops)
@@ -272,14 +277,15 @@ def main():
     packing = settle(work, geo)
     n = sum(1 for _ in open(packing)) - 1
     hopperdem = lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, EQUAL_PHYSICS)
+    spec_step = SPEC_STEP / math.sqrt(max(args.scale, 1.0))
     runs = [("hopperdem", "hooke", "linear", hopperdem), ("lammps", "hooke", "linear", run_lammps),
             ("liggghts", "hooke", "linear", run_liggghts),
             ("hopperdem", "ci", "mindlin", lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, SPEC_MODEL,
-                                                                                label="hopperdem-spec", dt=SPEC_STEP))]
+                                                                                label="hopperdem-spec", dt=spec_step))]
     if args.baseline:
         runs.append(("baseline", "ci", "mindlin",
                      lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, SPEC_MODEL, args.baseline, "baseline-spec",
-                                                          dt=SPEC_STEP)))
+                                                          dt=spec_step)))
     records = []
     for threads in args.threads:
         for code, law, tangential, runner in runs:

@@ -72,6 +72,7 @@ template <int D>
 struct ContactGeometry {
   Vec<D> normal;         // unit vector from i to j (or to the wall's nearest point)
   double separation;     // r (for a wall: 2h, the mirror image, SPEC §4)
+  double inverse_separation;  // 1/r, as the normal was found with it
   PairShape shape;
   double cutoff;         // σ_c
   double effective_mass; // m_eff
@@ -253,7 +254,7 @@ ContactResult<D> contact_force(const Law& law, const Tangential& tangential_mode
                                Vec<D>& displacement,
                                const MaterialPair& material, double dt, ContactCounters& counters,
                                const ContactConventions& conventions = {}) {
-  const auto [elastic, stiffness] = law.response(g.separation, g.shape);  // F_N, k_N (eqs 1–5)
+  const auto [elastic, stiffness] = law.response(g.separation, g.inverse_separation, g.shape);  // F_N, k_N (eqs 1–5)
   const double approach_speed = dot(g.relative_velocity, g.normal);      // v_n > 0 approaching
   const double damping =
       detail::dashpot(material.normal_damping, g.effective_mass, stiffness, dt, conventions, counters);  // eq. 9

@@ -16,7 +16,8 @@ struct PairShape {
 };
 
 // Elastic force and local stiffness together: the contact loop needs both, and for the CI
-// law they share the expensive power.
+// law they share the expensive power. `response(r, 1/r, shape)` takes the reciprocal the
+// contact has already computed for its normal (the CI law divides by r twice otherwise).
 struct NormalResponse {
   double force;      // F_N
   double stiffness;  // k_N = −dF_N/dr
@@ -51,11 +52,12 @@ struct HertzLaw {
     const double overlap = s.sigma - r;
     return 8.0 / 15.0 * modulus * std::sqrt(s.reduced_radius) * overlap * overlap * std::sqrt(overlap);
   }
-  NormalResponse response(double r, const PairShape& s) const {
+  NormalResponse response(double r, double, const PairShape& s) const {
     const double overlap = s.sigma - r;
     const double root = std::sqrt(s.reduced_radius * overlap);  // √(R* δ)
     return {4.0 / 3.0 * modulus * root * overlap, 2.0 * modulus * root};
   }
+  NormalResponse response(double r, const PairShape& s) const { return response(r, 1.0 / r, s); }
 };
 
 // Continuous interaction (eq. 2): F_N = (σ_ij/r)^{n+1} for r < σ_c = cutoff_ratio·σ_ij,
@@ -66,14 +68,17 @@ struct ContinuousLaw {
   double ratio = 1.2;      // σ_c/σ_ij, resolved from the cut-off mode (SPEC §3.1)
 
   double cutoff_ratio() const { return ratio; }
-  double force(double r, const PairShape& s) const {
+  double force(double r, const PairShape& s) const { return power_of(s.sigma / r); }
+  NormalResponse response(double r, double inverse_r, const PairShape& s) const {
+    const double f = power_of(s.sigma * inverse_r);
+    return {f, (exponent + 1.0) * f * inverse_r};
+  }
+  NormalResponse response(double r, const PairShape& s) const { return response(r, 1.0 / r, s); }
+  // x^(n+1): by repeated squaring where n + 1 is an integer up to 1024, else std::pow.
+  double power_of(double x) const {
     const double power = exponent + 1.0;
     const bool integral = power == std::floor(power) && power <= 1024.0;
-    return integral ? integer_power(s.sigma / r, static_cast<unsigned>(power)) : std::pow(s.sigma / r, power);
-  }
-  NormalResponse response(double r, const PairShape& s) const {
-    const double f = force(r, s);
-    return {f, (exponent + 1.0) * f / r};
+    return integral ? integer_power(x, static_cast<unsigned>(power)) : std::pow(x, power);
   }
   double stiffness(double r, const PairShape& s) const { return (exponent + 1.0) * force(r, s) / r; }
   double energy(double r, const PairShape& s) const {  // φ(r) − φ(σ_c)
@@ -97,7 +102,8 @@ struct HookeLaw {
     const double overlap = s.sigma - r;
     return 0.5 * spring * overlap * overlap;
   }
-  NormalResponse response(double r, const PairShape& s) const { return {force(r, s), spring}; }
+  NormalResponse response(double r, double, const PairShape& s) const { return {force(r, s), spring}; }
+  NormalResponse response(double r, const PairShape& s) const { return response(r, 1.0 / r, s); }
 };
 
 using NormalLaw = std::variant<HertzLaw, ContinuousLaw, HookeLaw>;

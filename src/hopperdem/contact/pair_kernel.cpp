@@ -97,23 +97,23 @@ HWY_INLINE V torque_cross(const VVec<2>& a, const VVec<2>& b) {
 struct Response {
   V force, stiffness;
 };
-HWY_INLINE Response response(const HookeLaw& law, V r, V sigma, V) {
+HWY_INLINE Response response(const HookeLaw& law, V r, V, V sigma, V) {
   const V spring = hn::Set(DF(), law.spring);
   return {hn::Mul(spring, hn::Sub(sigma, r)), spring};
 }
-HWY_INLINE Response response(const HertzLaw& law, V r, V sigma, V reduced_radius) {
+HWY_INLINE Response response(const HertzLaw& law, V r, V, V sigma, V reduced_radius) {
   const V overlap = hn::Sub(sigma, r);
   const V root = hn::Sqrt(hn::Mul(reduced_radius, overlap));
   return {hn::Mul(hn::Mul(hn::Set(DF(), 4.0 / 3.0 * law.modulus), root), overlap),
           hn::Mul(hn::Set(DF(), 2.0 * law.modulus), root)};
 }
-HWY_INLINE Response response(const ContinuousLaw& law, V r, V sigma, V) {
-  V x = hn::Div(sigma, r), f = hn::Set(DF(), 1.0);  // integer_power, the same squarings
+HWY_INLINE Response response(const ContinuousLaw& law, V, V inverse_r, V sigma, V) {
+  V x = hn::Mul(sigma, inverse_r), f = hn::Set(DF(), 1.0);  // integer_power, the same squarings
   for (auto n = static_cast<unsigned>(law.exponent + 1.0); n; n >>= 1u) {
     if (n & 1u) f = hn::Mul(f, x);
     x = hn::Mul(x, x);
   }
-  return {f, hn::Div(hn::Mul(hn::Set(DF(), law.exponent + 1.0), f), r)};
+  return {f, hn::Mul(hn::Mul(hn::Set(DF(), law.exponent + 1.0), f), inverse_r)};
 }
 
 // What the contact's lanes count (ContactCounters), kept as vectors until the pass ends.
@@ -320,7 +320,8 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       for (std::size_t b = 0; b * 8 < lanes; ++b) lane_bits |= std::uint64_t{bits[b]} << (8 * b);
       in_contact[m / lanes] = lane_bits;
       const V r = hn::Sqrt(r2);
-      const VVec<D> normal = scaled(separation_vector, hn::Div(hn::Set(d, 1.0), r));
+      const V inverse_r = hn::Div(hn::Set(d, 1.0), r);
+      const VVec<D> normal = scaled(separation_vector, inverse_r);
       const V inverse_sum = hn::MaskedLoad(in_block, d, p.constants->inverse_diameter_sum.data() + first);
       const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
       const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
@@ -333,7 +334,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const V mass = hn::MaskedLoad(in_block, d, p.constants->effective_mass.data() + first);
       const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
-      const Response normal_response = response(law, r, sigma, reduced_radius);
+      const Response normal_response = response(law, r, inverse_r, sigma, reduced_radius);
       const V approach_speed = dot(relative_velocity, normal);
       const V damping = dashpot(material.normal_damping, mass, normal_response.stiffness, valid,
                                 counters.damping_limited);

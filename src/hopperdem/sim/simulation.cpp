@@ -286,7 +286,8 @@ void Simulation<D>::pair_contact(const Law& law, const Tangential& tangential, s
     return;
   }
   const double r = std::sqrt(r2);
-  const Vec<D> normal = separation_vector * (1.0 / r);
+  const double inverse_r = 1.0 / r;
+  const Vec<D> normal = separation_vector * inverse_r;
   const double radius_i = 0.5 * p.diameter[i], radius_j = 0.5 * p.diameter[j];
   const double inverse_sum = 1.0 / diameter_sum;  // shared by the lever arm and R*
   // Lever arms divide the centre line in the ratio of the diameters (SPEC §3.3.1).
@@ -297,6 +298,7 @@ void Simulation<D>::pair_contact(const Law& law, const Tangential& tangential, s
   const Vec<D> velocity_j = p.velocity[j] - cross(p.angular_velocity[j], lever_j * normal);
   const ContactGeometry<D> geometry{normal,
                                     r,
+                                    inverse_r,
                                     {sigma, 0.5 * p.diameter[i] * p.diameter[j] * inverse_sum},  // R*
                                     cutoff,
                                     1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
@@ -443,7 +445,8 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
         if (slot >= 0) old.patch[slot] = -1;  // handed on once
 
         const double h = std::sqrt(contact.distance2);
-        const Vec<D> normal = (contact.point - p.position[i]) * (1.0 / h);
+        const double inverse_h = 1.0 / h;
+        const Vec<D> normal = (contact.point - p.position[i]) * inverse_h;
         const double radius = 0.5 * p.diameter[i];
         // Mirror image (SPEC §4): r = 2h, σ_ij = d_i, R* = R_i/2. Plane: r = h, σ_ij = R* = R_i.
         const double separation = mirror ? 2.0 * h : h;
@@ -451,6 +454,7 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
         const double lever = conventions.lever_arm == LeverArm::diameter_ratio ? h : radius;
         const ContactGeometry<D> geometry{normal,
                                           separation,
+                                          mirror ? 0.5 * inverse_h : inverse_h,  // 1/(2h) exactly
                                           shape,
                                           cutoff_ratio_ * shape.sigma,
                                           p.mass[i],  // m_eff = m_i (SPEC §4)
