@@ -18,7 +18,7 @@ another hopperdem binary too (the commit before a change), for the ratio in one 
 Printed: particle-steps per second of each code with 1 and 2 threads/ranks, their ratios and
 the discharge rates side by side; --json writes the records.
 
-    /usr/bin/python3 bench/compare/compare.py [--steps N] [--scale S] [--baseline BIN] [--json FILE]
+    /usr/bin/python3 bench/compare/compare.py [--steps N] [--scale S] [--repeat R] [--baseline BIN] [--json FILE]
 
 Installs LAMMPS and LIGGGHTS from Debian (apt-get) if they are missing.
 """
@@ -264,6 +264,8 @@ def main():
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--scale", type=float, default=1.0)
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="runs of each code, interleaved; the fastest counts (the machine is shared)")
     parser.add_argument("--baseline", type=Path, help="another hopperdem binary: SPEC's model run with it too")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--work", type=Path, default=ROOT / "results" / "compare")
@@ -279,23 +281,33 @@ def main():
     hopperdem = lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, EQUAL_PHYSICS)
     spec_step = SPEC_STEP / math.sqrt(max(args.scale, 1.0))
     runs = [("hopperdem", "hooke", "linear", hopperdem), ("lammps", "hooke", "linear", run_lammps),
-            ("liggghts", "hooke", "linear", run_liggghts),
-            ("hopperdem", "ci", "mindlin", lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, SPEC_MODEL,
-                                                                                label="hopperdem-spec", dt=spec_step))]
-    if args.baseline:
+            ("liggghts", "hooke", "linear", run_liggghts)]
+    # SPEC's CI law from the Hooke packing: in the paper's hopper the Hooke overlaps are small;
+    # in a deeper bed they are not (0.2 sigma at 100 layers), and the CI law there blows up.
+    spec = args.scale <= 1.0
+    if spec:
+        runs.append(("hopperdem", "ci", "mindlin", lambda w, g, p, s, t: run_hopperdem(
+            w, g, p, s, t, SPEC_MODEL, label="hopperdem-spec", dt=spec_step)))
+    if args.baseline and spec:
         runs.append(("baseline", "ci", "mindlin",
                      lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, SPEC_MODEL, args.baseline, "baseline-spec",
                                                           dt=spec_step)))
     records = []
     for threads in args.threads:
-        for code, law, tangential, runner in runs:
-            result = runner(work, geo, packing, args.steps, threads)
-            records.append({"code": code, "threads": threads, "law": law, "tangential": tangential,
-                            "particles": n, **result})
-            print(f"{code:10s} {law:5s} {tangential:7s} {threads} thread(s): "
-                  f"{result['particle_steps_per_second']:.3g} particle-steps/s, "
-                  f"discharge rate {result['discharge_rate'] or float('nan'):.1f}", flush=True)
-    print(f"\n{n} spheres, D = {geo['diameter']:g}, B = {geo['orifice']:g}, {args.steps} steps of {DT}")
+        best = {}
+        for attempt in range(args.repeat):
+            for code, law, tangential, runner in runs:
+                result = runner(work, geo, packing, args.steps, threads)
+                print(f"{code:10s} {law:5s} {tangential:7s} {threads} thread(s), run {attempt + 1}: "
+                      f"{result['particle_steps_per_second']:.3g} particle-steps/s, "
+                      f"discharge rate {result['discharge_rate'] or float('nan'):.1f}", flush=True)
+                key = (code, tangential)
+                if key not in best or result["particle_steps_per_second"] > best[key]["particle_steps_per_second"]:
+                    best[key] = {"code": code, "threads": threads, "law": law, "tangential": tangential,
+                                 "particles": n, "runs": args.repeat, **result}
+        records += best.values()
+    print(f"\n{n} spheres, D = {geo['diameter']:g}, B = {geo['orifice']:g}, {args.steps} steps of {DT}"
+          f"{f', fastest of {args.repeat} interleaved runs each' if args.repeat > 1 else ''}")
     print(f"{'code':10s} {'model':13s} {'threads':>7s} {'particle-steps/s':>17s} {'hopperdem/it':>13s} {'rate W':>8s}")
     for r in records:
         # hopperdem against the same physics at the same thread count
@@ -306,7 +318,7 @@ def main():
               f"{r['particle_steps_per_second']:17.4g} {ratio:13.2f} {(r['discharge_rate'] or float('nan')):8.1f}")
     if args.json:
         args.json.write_text(json.dumps([{k: r[k] for k in ("code", "threads", "law", "tangential", "particles",
-                                                           "particle_steps_per_second", "discharge_rate",
+                                                           "runs", "particle_steps_per_second", "discharge_rate",
                                                            "wall_seconds")}
                                          for r in records], indent=2) + "\n")
     return 0

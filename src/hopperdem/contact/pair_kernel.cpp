@@ -233,8 +233,8 @@ HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displaceme
   return select(no_spring, zeros<D>(), force);
 }
 
-// A block's contacts, listed by the first step: their pair entries and particle slots
-// (as gather indices: slot · components), padded to whole vectors.
+// A block's entries or its contacts: pair entries and particle slots (gather indices),
+// padded to whole vectors.
 struct Listed {
   alignas(64) std::int64_t entry[kBlock + HWY_MAX_BYTES / 8], i[kBlock + HWY_MAX_BYTES / 8], j[kBlock + HWY_MAX_BYTES / 8];
 };
@@ -250,14 +250,6 @@ HWY_INLINE VVec<D> gather_vec(const Vec<D>* base, VI slot_times_d) {
   VVec<D> r;
   for (int k = 0; k < D; ++k)
     r.c[k] = hn::GatherIndex(DF(), base[0].c.data(), hn::Add(slot_times_d, hn::Set(DI(), k)));
-  return r;
-}
-// Consecutive Vec<D>, one lane each.
-template <int D>
-HWY_INLINE VVec<D> load_interleaved(const Vec<D>* first) {
-  VVec<D> r;
-  if constexpr (D == 3) hn::LoadInterleaved3(DF(), first[0].c.data(), r.c[0], r.c[1], r.c[2]);
-  else hn::LoadInterleaved2(DF(), first[0].c.data(), r.c[0], r.c[1]);
   return r;
 }
 template <int D>
@@ -282,47 +274,68 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
   const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
   LaneCounters counters{0, 0, hn::Zero(d), hn::Zero(d), hn::Zero(d)};
   std::uint64_t contacts = 0;
-  Listed listed;
+  Listed all, listed;  // the block's entries; those in contact
   Results<D> out;
-  std::uint64_t in_contact[kBlock];  // per vector of the block: the lanes in contact
 
   for (std::size_t block = p.begin; block < p.end; block += kBlock) {
     const std::size_t block_end = std::min(block + kBlock, p.end);
-    // 1: the block's entries as gather indices, padded to whole vectors with the first.
+    // 1: the block's entries as gather indices, padded to whole vectors with the first; then,
+    // a vector at a time, the entries inside their cut-off listed in order (compressed), and
+    // the others' histories deleted (SPEC §3.3).
     const std::size_t n = block_end - block;
     for (std::size_t m = 0; m < n + lanes; ++m) {
       const std::size_t k = m < n ? block + m : block;
-      listed.entry[m] = static_cast<std::int64_t>(k);
-      listed.i[m] = p.pairs[k].i;
-      listed.j[m] = p.pairs[k].j;
+      all.entry[m] = static_cast<std::int64_t>(k);
+      all.i[m] = p.pairs[k].i;
+      all.j[m] = p.pairs[k].j;
+    }
+    std::size_t count = 0;
+    for (std::size_t m = 0; m < n; m += lanes) {
+      const std::size_t first = block + m;
+      const M in_block = hn::FirstN(d, n - m);
+      const VI i = hn::LoadU(di, all.i + m), j = hn::LoadU(di, all.j + m);
+      const VVec<D> separation_vector = minus(gather_vec<D>(p.position, times_d<D>(j)), gather_vec<D>(p.position, times_d<D>(i)));
+      const V r2 = dot(separation_vector, separation_vector);
+      const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio),
+                               hn::Mul(hn::Set(d, 0.5), hn::Add(hn::MaskedLoad(in_block, d, p.constants->diameter_i.data() + first),
+                                                                hn::MaskedLoad(in_block, d, p.constants->diameter_j.data() + first))));
+      const M touching = hn::And(in_block, hn::Lt(r2, hn::Mul(cutoff, cutoff)));
+      const auto listed_mask = hn::RebindMask(di, touching);
+      hn::CompressStore(hn::LoadU(di, all.entry + m), listed_mask, di, listed.entry + count);
+      hn::CompressStore(i, listed_mask, di, listed.i + count);
+      hn::CompressStore(j, listed_mask, di, listed.j + count);
+      count += hn::CountTrue(d, touching);
+      std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
+      hn::StoreMaskBits(d, hn::AndNot(touching, in_block), bits);
+      for (std::size_t b = 0; b * 8 < lanes; ++b)
+        for (unsigned parted = bits[b]; parted; parted &= parted - 1)
+          p.history[first + 8 * b + static_cast<std::size_t>(__builtin_ctz(parted))] = {};
+    }
+    if (count == 0) continue;
+    for (std::size_t m = count; m < count + lanes; ++m) {  // pad with the first contact (results unused)
+      listed.entry[m] = listed.entry[0];
+      listed.i[m] = listed.i[0];
+      listed.j[m] = listed.j[0];
     }
 
     // 2: the contacts, a vector at a time (pair_contact, contact_force).
-    for (std::size_t m = 0; m < n; m += lanes) {
+    for (std::size_t m = 0; m < count; m += lanes) {
+      const M valid = hn::FirstN(d, count - m);
       const VI i = hn::LoadU(di, listed.i + m), j = hn::LoadU(di, listed.j + m);
       const VI entry = hn::LoadU(di, listed.entry + m);
       const VI i_d = times_d<D>(i), j_d = times_d<D>(j);
       const VVec<D> xi = gather_vec<D>(p.position, i_d), xj = gather_vec<D>(p.position, j_d);
-      const std::size_t first = block + m;  // the vector's entries are consecutive
-      const M in_block = hn::FirstN(d, n - m);
-      const V di_ = hn::MaskedLoad(in_block, d, p.constants->diameter_i.data() + first);
-      const V dj = hn::MaskedLoad(in_block, d, p.constants->diameter_j.data() + first);
+      const V di_ = hn::GatherIndex(d, p.constants->diameter_i.data(), entry);
+      const V dj = hn::GatherIndex(d, p.constants->diameter_j.data(), entry);
       const VVec<D> separation_vector = minus(xj, xi);
       const V r2 = dot(separation_vector, separation_vector);
       const V diameter_sum = hn::Add(di_, dj);
       const V sigma = hn::Mul(hn::Set(d, 0.5), diameter_sum);
       const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), sigma);
-      // In contact: inside the cut-off (beyond it the history is deleted, SPEC §3.3).
-      const M valid = hn::And(in_block, hn::Lt(r2, hn::Mul(cutoff, cutoff)));
-      std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
-      hn::StoreMaskBits(d, valid, bits);
-      std::uint64_t lane_bits = 0;
-      for (std::size_t b = 0; b * 8 < lanes; ++b) lane_bits |= std::uint64_t{bits[b]} << (8 * b);
-      in_contact[m / lanes] = lane_bits;
       const V r = hn::Sqrt(r2);
       const V inverse_r = hn::Div(hn::Set(d, 1.0), r);
       const VVec<D> normal = scaled(separation_vector, inverse_r);
-      const V inverse_sum = hn::MaskedLoad(in_block, d, p.constants->inverse_diameter_sum.data() + first);
+      const V inverse_sum = hn::GatherIndex(d, p.constants->inverse_diameter_sum.data(), entry);
       const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
       const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
       const VVec<D> arm_i = scaled(normal, lever_i), arm_j = scaled(normal, lever_j);
@@ -331,7 +344,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VVec<D> velocity_j =
           minus(gather_vec<D>(p.velocity, j_d), spin_cross(gather_spin<D>(p.angular_velocity, j), arm_j));
       const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), di_), dj), inverse_sum);
-      const V mass = hn::MaskedLoad(in_block, d, p.constants->effective_mass.data() + first);
+      const V mass = hn::GatherIndex(d, p.constants->effective_mass.data(), entry);
       const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
       const Response normal_response = response(law, r, inverse_r, sigma, reduced_radius);
@@ -341,8 +354,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
       if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
       const VVec<D> tangential_velocity = minus(relative_velocity, scaled(normal, approach_speed));
-      VVec<D> displacement = first + lanes <= p.end ? load_interleaved<D>(p.history + first)
-                                                    : gather_vec<D>(p.history, times_d<D>(entry));
+      VVec<D> displacement = gather_vec<D>(p.history, times_d<D>(entry));
       const TangentialLanes<D> lanes_in{normal,
                                         tangential_velocity,
                                         normal_response.force,
@@ -361,7 +373,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VVec<D> force_on_i = minus(tangential_force_i, scaled(normal, total));
       for (int k = 0; k < D; ++k) {
         hn::StoreU(force_on_i.c[k], d, out.force[k] + m);
-        hn::StoreU(hn::IfThenElseZero(valid, displacement.c[k]), d, out.history[k] + m);
+        hn::StoreU(displacement.c[k], d, out.history[k] + m);
       }
       if constexpr (D == 3) {
         const VVec<3> ti = torque_cross(arm_i, tangential_force_i), tj = torque_cross(arm_j, tangential_force_i);
@@ -375,26 +387,26 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       }
     }
 
-    // 3: histories stored (zero for the pairs not in contact); forces added in list order.
-    for (std::size_t m = 0; m < n; ++m)
-      for (int k = 0; k < D; ++k) p.history[block + m][k] = out.history[k][m];
-    for (std::size_t v = 0; v * lanes < n; ++v)
-      for (std::uint64_t bits = in_contact[v]; bits; bits &= bits - 1) {
-        const std::size_t m = v * lanes + static_cast<std::size_t>(__builtin_ctzll(bits));
-        const auto i = static_cast<std::size_t>(listed.i[m]), j = static_cast<std::size_t>(listed.j[m]);
-        Vec<D> f;
-        for (int k = 0; k < D; ++k) f[k] = out.force[k][m];
-        p.force[i] += f;
-        p.force[j] -= f;
-        if constexpr (D == 3) {
-          p.torque[i] += Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}};
-          p.torque[j] += Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}};
-        } else {
-          p.torque[i] += out.torque_i[0][m];
-          p.torque[j] += out.torque_j[0][m];
-        }
-        ++contacts;
+    // 3: histories stored, forces added in list order.
+    for (std::size_t m = 0; m < count; ++m) {
+      const auto i = static_cast<std::size_t>(listed.i[m]), j = static_cast<std::size_t>(listed.j[m]);
+      Vec<D>& history = p.history[listed.entry[m]];
+      Vec<D> f;
+      for (int k = 0; k < D; ++k) {
+        history[k] = out.history[k][m];
+        f[k] = out.force[k][m];
       }
+      p.force[i] += f;
+      p.force[j] -= f;
+      if constexpr (D == 3) {
+        p.torque[i] += Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}};
+        p.torque[j] += Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}};
+      } else {
+        p.torque[i] += out.torque_i[0][m];
+        p.torque[j] += out.torque_j[0][m];
+      }
+    }
+    contacts += count;
   }
 
   ContactCounters& c = *p.counters;
