@@ -81,7 +81,9 @@ void expect_same_bits(const Case& c, int threads = 1) {
   // The run exercised what it checks: contacts that slid, particles removed.
   EXPECT_GT(sliding, 0u) << c.name;
   EXPECT_LT(p.size(), scene.particles.size()) << c.name;
-  if (limited_case) EXPECT_GT(limited, 0u) << c.name;
+  if (limited_case) {
+    EXPECT_GT(limited, 0u) << c.name;
+  }
 }
 
 std::vector<Case> cases() {

@@ -69,7 +69,7 @@ struct ContinuousLaw {
 
   double cutoff_ratio() const { return ratio; }
   double force(double r, const PairShape& s) const { return power_of(s.sigma / r); }
-  NormalResponse response(double r, double inverse_r, const PairShape& s) const {
+  NormalResponse response(double, double inverse_r, const PairShape& s) const {
     const double f = power_of(s.sigma * inverse_r);
     return {f, (exponent + 1.0) * f * inverse_r};
   }

@@ -10,7 +10,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "hopperdem/contact/pair_kernel.hpp"
 
@@ -167,6 +166,12 @@ struct TangentialLanes {
   M valid;  // lanes that hold a contact (the last vector of a block may be short)
 };
 
+// Both models' first step: δ_t rotated onto the tangent plane and advanced by v_t Δt.
+template <int D>
+HWY_INLINE VVec<D> advanced(const VVec<D>& displacement, const TangentialLanes<D>& c, double dt) {
+  return plus(rotate_onto_tangent_plane(displacement, c.normal), scaled(c.velocity, hn::Set(DF(), dt)));
+}
+
 // mindlin_tangential_force
 template <int D>
 HWY_INLINE VVec<D> tangential_force(const MindlinTangential&, VVec<D>& displacement, const TangentialLanes<D>& c,
@@ -174,7 +179,7 @@ HWY_INLINE VVec<D> tangential_force(const MindlinTangential&, VVec<D>& displacem
                                     const Dashpot& dashpot, LaneCounters& counters) {
   const DF d;
   const V zero = hn::Zero(d);
-  displacement = plus(rotate_onto_tangent_plane(displacement, c.normal), scaled(c.velocity, hn::Set(d, dashpot.dt)));
+  displacement = advanced(displacement, c, dashpot.dt);
   const V limit = hn::Mul(hn::Set(d, material.displacement_ratio), c.overlap);
   const M no_limit = hn::Le(limit, zero);
   displacement = select(no_limit, zeros<D>(), displacement);
@@ -213,7 +218,7 @@ HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displaceme
                                     const Dashpot& dashpot, LaneCounters& counters) {
   const DF d;
   const V zero = hn::Zero(d);
-  displacement = plus(rotate_onto_tangent_plane(displacement, c.normal), scaled(c.velocity, hn::Set(d, dashpot.dt)));
+  displacement = advanced(displacement, c, dashpot.dt);
   const V stiffness = material.tangential_stiffness > 0.0 ? hn::Set(d, material.tangential_stiffness)
                                                           : hn::Mul(hn::Set(d, 2.0 / 7.0), c.normal_stiffness);
   const M no_spring = hn::Le(stiffness, zero);
