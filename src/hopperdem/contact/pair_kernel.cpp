@@ -163,7 +163,7 @@ template <int D>
 struct TangentialLanes {
   VVec<D> normal, velocity;
   V elastic, total, overlap, normal_stiffness, mass;
-  M valid;  // lanes that hold a contact (the last vector of a block may be short)
+  M valid;  // lanes that hold a contact (the last vector of a block's contacts may be short)
 };
 
 // Both models' first step: δ_t rotated onto the tangent plane and advanced by v_t Δt.
@@ -258,14 +258,14 @@ HWY_INLINE VVec<D> gather_vec(const Vec<D>* base, VI slot_times_d) {
   return r;
 }
 template <int D>
-HWY_INLINE VSpin<D> gather_spin(const Spin<D>* base, VI slot) {
-  if constexpr (D == 3) return gather_vec<3>(base, hn::Add(hn::Add(slot, slot), slot));
-  else return hn::GatherIndex(DF(), base, slot);
-}
-template <int D>
 HWY_INLINE VI times_d(VI slot) {
   if constexpr (D == 3) return hn::Add(hn::Add(slot, slot), slot);
   else return hn::Add(slot, slot);
+}
+template <int D>
+HWY_INLINE VSpin<D> gather_spin(const Spin<D>* base, VI slot) {
+  if constexpr (D == 3) return gather_vec<3>(base, times_d<3>(slot));
+  else return hn::GatherIndex(DF(), base, slot);
 }
 
 template <int D, class Law, class Tangential>
