@@ -238,10 +238,17 @@ HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displaceme
   return select(no_spring, zeros<D>(), force);
 }
 
-// A block's entries or its contacts: pair entries and particle slots (gather indices),
-// padded to whole vectors.
-struct Listed {
-  alignas(64) std::int64_t entry[kBlock + HWY_MAX_BYTES / 8], i[kBlock + HWY_MAX_BYTES / 8], j[kBlock + HWY_MAX_BYTES / 8];
+// A block's entries (gather indices, padded to whole vectors) and, of those in contact, what
+// the first step already has in lanes: their separations and pair constants, so that the
+// second step loads them in order instead of gathering them again.
+constexpr std::size_t kPadded = kBlock + HWY_MAX_BYTES / 8;
+struct Entries {
+  alignas(64) std::int64_t entry[kPadded], i[kPadded], j[kPadded];
+};
+template <int D>
+struct Contacts : Entries {
+  alignas(64) double separation[D][kPadded], diameter_i[kPadded], diameter_j[kPadded], inverse_sum[kPadded],
+      mass[kPadded];
 };
 
 template <int D>
@@ -279,14 +286,16 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
   const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
   LaneCounters counters{0, 0, hn::Zero(d), hn::Zero(d), hn::Zero(d)};
   std::uint64_t contacts = 0;
-  Listed all, listed;  // the block's entries; those in contact
+  Entries all;             // the block's entries
+  Contacts<D> listed;      // those in contact
   Results<D> out;
 
   for (std::size_t block = p.begin; block < p.end; block += kBlock) {
     const std::size_t block_end = std::min(block + kBlock, p.end);
     // 1: the block's entries as gather indices, padded to whole vectors with the first; then,
-    // a vector at a time, the entries inside their cut-off listed in order (compressed), and
-    // the others' histories deleted (SPEC §3.3).
+    // a vector at a time, the entries inside their cut-off listed in order (compressed, in
+    // registers: a compressing store to memory is slow on some CPUs), and the others'
+    // histories deleted (SPEC §3.3).
     const std::size_t n = block_end - block;
     for (std::size_t m = 0; m < n + lanes; ++m) {
       const std::size_t k = m < n ? block + m : block;
@@ -294,6 +303,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       all.i[m] = p.pairs[k].i;
       all.j[m] = p.pairs[k].j;
     }
+    const PairConstants& constants = *p.constants;
     std::size_t count = 0;
     for (std::size_t m = 0; m < n; m += lanes) {
       const std::size_t first = block + m;
@@ -301,14 +311,21 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VI i = hn::LoadU(di, all.i + m), j = hn::LoadU(di, all.j + m);
       const VVec<D> separation_vector = minus(gather_vec<D>(p.position, times_d<D>(j)), gather_vec<D>(p.position, times_d<D>(i)));
       const V r2 = dot(separation_vector, separation_vector);
-      const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio),
-                               hn::Mul(hn::Set(d, 0.5), hn::Add(hn::MaskedLoad(in_block, d, p.constants->diameter_i.data() + first),
-                                                                hn::MaskedLoad(in_block, d, p.constants->diameter_j.data() + first))));
+      const V diameter_i = hn::MaskedLoad(in_block, d, constants.diameter_i.data() + first);
+      const V diameter_j = hn::MaskedLoad(in_block, d, constants.diameter_j.data() + first);
+      const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), hn::Mul(hn::Set(d, 0.5), hn::Add(diameter_i, diameter_j)));
       const M touching = hn::And(in_block, hn::Lt(r2, hn::Mul(cutoff, cutoff)));
-      const auto listed_mask = hn::RebindMask(di, touching);
-      hn::CompressStore(hn::LoadU(di, all.entry + m), listed_mask, di, listed.entry + count);
-      hn::CompressStore(i, listed_mask, di, listed.i + count);
-      hn::CompressStore(j, listed_mask, di, listed.j + count);
+      const auto touching_i = hn::RebindMask(di, touching);
+      hn::CompressStore(hn::LoadU(di, all.entry + m), touching_i, di, listed.entry + count);
+      hn::CompressStore(i, touching_i, di, listed.i + count);
+      hn::CompressStore(j, touching_i, di, listed.j + count);
+      for (int k = 0; k < D; ++k) hn::CompressStore(separation_vector.c[k], touching, d, listed.separation[k] + count);
+      hn::CompressStore(diameter_i, touching, d, listed.diameter_i + count);
+      hn::CompressStore(diameter_j, touching, d, listed.diameter_j + count);
+      hn::CompressStore(hn::MaskedLoad(in_block, d, constants.inverse_diameter_sum.data() + first), touching, d,
+                        listed.inverse_sum + count);
+      hn::CompressStore(hn::MaskedLoad(in_block, d, constants.effective_mass.data() + first), touching, d,
+                        listed.mass + count);
       count += hn::CountTrue(d, touching);
       std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
       hn::StoreMaskBits(d, hn::AndNot(touching, in_block), bits);
@@ -321,6 +338,11 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       listed.entry[m] = listed.entry[0];
       listed.i[m] = listed.i[0];
       listed.j[m] = listed.j[0];
+      for (int k = 0; k < D; ++k) listed.separation[k][m] = listed.separation[k][0];
+      listed.diameter_i[m] = listed.diameter_i[0];
+      listed.diameter_j[m] = listed.diameter_j[0];
+      listed.inverse_sum[m] = listed.inverse_sum[0];
+      listed.mass[m] = listed.mass[0];
     }
 
     // 2: the contacts, a vector at a time (pair_contact, contact_force).
@@ -329,10 +351,9 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VI i = hn::LoadU(di, listed.i + m), j = hn::LoadU(di, listed.j + m);
       const VI entry = hn::LoadU(di, listed.entry + m);
       const VI i_d = times_d<D>(i), j_d = times_d<D>(j);
-      const VVec<D> xi = gather_vec<D>(p.position, i_d), xj = gather_vec<D>(p.position, j_d);
-      const V di_ = hn::GatherIndex(d, p.constants->diameter_i.data(), entry);
-      const V dj = hn::GatherIndex(d, p.constants->diameter_j.data(), entry);
-      const VVec<D> separation_vector = minus(xj, xi);
+      const V di_ = hn::LoadU(d, listed.diameter_i + m), dj = hn::LoadU(d, listed.diameter_j + m);
+      VVec<D> separation_vector;
+      for (int k = 0; k < D; ++k) separation_vector.c[k] = hn::LoadU(d, listed.separation[k] + m);
       const V r2 = dot(separation_vector, separation_vector);
       const V diameter_sum = hn::Add(di_, dj);
       const V sigma = hn::Mul(hn::Set(d, 0.5), diameter_sum);
@@ -340,7 +361,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const V r = hn::Sqrt(r2);
       const V inverse_r = hn::Div(hn::Set(d, 1.0), r);
       const VVec<D> normal = scaled(separation_vector, inverse_r);
-      const V inverse_sum = hn::GatherIndex(d, p.constants->inverse_diameter_sum.data(), entry);
+      const V inverse_sum = hn::LoadU(d, listed.inverse_sum + m);
       const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
       const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
       const VVec<D> arm_i = scaled(normal, lever_i), arm_j = scaled(normal, lever_j);
@@ -349,7 +370,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VVec<D> velocity_j =
           minus(gather_vec<D>(p.velocity, j_d), spin_cross(gather_spin<D>(p.angular_velocity, j), arm_j));
       const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), di_), dj), inverse_sum);
-      const V mass = hn::GatherIndex(d, p.constants->effective_mass.data(), entry);
+      const V mass = hn::LoadU(d, listed.mass + m);
       const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
       const Response normal_response = response(law, r, inverse_r, sigma, reduced_radius);
