@@ -396,12 +396,17 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
     ContactCounters counters;  // on this thread's stack (no false sharing), merged below
     auto& records = thread_records_[t];
     std::array<Candidate, WallHistory<D>::kCapacity + 1> candidates;
+    // Beyond 64 patches every particle is looked at; else only those near a wall (the others
+    // have no wall history: find_wall_candidates ended it).
+    const std::size_t looked_at = every_patch ? n : near_wall_.size();
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t q = 0; q < looked_at; ++q) {
+      const std::size_t i = every_patch ? q : near_wall_[q];
       const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
       int found = 0;
-      auto consider = [&](std::size_t w) {
-        if (!patches[w].active || !patches[w].may_touch(p.position[i], reach)) return;
+      // may_touch is only a pre-filter: the candidates have passed a stricter one.
+      auto consider = [&](std::size_t w, bool prefilter) {
+        if (!patches[w].active || (prefilter && !patches[w].may_touch(p.position[i], reach))) return;
         const Vec<D> point = patches[w].nearest(p.position[i]);
         const double distance2 = norm2(point - p.position[i]);
         if (distance2 >= reach * reach) return;
@@ -413,10 +418,10 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
       };
       // The patches it may touch, in order (most particles: none); beyond 64 patches, all.
       if (every_patch)
-        for (std::size_t w = 0; w < patches.size() && found <= WallHistory<D>::kCapacity; ++w) consider(w);
+        for (std::size_t w = 0; w < patches.size() && found <= WallHistory<D>::kCapacity; ++w) consider(w, true);
       else
         for (std::uint64_t near = wall_candidates_[i]; near && found <= WallHistory<D>::kCapacity; near &= near - 1)
-          consider(static_cast<std::size_t>(std::countr_zero(near)));
+          consider(static_cast<std::size_t>(std::countr_zero(near)), false);
       if (found > WallHistory<D>::kCapacity) {
         overfull = true;
         found = WallHistory<D>::kCapacity;
@@ -484,9 +489,10 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
 // reach plus the skin. Between rebuilds a particle moves less than half the skin from where
 // the list was built, and this is found at that build or later, so less than the skin from
 // here. Removal (renumbering) and a rebuild make it anew. Up to 64 patches (one bit each).
+// A particle with none cannot touch a wall before then: its wall histories end here.
 template <int D>
 void Simulation<D>::find_wall_candidates() {
-  const Particles<D>& p = particles_;
+  Particles<D>& p = particles_;
   const auto& patches = container_.patches;
   const std::size_t n = p.size();
   wall_candidates_.resize(n);
@@ -500,7 +506,11 @@ void Simulation<D>::find_wall_candidates() {
       if (patches[w].may_touch(p.position[i], reach) && norm2(patches[w].nearest(p.position[i]) - p.position[i]) < reach * reach)
         near |= std::uint64_t{1} << w;
     wall_candidates_[i] = near;
+    if (!near && !p.wall_history[i].empty()) p.wall_history[i] = {};
   }
+  near_wall_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (wall_candidates_[i]) near_wall_.push_back(static_cast<std::uint32_t>(i));
 }
 
 // ---------------------------------------------------------------- run health

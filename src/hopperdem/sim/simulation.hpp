@@ -158,6 +158,7 @@ private:
   // per particle, the wall patches it may touch (bit w: patch w), as of neighbour rebuild
   // number wall_candidates_rebuild_ and the particles then present
   std::vector<std::uint64_t> wall_candidates_;
+  std::vector<std::uint32_t> near_wall_;  // the particles with any, in order
   std::uint64_t wall_candidates_rebuild_ = ~std::uint64_t{0};
 
   ContactCounters counters_;
