@@ -239,16 +239,15 @@ HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displaceme
 }
 
 // A block's entries (gather indices, padded to whole vectors) and, of those in contact, what
-// the first step already has in lanes: their separations and pair constants, so that the
-// second step loads them in order instead of gathering them again.
+// the first step already has in lanes: their separations and diameters, so that the second
+// step loads them in order instead of gathering them again.
 constexpr std::size_t kPadded = kBlock + HWY_MAX_BYTES / 8;
 struct Entries {
   alignas(64) std::int64_t entry[kPadded], i[kPadded], j[kPadded];
 };
 template <int D>
 struct Contacts : Entries {
-  alignas(64) double separation[D][kPadded], diameter_i[kPadded], diameter_j[kPadded], inverse_sum[kPadded],
-      mass[kPadded];
+  alignas(64) double separation[D][kPadded], diameter_i[kPadded], diameter_j[kPadded];
 };
 
 template <int D>
@@ -303,7 +302,6 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       all.i[m] = p.pairs[k].i;
       all.j[m] = p.pairs[k].j;
     }
-    const PairConstants& constants = *p.constants;
     std::size_t count = 0;
     for (std::size_t m = 0; m < n; m += lanes) {
       const std::size_t first = block + m;
@@ -311,8 +309,8 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VI i = hn::LoadU(di, all.i + m), j = hn::LoadU(di, all.j + m);
       const VVec<D> separation_vector = minus(gather_vec<D>(p.position, times_d<D>(j)), gather_vec<D>(p.position, times_d<D>(i)));
       const V r2 = dot(separation_vector, separation_vector);
-      const V diameter_i = hn::MaskedLoad(in_block, d, constants.diameter_i.data() + first);
-      const V diameter_j = hn::MaskedLoad(in_block, d, constants.diameter_j.data() + first);
+      const V diameter_i = hn::GatherIndex(d, p.diameter, i);
+      const V diameter_j = hn::GatherIndex(d, p.diameter, j);
       const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), hn::Mul(hn::Set(d, 0.5), hn::Add(diameter_i, diameter_j)));
       const M touching = hn::And(in_block, hn::Lt(r2, hn::Mul(cutoff, cutoff)));
       const auto touching_i = hn::RebindMask(di, touching);
@@ -322,10 +320,6 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       for (int k = 0; k < D; ++k) hn::CompressStore(separation_vector.c[k], touching, d, listed.separation[k] + count);
       hn::CompressStore(diameter_i, touching, d, listed.diameter_i + count);
       hn::CompressStore(diameter_j, touching, d, listed.diameter_j + count);
-      hn::CompressStore(hn::MaskedLoad(in_block, d, constants.inverse_diameter_sum.data() + first), touching, d,
-                        listed.inverse_sum + count);
-      hn::CompressStore(hn::MaskedLoad(in_block, d, constants.effective_mass.data() + first), touching, d,
-                        listed.mass + count);
       count += hn::CountTrue(d, touching);
       std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
       hn::StoreMaskBits(d, hn::AndNot(touching, in_block), bits);
@@ -341,8 +335,6 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       for (int k = 0; k < D; ++k) listed.separation[k][m] = listed.separation[k][0];
       listed.diameter_i[m] = listed.diameter_i[0];
       listed.diameter_j[m] = listed.diameter_j[0];
-      listed.inverse_sum[m] = listed.inverse_sum[0];
-      listed.mass[m] = listed.mass[0];
     }
 
     // 2: the contacts, a vector at a time (pair_contact, contact_force).
@@ -361,7 +353,9 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const V r = hn::Sqrt(r2);
       const V inverse_r = hn::Div(hn::Set(d, 1.0), r);
       const VVec<D> normal = scaled(separation_vector, inverse_r);
-      const V inverse_sum = hn::LoadU(d, listed.inverse_sum + m);
+      // 1/(d_i + d_j) and m_eff are found here rather than kept per pair: streaming them in
+      // from memory cost more than the two divisions once the list outgrew the cache.
+      const V inverse_sum = hn::Div(hn::Set(d, 1.0), diameter_sum);
       const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
       const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
       const VVec<D> arm_i = scaled(normal, lever_i), arm_j = scaled(normal, lever_j);
@@ -370,7 +364,8 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       const VVec<D> velocity_j =
           minus(gather_vec<D>(p.velocity, j_d), spin_cross(gather_spin<D>(p.angular_velocity, j), arm_j));
       const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), di_), dj), inverse_sum);
-      const V mass = hn::LoadU(d, listed.mass + m);
+      const V mass =
+          hn::Div(hn::Set(d, 1.0), hn::Add(hn::GatherIndex(d, p.inverse_mass, i), hn::GatherIndex(d, p.inverse_mass, j)));
       const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
       const Response normal_response = response(law, r, inverse_r, sigma, reduced_radius);

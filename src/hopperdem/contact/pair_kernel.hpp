@@ -9,7 +9,6 @@
 // the results added to the particles in order.
 #include <cstddef>
 #include <cstdint>
-#include <vector>
 
 #include "hopperdem/contact/contact_force.hpp"
 #include "hopperdem/contact/normal_laws.hpp"
@@ -21,39 +20,16 @@ struct PairIndices {
   std::uint32_t i, j;
 };
 
-// What the contact needs of a pair's two particles that stays fixed while the pair does, per
-// list entry (structure of arrays): loaded in order by the vector pass instead of gathered
-// from the particles, and two divisions fewer per contact. The same expressions as
-// pair_contact's, so the same bits.
-struct PairConstants {
-  std::vector<double> diameter_i, diameter_j;
-  std::vector<double> inverse_diameter_sum;  // 1/(d_i + d_j)
-  std::vector<double> effective_mass;        // 1/(1/m_i + 1/m_j)
-
-  template <class Particles>
-  void set(std::size_t k, const Particles& p, std::uint32_t i, std::uint32_t j) {
-    diameter_i[k] = p.diameter[i];
-    diameter_j[k] = p.diameter[j];
-    inverse_diameter_sum[k] = 1.0 / (p.diameter[i] + p.diameter[j]);
-    effective_mass[k] = 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
-  }
-  void move(std::size_t from, std::size_t to) {
-    for (auto* field : {&diameter_i, &diameter_j, &inverse_diameter_sum, &effective_mass}) (*field)[to] = (*field)[from];
-  }
-  void resize(std::size_t n) {
-    for (auto* field : {&diameter_i, &diameter_j, &inverse_diameter_sum, &effective_mass}) field->resize(n);
-  }
-};
-
 template <int D>
 struct PairPass {
   // the particles
   const Vec<D>* position;
   const Vec<D>* velocity;
   const Spin<D>* angular_velocity;
-  // the list, its constants and histories, entries [begin, end)
+  const double* diameter;
+  const double* inverse_mass;
+  // the list and its histories, entries [begin, end)
   const PairIndices* pairs;
-  const PairConstants* constants;
   Vec<D>* history;
   std::size_t begin, end;
   // the contact

@@ -81,13 +81,11 @@ public:
       pairs_[out] = {new_index_[pair.i], new_index_[pair.j]};
       keys_[out] = keys_[k];
       history_[out] = history_[k];
-      constants_.move(k, out);
       ++out;
     }
     pairs_.resize(out);
     keys_.resize(out);
     history_.resize(out);
-    constants_.resize(out);
   }
 
   // Rebuilds if needed; returns true if it did.
@@ -105,7 +103,6 @@ public:
   std::int64_t cell_key(const Vec<D>& x) const { return cell_of(x); }
 
   const std::vector<Pair>& pairs() const { return pairs_; }
-  const PairConstants& constants() const { return constants_; }
   std::vector<Vec<D>>& history() { return history_; }
   const std::vector<Vec<D>>& history() const { return history_; }
   const std::vector<PairKey>& keys() const { return keys_; }
@@ -130,7 +127,6 @@ public:
       if (valid_ && reference_.size() != particle_count) archive.fail("neighbour reference positions do not match the particles");
       for (const Pair& pair : pairs_)
         if (pair.i >= particle_count || pair.j >= particle_count) archive.fail("a pair of particles that do not exist");
-      find_constants(particles);  // derived from the particles: found again, not saved
     }
   }
 
@@ -240,20 +236,12 @@ public:
       for (std::uint32_t e = bucket_start_[lo]; e < bucket_start_[lo + 1]; ++e)
         if (carried_[e].key.hi == keys_[k].hi) history_[k] = carried_[e].displacement;
     }
-    find_constants(p, threads);
     reference_ = p.position;
     valid_ = true;
     ++rebuilds_;
   }
 
 private:
-  void find_constants(const Particles<D>& p, int threads = 1) {
-    const std::size_t n = pairs_.size();
-    constants_.resize(n);
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::size_t k = 0; k < n; ++k) constants_.set(k, p, pairs_[k].i, pairs_[k].j);
-  }
-
   template <class Visit>
   void visit_stencil(const int* coords, Visit&& visit) const {
     if constexpr (D == 2) {
@@ -300,7 +288,6 @@ private:
   std::vector<PairKey> keys_;
   std::vector<Vec<D>> history_;
   std::vector<Vec<D>> reference_;
-  PairConstants constants_;
   // scratch kept between rebuilds to avoid reallocation
   std::vector<Carried> carried_;
   std::vector<std::uint32_t> bucket_start_, fill_buckets_;  // carried_ by lower id

@@ -38,10 +38,10 @@ MemoryEstimate estimate(const Settings& s) {
                               sizeof(ParticleId) + 2.0 + sizeof(WallHistory<D>) + sizeof(Vec<D>) + 2.0 * sizeof(int) +
                               (threads - 1.0) * (sizeof(Vec<D>) + sizeof(Spin<D>)) + 20.0;
   m.particles = n * per_particle;
-  // Each pair: indices, id key, history and constants, plus its copy in a thread's part while
+  // Each pair: indices, id key and history, plus its copy in a thread's part while
   // rebuilding; each contact's history carried over a rebuild.
   using Pair = typename NeighborList<D>::Pair;
-  m.pairs = pairs * (2.0 * sizeof(Pair) + sizeof(PairKey) + sizeof(Vec<D>) + 4.0 * sizeof(double)) +
+  m.pairs = pairs * (2.0 * sizeof(Pair) + sizeof(PairKey) + sizeof(Vec<D>)) +
             contacts * (sizeof(PairKey) + sizeof(Vec<D>) + sizeof(std::uint32_t));
   m.grid = static_cast<double>(grid.cell_count()) * 3.0 * sizeof(int);
   // A snapshot lists every contact twice (the threads' lists and their merge).

@@ -332,8 +332,8 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
       for (std::size_t k = begin; k < end; ++k) pair_contact(law, tangential, k, force, torque, counters, records);
       return;
     }
-    vector_pair_pass(PairPass<D>{p.position.data(), p.velocity.data(), p.angular_velocity.data(),
-                                 neighbors_.pairs().data(), &neighbors_.constants(), neighbors_.history().data(), begin,
+    vector_pair_pass(PairPass<D>{p.position.data(), p.velocity.data(), p.angular_velocity.data(), p.diameter.data(), p.inverse_mass.data(),
+                                 neighbors_.pairs().data(), neighbors_.history().data(), begin,
                                  end, law, tangential, settings_.particle_pair, settings_.conventions, cutoff_ratio_,
                                  settings_.step, force, torque, &counters});
   };
