@@ -74,6 +74,7 @@ public:
       if (!remove[i]) reference_[kept++] = reference_[i];
     }
     reference_.resize(kept);
+    ++revision_;
     std::size_t out = 0;
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
       const Pair pair = pairs_[k];
@@ -107,6 +108,8 @@ public:
   const std::vector<Vec<D>>& history() const { return history_; }
   const std::vector<PairKey>& keys() const { return keys_; }
   std::uint64_t rebuilds() const { return rebuilds_; }
+  // Changes whenever the pairs do (a rebuild, a removal's renumbering, a load).
+  std::uint64_t revision() const { return revision_; }
   int cell_count() const { return cell_count_total_; }
   double skin() const { return skin_; }
 
@@ -122,6 +125,7 @@ public:
     archive.bounded(valid_, 2);
     archive(rebuilds_);
     if constexpr (Archive::loading) {
+      ++revision_;
       if (keys_.size() != pairs_.size() || history_.size() != pairs_.size())
         archive.fail("pair list, keys and histories of different lengths");
       if (valid_ && reference_.size() != particle_count) archive.fail("neighbour reference positions do not match the particles");
@@ -239,6 +243,7 @@ public:
     reference_ = p.position;
     valid_ = true;
     ++rebuilds_;
+    ++revision_;
   }
 
 private:
@@ -283,6 +288,7 @@ private:
   double skin_ = 0.3;
   bool valid_ = false;
   std::uint64_t rebuilds_ = 0;
+  std::uint64_t revision_ = 0;
 
   std::vector<Pair> pairs_;
   std::vector<PairKey> keys_;

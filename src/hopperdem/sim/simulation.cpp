@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "hopperdem/contact/pair_kernel.hpp"
@@ -341,6 +342,26 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
     share(0, pairs, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
     return;
   }
+  // A share of the list touches a window of slots (the list runs through the particles in slot
+  // order, each with its neighbours): only that part of a thread's buffers is cleared and added.
+  if (share_windows_revision_ != neighbors_.revision() || share_windows_.size() != static_cast<std::size_t>(threads_)) {
+    share_windows_.assign(threads_, SlotWindow{});
+#pragma omp parallel for num_threads(threads_) schedule(static, 1)
+    for (int t = 0; t < threads_; ++t) {
+      SlotWindow window{std::numeric_limits<std::size_t>::max(), 0};  // none until a pair is seen
+      for (std::size_t k = pairs * t / threads_; k < pairs * (t + 1) / threads_; ++k) {
+        const auto [i, j] = neighbors_.pairs()[k];
+        window = {std::min<std::size_t>({window.first, i, j}), std::max<std::size_t>({window.last, i, j})};
+      }
+      share_windows_[t] = window;
+    }
+    share_windows_revision_ = neighbors_.revision();
+  }
+  std::size_t buffered_first = n, buffered_last = 0;
+  for (int t = 1; t < threads_; ++t) {
+    buffered_first = std::min(buffered_first, share_windows_[t].first);
+    buffered_last = std::max(buffered_last, share_windows_[t].last);
+  }
 #pragma omp parallel num_threads(threads_)
   {
     // Thread 0 accumulates straight into the particle arrays, the others into their buffers.
@@ -348,8 +369,15 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
     Vec<D>* force = p.force.data();
     Spin<D>* torque = p.torque.data();
     if (t > 0) {
-      thread_force_[t].assign(n, Vec<D>{});
-      thread_torque_[t].assign(n, Spin<D>{});
+      const SlotWindow window = share_windows_[t];
+      if (thread_force_[t].size() < n) {
+        thread_force_[t].resize(n);
+        thread_torque_[t].resize(n);
+      }
+      if (window.first <= window.last) {
+        std::fill(thread_force_[t].begin() + window.first, thread_force_[t].begin() + window.last + 1, Vec<D>{});
+        std::fill(thread_torque_[t].begin() + window.first, thread_torque_[t].begin() + window.last + 1, Spin<D>{});
+      }
       force = thread_force_[t].data();
       torque = thread_torque_[t].data();
     }
@@ -357,12 +385,15 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
     share(pairs * t / threads_, pairs * (t + 1) / threads_, force, torque, counters, thread_records_[t]);
     thread_counters_[t].merge(counters);
 #pragma omp barrier
+    if (buffered_first <= buffered_last) {
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i)
-      for (int u = 1; u < threads_; ++u) {
-        p.force[i] += thread_force_[u][i];
-        p.torque[i] += thread_torque_[u][i];
-      }
+      for (std::size_t i = buffered_first; i <= buffered_last; ++i)
+        for (int u = 1; u < threads_; ++u)
+          if (i >= share_windows_[u].first && i <= share_windows_[u].last) {
+            p.force[i] += thread_force_[u][i];
+            p.torque[i] += thread_torque_[u][i];
+          }
+    }
   }
 }
 

@@ -170,6 +170,13 @@ private:
   int threads_ = 1;
   std::vector<std::vector<Vec<D>>> thread_force_;
   std::vector<std::vector<Spin<D>>> thread_torque_;
+  // The slots each thread's share of the pair list touches, [first, last] (first > last: none),
+  // as of pair-list revision share_windows_revision_: only these of its buffers are used.
+  struct SlotWindow {
+    std::size_t first = 1, last = 0;
+  };
+  std::vector<SlotWindow> share_windows_;
+  std::uint64_t share_windows_revision_ = ~std::uint64_t{0};
   std::vector<ContactCounters> thread_counters_;
   std::vector<std::vector<ContactRecord<D>>> thread_records_;
   std::uint64_t damping_limited_total_ = 0;
