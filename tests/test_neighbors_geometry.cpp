@@ -132,24 +132,34 @@ double largest_difference(const Particles<D>& a, const Particles<D>& b) {
 // skin: the skin only decides how often the list is rebuilt (differences: summation order).
 // Four time units of filling and settling in the small hopper, with one setting changed.
 template <int D, class Change>
-Simulation<D> short_settling_run(Change change) {
+Simulation<D> short_settling_run(Change change, double stop = 4.0) {
   Settings s = scenes::small_hopper(D);
   s.open = 3.0;
-  s.stop = 4.0;
+  s.stop = stop;
   change(s);
   Simulation<D> sim(s);
-  sim.run_until(4.0);
+  sim.run_until(stop);
   return sim;
 }
 
+// The same, on into the discharge: the skin also bounds which particles the outlet
+// bookkeeping looks at, so the same particles must cross the outlet and be removed, at the
+// same steps.
 template <int D>
 void check_skin_independence() {
-  auto run = [](double skin) { return short_settling_run<D>([&](Settings& s) { s.skin = skin; }); };
-  const Simulation<D> thin = run(0.1), thick = run(0.6);
+  auto run = [](double skin) { return short_settling_run<D>([&](Settings& s) { s.skin = skin; }, 7.0); };
+  const Simulation<D> thin = run(0.1), thick = run(1.0);
   ASSERT_EQ(thin.particles().size(), thick.particles().size());
   ASSERT_GT(thin.particles().size(), 50u);
+  EXPECT_LT(thin.particles().size(), thin.inserted());  // some were removed below the outlet
   EXPECT_GT(thin.neighbors().rebuilds(), thick.neighbors().rebuilds());
   EXPECT_LT(largest_difference(thin.particles(), thick.particles()), 1e-6);
+  ASSERT_EQ(thin.discharge_events().size(), thick.discharge_events().size());
+  ASSERT_GT(thin.discharge_events().size(), 10u);
+  for (std::size_t e = 0; e < thin.discharge_events().size(); ++e) {
+    EXPECT_EQ(thin.discharge_events()[e].id, thick.discharge_events()[e].id);
+    EXPECT_EQ(thin.discharge_events()[e].time, thick.discharge_events()[e].time);
+  }
 }
 TEST(NeighborList, ResultsIndependentOfSkin2D) { check_skin_independence<2>(); }
 TEST(NeighborList, ResultsIndependentOfSkin3D) { check_skin_independence<3>(); }

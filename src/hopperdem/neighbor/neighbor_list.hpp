@@ -66,6 +66,7 @@ public:
   // stays a valid superset of the contacts, so removal costs no rebuild (the outlet removes a
   // particle every few steps). Call before the particles' `remove_flagged`.
   void remove_particles(const std::vector<char>& remove) {
+    ++revision_;
     if (!valid_) return;
     new_index_.resize(remove.size());
     std::uint32_t kept = 0;
@@ -74,7 +75,6 @@ public:
       if (!remove[i]) reference_[kept++] = reference_[i];
     }
     reference_.resize(kept);
-    ++revision_;
     std::size_t out = 0;
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
       const Pair pair = pairs_[k];

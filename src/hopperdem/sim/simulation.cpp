@@ -418,7 +418,7 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
   const std::size_t n = p.size();
   bool overfull = false;
   const bool every_patch = patches.size() > 64;
-  if (!every_patch && (wall_candidates_rebuild_ != neighbors_.rebuilds() || wall_candidates_.size() != n))
+  if (!every_patch && wall_candidates_revision_ != neighbors_.revision())
     find_wall_candidates();
 
 #pragma omp parallel num_threads(threads_) reduction(|| : overfull)
@@ -527,7 +527,7 @@ void Simulation<D>::find_wall_candidates() {
   const auto& patches = container_.patches;
   const std::size_t n = p.size();
   wall_candidates_.resize(n);
-  wall_candidates_rebuild_ = neighbors_.rebuilds();
+  wall_candidates_revision_ = neighbors_.revision();
   const double skin = neighbors_.skin();
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -583,9 +583,16 @@ template <int D>
 void Simulation<D>::count_and_remove_discharged() {
   if (!container_.has_outlet() || phase_ != Phase::discharge) return;
   Particles<D>& p = particles_;
+  // Until the next rebuild every particle stays within half the skin of where the list was
+  // built, so within the skin of where it is now: only those now below the skin can cross.
+  if (outlet_candidates_revision_ != neighbors_.revision()) {
+    outlet_candidates_.clear();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.position[i][D - 1] < neighbors_.skin()) outlet_candidates_.push_back(static_cast<std::uint32_t>(i));
+    outlet_candidates_revision_ = neighbors_.revision();
+  }
   bool any_removed = false;
-  removal_flags_.assign(p.size(), 0);
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  for (const std::uint32_t i : outlet_candidates_) {
     const double h = p.position[i][D - 1];
     if (!p.discharged[i] && h < 0.0) {  // first crossing of the outlet plane (SPEC §5.3)
       p.discharged[i] = 1;
@@ -594,6 +601,7 @@ void Simulation<D>::count_and_remove_discharged() {
       discharge_events_.push_back({p.id[i], time_, p.mass[i]});
     }
     if (h < -settings_.removal_depth) {
+      if (!any_removed) removal_flags_.assign(p.size(), 0);
       removal_flags_[i] = 1;
       any_removed = true;
       if (p.discharged[i]) --discharged_not_removed_;

@@ -155,11 +155,15 @@ private:
   std::size_t discharged_not_removed_ = 0;
   double inside_mass_at_open_ = 0.0;
   std::vector<char> removal_flags_;
-  // per particle, the wall patches it may touch (bit w: patch w), as of neighbour rebuild
-  // number wall_candidates_rebuild_ and the particles then present
+  // The particles low enough to cross the outlet plane before the next neighbour rebuild, in
+  // slot order, as of pair-list revision outlet_candidates_revision_.
+  std::vector<std::uint32_t> outlet_candidates_;
+  std::uint64_t outlet_candidates_revision_ = ~std::uint64_t{0};
+  // per particle, the wall patches it may touch (bit w: patch w), as of pair-list revision
+  // wall_candidates_revision_ (a rebuild or a removal)
   std::vector<std::uint64_t> wall_candidates_;
   std::vector<std::uint32_t> near_wall_;  // the particles with any, in order
-  std::uint64_t wall_candidates_rebuild_ = ~std::uint64_t{0};
+  std::uint64_t wall_candidates_revision_ = ~std::uint64_t{0};
 
   ContactCounters counters_;
   Recording recording_ = Recording::none;
