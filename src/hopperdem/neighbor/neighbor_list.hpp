@@ -184,14 +184,13 @@ public:
     for (std::size_t k = 0; k < keys_.size(); ++k)
       if (norm2(history_[k]) > 0.0) carried_[fill_buckets_[keys_[k].lo]++] = {keys_[k], history_[k]};
 
-    // Counting sort of particles into cells.
+    // Counting sort of particles into cells (finding the cells, the costly part, in parallel).
     const std::size_t n = p.size();
-    cell_start_.assign(cell_count_total_ + 1, 0);
     particle_cell_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      particle_cell_[i] = cell_of(p.position[i]);
-      ++cell_start_[particle_cell_[i] + 1];
-    }
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) particle_cell_[i] = cell_of(p.position[i]);
+    cell_start_.assign(cell_count_total_ + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++cell_start_[particle_cell_[i] + 1];
     for (int c = 0; c < cell_count_total_; ++c) cell_start_[c + 1] += cell_start_[c];
     cell_members_.resize(n);
     fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
