@@ -1,10 +1,11 @@
 #!/usr/bin/python3
-"""Cost per particle-step against N, from bench_runs' CSV (BM_Hopper<3>/N/threads/steps rows).
+"""Cost per particle-step against N, from bench_runs' CSV (BM_Hopper<3>/N/threads rows).
 
     /usr/bin/python3 bench/plot_scaling.py bench/results/runs.csv docs/img/scaling.png
 
-Draws microseconds per particle-step (wall time / particles / steps) for each thread count,
-with the share of the pair forces beside each point; prints the table it drew.
+Draws microseconds per particle-step (wall time / particles / steps, the same 200 steps after
+the same 200 at every N) for each thread count; prints the table it drew, with the share of
+the pair forces and the contacts per particle.
 """
 import csv
 import re
@@ -19,19 +20,19 @@ import matplotlib.pyplot as plt  # noqa: E402
 def main(source, target):
     series = {}
     for row in csv.DictReader(open(source)):
-        match = re.match(r'"?BM_Hopper<3>/(\d+)/(\d+)/(\d+)', row["name"])
+        match = re.match(r'"?BM_Hopper<3>/(\d+)/(\d+)/', row["name"])
         if not match or not row.get("particle_steps_per_second"):
             continue
         n, threads = int(match.group(1)), int(match.group(2))
         cost = 1e6 / float(row["particle_steps_per_second"])
-        series.setdefault(threads, []).append((n, cost, float(row["pair_share"])))
+        series.setdefault(threads, []).append((n, cost, float(row["pair_share"]), float(row["contacts_per_particle"])))
     figure, axes = plt.subplots(figsize=(6.4, 4.2))
-    print(f"{'N':>9s} {'threads':>7s} {'us/particle-step':>17s} {'pair share':>10s}")
+    print(f"{'N':>9s} {'threads':>7s} {'us/particle-step':>17s} {'pair share':>10s} {'contacts/particle':>17s}")
     for threads, points in sorted(series.items()):
         points.sort()
         axes.plot([p[0] for p in points], [p[1] for p in points], "o-", label=f"{threads} thread(s)")
-        for n, cost, share in points:
-            print(f"{n:9d} {threads:7d} {cost:17.4f} {share:10.2f}")
+        for n, cost, share, contacts in points:
+            print(f"{n:9d} {threads:7d} {cost:17.4f} {share:10.2f} {contacts:17.2f}")
     axes.set_xscale("log")
     axes.set_ylim(bottom=0)
     axes.set_xlabel("spheres N (packed 3D hopper, B = 9, D and height scaled as N^(1/3))")
