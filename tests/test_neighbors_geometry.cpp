@@ -64,9 +64,16 @@ TEST(NeighborList, HistorySurvivesRebuildAndReordering) {
   NeighborList<3> list;
   list.configure(Vec3{}, Vec3{{6, 6, 6}}, 1.2, 0.3);
   list.update(p, 1.2);
-  ASSERT_FALSE(list.pairs().empty());
-  const PairKey key = list.keys()[0];
-  list.history()[0] = Vec3{{0.01, 0.02, 0.03}};
+  // The first entry of the contact list inside its cut-off (a history beyond it is deleted).
+  std::size_t c = 0;
+  auto inside = [&](std::size_t e) {
+    const auto [i, j] = list.contact_pairs()[e];
+    return norm(p.position[j] - p.position[i]) < 1.2 * 0.5 * (p.diameter[i] + p.diameter[j]);
+  };
+  while (c < list.contact_pairs().size() && !inside(c)) ++c;
+  ASSERT_LT(c, list.contact_pairs().size());
+  const PairKey key = list.contact_key(c);
+  list.contact_history()[c] = Vec3{{0.01, 0.02, 0.03}};
   // Remove some particles (slots shift), then rebuild.
   std::vector<char> remove(p.size(), 0);
   for (std::size_t i = 0; i < p.size(); i += 3)
@@ -85,9 +92,12 @@ TEST(NeighborList, RemovalRenumbersWithoutRebuilding) {
   NeighborList<3> list;
   list.configure(Vec3{}, Vec3{{6, 6, 6}}, 1.2, 0.3);
   list.update(p, 1.2);
-  for (std::size_t k = 0; k < list.pairs().size(); ++k) list.history()[k] = Vec3{{1e-3 * k, 0, 0}};
+  ASSERT_LT(list.contact_pairs().size(), list.pairs().size()) << "the contact list is the near part of the pair list";
   std::map<PairKey, Vec3> before;
-  for (std::size_t k = 0; k < list.keys().size(); ++k) before[list.keys()[k]] = list.history()[k];
+  for (std::size_t c = 0; c < list.contact_pairs().size(); ++c) {
+    list.contact_history()[c] = Vec3{{1e-3 * (c + 1), 0, 0}};
+    before[list.contact_key(c)] = list.contact_history()[c];
+  }
   std::vector<char> remove(p.size(), 0);
   std::set<ParticleId> removed;
   for (std::size_t i = 1; i < p.size(); i += 4) {
@@ -108,7 +118,15 @@ TEST(NeighborList, RemovalRenumbersWithoutRebuilding) {
     EXPECT_FALSE(removed.count(key.lo) || removed.count(key.hi));
     EXPECT_EQ(p.id[list.pairs()[k].i], key.lo);
     EXPECT_EQ(p.id[list.pairs()[k].j], key.hi);
-    EXPECT_EQ(list.history()[k], before.at(key));
+  }
+  // The contact list too: the fresh one's entries, slots renumbered, histories kept.
+  ASSERT_EQ(list.contact_pairs().size(), fresh.contact_pairs().size());
+  for (std::size_t c = 0; c < list.contact_pairs().size(); ++c) {
+    const PairKey key = list.contact_key(c);
+    EXPECT_EQ(key, fresh.contact_key(c));
+    EXPECT_EQ(p.id[list.contact_pairs()[c].i], key.lo);
+    EXPECT_EQ(p.id[list.contact_pairs()[c].j], key.hi);
+    EXPECT_EQ(list.contact_history()[c], before.at(key));
   }
 }
 

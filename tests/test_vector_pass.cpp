@@ -77,7 +77,7 @@ void expect_same_bits(const Case& c, int threads = 1) {
   EXPECT_TRUE(same_bits(p.angular_velocity, q.angular_velocity)) << c.name;
   EXPECT_TRUE(same_bits(p.force, q.force)) << c.name;
   EXPECT_TRUE(same_bits(p.torque, q.torque)) << c.name;
-  EXPECT_TRUE(same_bits(fast.neighbors().history(), reference.neighbors().history())) << c.name;
+  EXPECT_TRUE(same_bits(fast.neighbors().contact_history(), reference.neighbors().contact_history())) << c.name;
   // The run exercised what it checks: contacts that slid, particles removed.
   EXPECT_GT(sliding, 0u) << c.name;
   EXPECT_LT(p.size(), scene.particles.size()) << c.name;

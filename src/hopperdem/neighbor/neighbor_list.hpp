@@ -1,11 +1,17 @@
 #pragma once
 // Cell binning plus a Verlet pair list with a skin (SPEC via issue: rebuilt when a particle
-// has moved more than half the skin, and after insertion; removal only renumbers it).
+// has moved more than half the skin, and after insertion; removal only renumbers it), and
+// inside it the contact list the force loop runs over.
 //
-// The list is a flat array of pairs, each oriented so that id[i] < id[j], with the pair's
-// tangential history stored beside it in list order: the force loop reads its history with
-// no lookup. Each pair also stores its id key, so a rebuild carries the history over by a
-// sorted merge on permanent ids — valid even after particles were removed or re-ordered
+// The pair list is a flat array of pairs, each oriented so that id[i] < id[j], with its id
+// key. The contact list holds, in pair-list order, the entries within the cut-off plus a thin
+// contact skin (a quarter of the skin), each with its tangential history beside it: the force
+// loop reads its history with no lookup, and entries that cannot touch cost it nothing. It is
+// made anew from the pair list once a particle has moved half the contact skin. An entry left
+// out is farther than its cut-off plus the contact skin, and until the next refresh each of its
+// particles moves less than half of that: it cannot touch, its history is zero, and the forces
+// are those of a loop over the whole pair list, summed in the same order. A rebuild carries
+// the histories over by their id keys — valid even after particles were removed or re-ordered
 // (and, later, migrated between processes).
 #include <algorithm>
 #include <cmath>
@@ -38,9 +44,13 @@ public:
   // cell_size must be at least the largest cut-off plus the skin.
   static constexpr double kMaxCells = 2e8;
 
+  // The thickness of the contact list's skin, as a fraction of the pair list's.
+  static constexpr double kContactSkinFraction = 0.25;
+
   void configure(const Vec<D>& lower, const Vec<D>& upper, double largest_cutoff, double skin) {
     lower_ = lower;
     skin_ = skin;
+    cutoff_ratio_ = largest_cutoff;
     cell_size_ = largest_cutoff + skin;
     double cells = 1;
     for (int k = 0; k < D; ++k) {
@@ -62,94 +72,182 @@ public:
   void invalidate() { valid_ = false; }
 
   // Follows the particles' own stable removal (`remove[i]` set: slot i goes): the pairs of the
-  // removed particles go and the rest are renumbered, histories kept beside them. The list
-  // stays a valid superset of the contacts, so removal costs no rebuild (the outlet removes a
+  // removed particles go and the rest are renumbered, histories kept beside them. The lists
+  // stay valid supersets of the contacts, so removal costs no rebuild (the outlet removes a
   // particle every few steps). Call before the particles' `remove_flagged`.
   void remove_particles(const std::vector<char>& remove) {
     ++revision_;
+    ++contact_revision_;
     if (!valid_) return;
     new_index_.resize(remove.size());
     std::uint32_t kept = 0;
     for (std::size_t i = 0; i < remove.size(); ++i) {
       new_index_[i] = kept;
-      if (!remove[i]) reference_[kept++] = reference_[i];
+      if (!remove[i]) {
+        reference_[kept] = reference_[i];
+        contact_reference_[kept] = contact_reference_[i];
+        ++kept;
+      }
     }
     reference_.resize(kept);
+    contact_reference_.resize(kept);
+    constexpr std::uint32_t gone = ~std::uint32_t{0};
+    new_entry_.resize(pairs_.size());
     std::size_t out = 0;
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
       const Pair pair = pairs_[k];
+      new_entry_[k] = gone;
       if (remove[pair.i] || remove[pair.j]) continue;
+      new_entry_[k] = static_cast<std::uint32_t>(out);
       pairs_[out] = {new_index_[pair.i], new_index_[pair.j]};
       keys_[out] = keys_[k];
-      history_[out] = history_[k];
       ++out;
     }
     pairs_.resize(out);
     keys_.resize(out);
-    history_.resize(out);
+    out = 0;
+    for (std::size_t c = 0; c < contact_entry_.size(); ++c) {
+      const std::uint32_t entry = new_entry_[contact_entry_[c]];
+      if (entry == gone) continue;
+      contact_entry_[out] = entry;
+      contact_pairs_[out] = pairs_[entry];
+      contact_history_[out] = contact_history_[c];
+      ++out;
+    }
+    contact_entry_.resize(out);
+    contact_pairs_.resize(out);
+    contact_history_.resize(out);
   }
 
-  // Rebuilds if needed; returns true if it did.
+  // Rebuilds if needed, else refreshes the contact list if needed; returns true if it rebuilt.
   bool update(const Particles<D>& p, double cutoff_ratio, int threads = 1) {
-    if (!needs_rebuild(p, threads)) return false;
+    if (!needs_rebuild(p, threads)) {
+      update_contacts(p, threads);
+      return false;
+    }
     rebuild(p, cutoff_ratio, threads);
     return true;
   }
 
-  // After insertion or removal, or once a particle has moved more than half the skin.
-  bool needs_rebuild(const Particles<D>& p, int threads = 1) const { return !valid_ || moved_past_half_skin(p, threads); }
+  // After insertion, or once a particle has moved more than half the skin.
+  bool needs_rebuild(const Particles<D>& p, int threads = 1) const {
+    return !valid_ || moved_more_than(p, reference_, 0.5 * skin_, threads);
+  }
+
+  // Makes the contact list anew from the pair list once a particle has moved more than half
+  // the contact skin since it was made (call when no rebuild is needed).
+  void update_contacts(const Particles<D>& p, int threads = 1) {
+    if (!moved_more_than(p, contact_reference_, 0.5 * contact_skin(), threads)) return;
+    previous_entry_.swap(contact_entry_);
+    previous_history_.swap(contact_history_);
+    find_contact_entries(p, threads, [](std::size_t) { return false; });
+    // The histories carried over by pair-list entry (both lists are in entry order).
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t c = 0; c < contact_entry_.size(); ++c) {
+      const auto at = std::lower_bound(previous_entry_.begin(), previous_entry_.end(), contact_entry_[c]);
+      contact_history_[c] = at != previous_entry_.end() && *at == contact_entry_[c]
+                                ? previous_history_[static_cast<std::size_t>(at - previous_entry_.begin())]
+                                : Vec<D>{};
+    }
+  }
 
   // The index of the cell holding x, in the grid's storage order: sorting particles by it puts
   // neighbours close together in memory.
   std::int64_t cell_key(const Vec<D>& x) const { return cell_of(x); }
 
   const std::vector<Pair>& pairs() const { return pairs_; }
-  std::vector<Vec<D>>& history() { return history_; }
-  const std::vector<Vec<D>>& history() const { return history_; }
   const std::vector<PairKey>& keys() const { return keys_; }
+  // The contact list: its entries' particle slots, their histories, their pair-list entries.
+  const std::vector<Pair>& contact_pairs() const { return contact_pairs_; }
+  std::vector<Vec<D>>& contact_history() { return contact_history_; }
+  const std::vector<Vec<D>>& contact_history() const { return contact_history_; }
+  PairKey contact_key(std::size_t c) const { return keys_[contact_entry_[c]]; }
   std::uint64_t rebuilds() const { return rebuilds_; }
-  // Changes whenever the pairs do (a rebuild, a removal's renumbering, a load).
+  std::uint64_t contact_refreshes() const { return contact_refreshes_; }
+  // Changes whenever the pairs do (a rebuild, a removal's renumbering, a load); the contact
+  // revision also when the contact list is made anew.
   std::uint64_t revision() const { return revision_; }
+  std::uint64_t contact_revision() const { return contact_revision_; }
+  double contact_skin() const { return kContactSkinFraction * skin_; }
   int cell_count() const { return cell_count_total_; }
   double skin() const { return skin_; }
 
   // Saves or loads the list itself, not just the histories: a resumed run must sum its forces
   // in the same order as the uninterrupted one to be bit-for-bit the same.
+  // The histories are saved in pair-list order (zero outside the contact list); a load makes
+  // the contact list anew around them, which changes no force.
   template <class Archive>
   void transfer(Archive& archive, const Particles<D>& particles) {
     const std::size_t particle_count = particles.size();
+    std::vector<Vec<D>> history;
+    if constexpr (!Archive::loading) {
+      history.assign(pairs_.size(), Vec<D>{});
+      for (std::size_t c = 0; c < contact_entry_.size(); ++c) history[contact_entry_[c]] = contact_history_[c];
+    }
     archive(pairs_);
     archive(keys_);
-    archive(history_);
+    archive(history);
     archive(reference_);
     archive.bounded(valid_, 2);
     archive(rebuilds_);
     if constexpr (Archive::loading) {
       ++revision_;
-      if (keys_.size() != pairs_.size() || history_.size() != pairs_.size())
+      ++contact_revision_;
+      if (keys_.size() != pairs_.size() || history.size() != pairs_.size())
         archive.fail("pair list, keys and histories of different lengths");
       if (valid_ && reference_.size() != particle_count) archive.fail("neighbour reference positions do not match the particles");
       for (const Pair& pair : pairs_)
         if (pair.i >= particle_count || pair.j >= particle_count) archive.fail("a pair of particles that do not exist");
+      // Every entry with a history joins, near or not: none is lost.
+      find_contact_entries(particles, 1, [&](std::size_t k) { return norm2(history[k]) > 0.0; });
+      for (std::size_t c = 0; c < contact_entry_.size(); ++c) contact_history_[c] = history[contact_entry_[c]];
     }
   }
 
   // Looks up the stored δ_t of a pair of ids (zero if none); for tests and measurements.
   Vec<D> history_of(ParticleId a, ParticleId b) const {
     const PairKey key{std::min(a, b), std::max(a, b)};
-    for (std::size_t k = 0; k < keys_.size(); ++k)
-      if (keys_[k] == key) return a < b ? history_[k] : -history_[k];
+    for (std::size_t c = 0; c < contact_entry_.size(); ++c)
+      if (contact_key(c) == key) return a < b ? contact_history_[c] : -contact_history_[c];
     return {};
   }
 
 private:
-  bool moved_past_half_skin(const Particles<D>& p, int threads) const {
-    const double limit = 0.25 * skin_ * skin_;
+  bool moved_more_than(const Particles<D>& p, const std::vector<Vec<D>>& reference, double distance, int threads) const {
+    const double limit = distance * distance;
     const std::size_t n = p.size();
     bool moved = false;
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(|| : moved)
-    for (std::size_t i = 0; i < n; ++i) moved = moved || norm2(p.position[i] - reference_[i]) > limit;
+    for (std::size_t i = 0; i < n; ++i) moved = moved || norm2(p.position[i] - reference[i]) > limit;
     return moved;
+  }
+
+  // The contact list anew (histories left for the caller): the pair-list entries within their
+  // cut-off plus the contact skin, or that `also(entry)` asks for, in entry order.
+  template <class Also>
+  void find_contact_entries(const Particles<D>& p, int threads, Also&& also) {
+    const double thin = contact_skin();
+    const std::size_t count = pairs_.size();
+    thread_entries_.resize(threads);
+#pragma omp parallel num_threads(threads)
+    {
+      auto& mine = thread_entries_[thread_index()];
+      mine.clear();
+#pragma omp for schedule(static)
+      for (std::size_t k = 0; k < count; ++k) {
+        const auto [i, j] = pairs_[k];
+        const double reach = cutoff_ratio_ * 0.5 * (p.diameter[i] + p.diameter[j]) + thin;
+        if (norm2(p.position[j] - p.position[i]) < reach * reach || also(k)) mine.push_back(static_cast<std::uint32_t>(k));
+      }
+    }
+    contact_entry_.clear();
+    for (const auto& part : thread_entries_) contact_entry_.insert(contact_entry_.end(), part.begin(), part.end());
+    contact_pairs_.resize(contact_entry_.size());
+    contact_history_.resize(contact_entry_.size());
+    for (std::size_t c = 0; c < contact_entry_.size(); ++c) contact_pairs_[c] = pairs_[contact_entry_[c]];
+    contact_reference_ = p.position;
+    ++contact_revision_;
+    ++contact_refreshes_;
   }
 
   int cell_of(const Vec<D>& x) const {
@@ -170,19 +268,19 @@ public:
     // comparison sort of every contact at every rebuild was a fifth of the rebuild's time).
     std::size_t live = 0;
     ParticleId largest_id = 0;
-    for (std::size_t k = 0; k < keys_.size(); ++k)
-      if (norm2(history_[k]) > 0.0) {
+    for (std::size_t c = 0; c < contact_history_.size(); ++c)
+      if (norm2(contact_history_[c]) > 0.0) {
         ++live;
-        largest_id = std::max(largest_id, keys_[k].lo);
+        largest_id = std::max(largest_id, contact_key(c).lo);
       }
     bucket_start_.assign(live ? largest_id + 2 : 1, 0);
-    for (std::size_t k = 0; k < keys_.size(); ++k)
-      if (norm2(history_[k]) > 0.0) ++bucket_start_[keys_[k].lo + 1];
+    for (std::size_t c = 0; c < contact_history_.size(); ++c)
+      if (norm2(contact_history_[c]) > 0.0) ++bucket_start_[contact_key(c).lo + 1];
     for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
     carried_.resize(live);
     fill_buckets_.assign(bucket_start_.begin(), bucket_start_.end());
-    for (std::size_t k = 0; k < keys_.size(); ++k)
-      if (norm2(history_[k]) > 0.0) carried_[fill_buckets_[keys_[k].lo]++] = {keys_[k], history_[k]};
+    for (std::size_t c = 0; c < contact_history_.size(); ++c)
+      if (norm2(contact_history_[c]) > 0.0) carried_[fill_buckets_[contact_key(c).lo]++] = {contact_key(c), contact_history_[c]};
 
     // Counting sort of particles into cells (finding the cells, the costly part, in parallel).
     const std::size_t n = p.size();
@@ -225,19 +323,22 @@ public:
     for (const auto& part : thread_pairs_) pairs_.insert(pairs_.end(), part.begin(), part.end());
 
     keys_.resize(pairs_.size());
-    history_.assign(pairs_.size(), Vec<D>{});
     const std::size_t pair_count = pairs_.size();
 #pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::size_t k = 0; k < pair_count; ++k) {
-      const std::uint32_t i = pairs_[k].i, j = pairs_[k].j;
-      keys_[k] = {p.id[i], p.id[j]};
+    for (std::size_t k = 0; k < pair_count; ++k) keys_[k] = {p.id[pairs_[k].i], p.id[pairs_[k].j]};
+    cutoff_ratio_ = cutoff_ratio;
+    find_contact_entries(p, threads, [](std::size_t) { return false; });
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t c = 0; c < contact_entry_.size(); ++c) {
+      const auto [i, j] = contact_pairs_[c];
+      const PairKey key = contact_key(c);
+      contact_history_[c] = {};
       // Only a pair inside its cut-off can have a history (it is deleted beyond): the others
       // need no search.
       const double cutoff = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]);
-      const ParticleId lo = keys_[k].lo;
-      if (lo + 1 >= bucket_start_.size() || norm2(p.position[j] - p.position[i]) >= cutoff * cutoff) continue;
-      for (std::uint32_t e = bucket_start_[lo]; e < bucket_start_[lo + 1]; ++e)
-        if (carried_[e].key.hi == keys_[k].hi) history_[k] = carried_[e].displacement;
+      if (key.lo + 1 >= bucket_start_.size() || norm2(p.position[j] - p.position[i]) >= cutoff * cutoff) continue;
+      for (std::uint32_t e = bucket_start_[key.lo]; e < bucket_start_[key.lo + 1]; ++e)
+        if (carried_[e].key.hi == key.hi) contact_history_[c] = carried_[e].displacement;
     }
     reference_ = p.position;
     valid_ = true;
@@ -289,16 +390,26 @@ private:
   std::uint64_t rebuilds_ = 0;
   std::uint64_t revision_ = 0;
 
+  double cutoff_ratio_ = 1.0;
+  std::uint64_t contact_refreshes_ = 0;
+  std::uint64_t contact_revision_ = 0;
+
   std::vector<Pair> pairs_;
   std::vector<PairKey> keys_;
-  std::vector<Vec<D>> history_;
   std::vector<Vec<D>> reference_;
+  // the contact list: pair-list entries, their slots and histories; where it was made
+  std::vector<std::uint32_t> contact_entry_;
+  std::vector<Pair> contact_pairs_;
+  std::vector<Vec<D>> contact_history_;
+  std::vector<Vec<D>> contact_reference_;
   // scratch kept between rebuilds to avoid reallocation
   std::vector<Carried> carried_;
   std::vector<std::uint32_t> bucket_start_, fill_buckets_;  // carried_ by lower id
   std::vector<int> cell_start_, fill_, particle_cell_;
-  std::vector<std::uint32_t> cell_members_, new_index_;
+  std::vector<std::uint32_t> cell_members_, new_index_, new_entry_, previous_entry_;
+  std::vector<Vec<D>> previous_history_;
   std::vector<std::vector<Pair>> thread_pairs_;
+  std::vector<std::vector<std::uint32_t>> thread_entries_;
 };
 
 }  // namespace hopperdem

@@ -13,11 +13,14 @@ namespace hopperdem {
 
 namespace {
 
-// Neighbour pairs per particle: half the particles of a settled bed (solid fraction 0.64 in
-// 3D, 0.82 in 2D, of particles σ = 1) within the neighbour reach, cut-off plus skin.
+// Pairs per particle within a reach: half the particles of a settled bed (solid fraction 0.64
+// in 3D, 0.82 in 2D, of particles σ = 1) between 0.85 σ, nearer than which there are no
+// centres, and the reach.
 double pairs_per_particle(int dimension, double reach) {
-  if (dimension == 2) return 0.5 * (0.82 / (std::numbers::pi / 4)) * std::numbers::pi * reach * reach;
-  return 0.5 * (0.64 / (std::numbers::pi / 6)) * (4.0 / 3.0) * std::numbers::pi * reach * reach * reach;
+  constexpr double core = 0.85;
+  if (dimension == 2) return 0.5 * (0.82 / (std::numbers::pi / 4)) * std::numbers::pi * (reach * reach - core * core);
+  return 0.5 * (0.64 / (std::numbers::pi / 6)) * (4.0 / 3.0) * std::numbers::pi *
+         (reach * reach * reach - core * core * core);
 }
 
 template <int D>
@@ -28,20 +31,24 @@ MemoryEstimate estimate(const Settings& s) {
   const double threads = resolve_threads(s.threads);
   const double reach = cutoff_ratio(s.law) + s.skin;
   const double pairs = n * pairs_per_particle(D, reach);
+  const double near = n * pairs_per_particle(D, cutoff_ratio(s.law) + NeighborList<D>::kContactSkinFraction * s.skin);
   const double contacts = n * pairs_per_particle(D, cutoff_ratio(s.law));
 
   MemoryEstimate m;
-  // Particles<D>: five vectors, four scalars, id, flag, wall histories; the list's reference
-  // position, cell index and slot; a removal flag; each extra thread's force and torque buffer;
+  // Particles<D>: five vectors, four scalars, id, flag, wall histories; the lists' reference
+  // positions, cell index and slot; a removal flag; each extra thread's force and torque buffer;
   // a sort's key and order.
   const double per_particle = 3.0 * sizeof(Vec<D>) + 2.0 * sizeof(Spin<D>) + 4.0 * sizeof(double) +
-                              sizeof(ParticleId) + 2.0 + sizeof(WallHistory<D>) + sizeof(Vec<D>) + 2.0 * sizeof(int) +
+                              sizeof(ParticleId) + 2.0 + sizeof(WallHistory<D>) + 2.0 * sizeof(Vec<D>) + 2.0 * sizeof(int) +
                               (threads - 1.0) * (sizeof(Vec<D>) + sizeof(Spin<D>)) + 20.0;
   m.particles = n * per_particle;
-  // Each pair: indices, id key and history, plus its copy in a thread's part while
-  // rebuilding; each contact's history carried over a rebuild.
+  // Each pair: indices and id key, plus its copy in a thread's part while rebuilding; each
+  // entry of the contact list (within the cut-off plus the contact skin): its entry, indices
+  // and history, and the previous list's entry and history while it is made anew; each
+  // contact's history carried over a rebuild.
   using Pair = typename NeighborList<D>::Pair;
-  m.pairs = pairs * (2.0 * sizeof(Pair) + sizeof(PairKey) + sizeof(Vec<D>)) +
+  m.pairs = pairs * (2.0 * sizeof(Pair) + sizeof(PairKey)) +
+            near * (3.0 * sizeof(std::uint32_t) + sizeof(Pair) + 2.0 * sizeof(Vec<D>)) +
             contacts * (sizeof(PairKey) + sizeof(Vec<D>) + sizeof(std::uint32_t));
   m.grid = static_cast<double>(grid.cell_count()) * 3.0 * sizeof(int);
   // A snapshot lists every contact twice (the threads' lists and their merge).

@@ -177,6 +177,8 @@ void Simulation<D>::step() {
     // memory; histories are keyed by id and survive it.
     if (settings_.sort_interval > 0 && neighbors_.rebuilds() % settings_.sort_interval == 0) sort_particles();
     neighbors_.rebuild(particles_, cutoff_ratio_, threads_);
+  } else {
+    neighbors_.update_contacts(particles_, threads_);
   }
   stage_times_.neighbors += seconds_since(t0);
 
@@ -275,8 +277,8 @@ void Simulation<D>::pair_contact(const Law& law, const Tangential& tangential, s
   Particles<D>& p = particles_;
   const MaterialPair& material = settings_.particle_pair;
   const ContactConventions& conventions = settings_.conventions;
-  const std::uint32_t i = neighbors_.pairs()[k].i, j = neighbors_.pairs()[k].j;
-  Vec<D>& history = neighbors_.history()[k];
+  const std::uint32_t i = neighbors_.contact_pairs()[k].i, j = neighbors_.contact_pairs()[k].j;
+  Vec<D>& history = neighbors_.contact_history()[k];
   const Vec<D> separation_vector = p.position[j] - p.position[i];
   const double r2 = norm2(separation_vector);
   const double diameter_sum = p.diameter[i] + p.diameter[j];
@@ -316,16 +318,16 @@ void Simulation<D>::pair_contact(const Law& law, const Tangential& tangential, s
                        tangential.displacement_limit(material, cutoff - r, f.total_normal, f.normal_stiffness)});
 }
 
-// The pair loop. With several threads each works on a contiguous share of the list into its
-// own force buffers, which are then added in thread order: the result is the same for a given
-// thread count, and differs between thread counts only by rounding. A share goes through the
+// The pair loop, over the contact list. With several threads each works on a contiguous share
+// of it into its own force buffers, which are then added in thread order: the result is the
+// same for a given thread count, and differs between thread counts only by rounding. A share goes through the
 // vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop) unless the contacts
 // are to be listed for a measurement, the law is one it lacks, or simulation.vector_pass is off.
 template <int D>
 template <class Law, class Tangential>
 void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
   Particles<D>& p = particles_;
-  const std::size_t pairs = neighbors_.pairs().size(), n = p.size();
+  const std::size_t pairs = neighbors_.contact_pairs().size(), n = p.size();
   const bool vector = settings_.vector_pass && recording_ != Recording::all && vector_pass_covers(settings_.law);
   auto share = [&](std::size_t begin, std::size_t end, Vec<D>* force, Spin<D>* torque, ContactCounters& counters,
                    std::vector<ContactRecord<D>>& records) {
@@ -334,7 +336,7 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
       return;
     }
     vector_pair_pass(PairPass<D>{p.position.data(), p.velocity.data(), p.angular_velocity.data(), p.diameter.data(), p.inverse_mass.data(),
-                                 neighbors_.pairs().data(), neighbors_.history().data(), begin,
+                                 neighbors_.contact_pairs().data(), neighbors_.contact_history().data(), begin,
                                  end, law, tangential, settings_.particle_pair, settings_.conventions, cutoff_ratio_,
                                  settings_.step, force, torque, &counters});
   };
@@ -344,18 +346,19 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
   }
   // A share of the list touches a window of slots (the list runs through the particles in slot
   // order, each with its neighbours): only that part of a thread's buffers is cleared and added.
-  if (share_windows_revision_ != neighbors_.revision() || share_windows_.size() != static_cast<std::size_t>(threads_)) {
+  if (share_windows_revision_ != neighbors_.contact_revision() ||
+      share_windows_.size() != static_cast<std::size_t>(threads_)) {
     share_windows_.assign(threads_, SlotWindow{});
 #pragma omp parallel for num_threads(threads_) schedule(static, 1)
     for (int t = 0; t < threads_; ++t) {
       SlotWindow window{std::numeric_limits<std::size_t>::max(), 0};  // none until a pair is seen
       for (std::size_t k = pairs * t / threads_; k < pairs * (t + 1) / threads_; ++k) {
-        const auto [i, j] = neighbors_.pairs()[k];
+        const auto [i, j] = neighbors_.contact_pairs()[k];
         window = {std::min<std::size_t>({window.first, i, j}), std::max<std::size_t>({window.last, i, j})};
       }
       share_windows_[t] = window;
     }
-    share_windows_revision_ = neighbors_.revision();
+    share_windows_revision_ = neighbors_.contact_revision();
   }
   std::size_t buffered_first = n, buffered_last = 0;
   for (int t = 1; t < threads_; ++t) {

@@ -175,7 +175,7 @@ private:
   std::vector<std::vector<Vec<D>>> thread_force_;
   std::vector<std::vector<Spin<D>>> thread_torque_;
   // The slots each thread's share of the pair list touches, [first, last] (first > last: none),
-  // as of pair-list revision share_windows_revision_: only these of its buffers are used.
+  // as of contact-list revision share_windows_revision_: only these of its buffers are used.
   struct SlotWindow {
     std::size_t first = 1, last = 0;
   };
