@@ -141,13 +141,21 @@ public:
     previous_entry_.swap(contact_entry_);
     previous_history_.swap(contact_history_);
     find_contact_entries(p, threads, [](std::size_t) { return false; });
-    // The histories carried over by pair-list entry (both lists are in entry order).
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::size_t c = 0; c < contact_entry_.size(); ++c) {
-      const auto at = std::lower_bound(previous_entry_.begin(), previous_entry_.end(), contact_entry_[c]);
-      contact_history_[c] = at != previous_entry_.end() && *at == contact_entry_[c]
-                                ? previous_history_[static_cast<std::size_t>(at - previous_entry_.begin())]
-                                : Vec<D>{};
+    // The histories carried over by pair-list entry: both lists are in entry order, so each
+    // thread merges its share of the new one with the old from where its first entry would be.
+    const std::size_t count = contact_entry_.size();
+#pragma omp parallel num_threads(threads)
+    {
+      const auto share = static_cast<std::size_t>(thread_index()), shares = static_cast<std::size_t>(thread_count());
+      const std::size_t begin = count * share / shares, end = count * (share + 1) / shares;
+      auto old = std::lower_bound(previous_entry_.begin(), previous_entry_.end(),
+                                  begin < end ? contact_entry_[begin] : 0u);
+      for (std::size_t c = begin; c < end; ++c) {
+        while (old != previous_entry_.end() && *old < contact_entry_[c]) ++old;
+        contact_history_[c] = old != previous_entry_.end() && *old == contact_entry_[c]
+                                  ? previous_history_[static_cast<std::size_t>(old - previous_entry_.begin())]
+                                  : Vec<D>{};
+      }
     }
   }
 

@@ -15,6 +15,15 @@ inline int thread_index() {
 #endif
 }
 
+// The number of threads of the parallel region it is called in.
+inline int thread_count() {
+#ifdef _OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
+
 // The threads a run uses for `requested` (0: every core).
 inline int resolve_threads(int requested) {
 #ifdef _OPENMP

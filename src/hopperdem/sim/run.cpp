@@ -381,6 +381,7 @@ private:
                               {"steps", sim_.step_count()},
                               {"particle_steps", sim_.particle_steps()},
                               {"neighbor_rebuilds", sim_.neighbors().rebuilds()},
+                              {"contact_list_refreshes", sim_.neighbors().contact_refreshes()},
                               {"stage_seconds",
                                {{"neighbors", st.neighbors},
                                 {"pair_forces", st.pair_forces},
