@@ -235,21 +235,13 @@ private:
   template <class Also>
   void find_contact_entries(const Particles<D>& p, int threads, Also&& also) {
     const double thin = contact_skin();
-    const std::size_t count = pairs_.size();
-    thread_entries_.resize(threads);
-#pragma omp parallel num_threads(threads)
-    {
-      auto& mine = thread_entries_[thread_index()];
-      mine.clear();
-#pragma omp for schedule(static)
-      for (std::size_t k = 0; k < count; ++k) {
-        const auto [i, j] = pairs_[k];
-        const double reach = cutoff_ratio_ * 0.5 * (p.diameter[i] + p.diameter[j]) + thin;
-        if (norm2(p.position[j] - p.position[i]) < reach * reach || also(k)) mine.push_back(static_cast<std::uint32_t>(k));
-      }
-    }
-    contact_entry_.clear();
-    for (const auto& part : thread_entries_) contact_entry_.insert(contact_entry_.end(), part.begin(), part.end());
+    collect_in_order(pairs_.size(), threads, thread_entries_, contact_entry_,
+                     [&](std::size_t k, std::vector<std::uint32_t>& mine) {
+                       const auto [i, j] = pairs_[k];
+                       const double reach = cutoff_ratio_ * 0.5 * (p.diameter[i] + p.diameter[j]) + thin;
+                       if (norm2(p.position[j] - p.position[i]) < reach * reach || also(k))
+                         mine.push_back(static_cast<std::uint32_t>(k));
+                     });
     contact_pairs_.resize(contact_entry_.size());
     contact_history_.resize(contact_entry_.size());
     for (std::size_t c = 0; c < contact_entry_.size(); ++c) contact_pairs_[c] = pairs_[contact_entry_[c]];
@@ -302,33 +294,24 @@ public:
     fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) cell_members_[fill_[particle_cell_[i]]++] = static_cast<std::uint32_t>(i);
 
-    thread_pairs_.resize(threads);
-#pragma omp parallel num_threads(threads)
-    {
-      auto& mine = thread_pairs_[thread_index()];
-      mine.clear();
-#pragma omp for schedule(static)
-      for (std::size_t i = 0; i < n; ++i) {
-        int coords[3] = {0, 0, 0};
-        int rest = particle_cell_[i];
-        for (int k = 0; k < D; ++k) {
-          coords[k] = rest % cells_[k];
-          rest /= cells_[k];
-        }
-        visit_stencil(coords, [&](int cell) {
-          for (int m = cell_start_[cell]; m < cell_start_[cell + 1]; ++m) {
-            const std::uint32_t j = cell_members_[m];
-            if (j <= i) continue;
-            const double reach = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]) + skin_;
-            if (norm2(p.position[j] - p.position[i]) >= reach * reach) continue;
-            if (p.id[i] < p.id[j]) mine.push_back({static_cast<std::uint32_t>(i), j});
-            else mine.push_back({j, static_cast<std::uint32_t>(i)});
-          }
-        });
+    collect_in_order(n, threads, thread_pairs_, pairs_, [&](std::size_t i, std::vector<Pair>& mine) {
+      int coords[3] = {0, 0, 0};
+      int rest = particle_cell_[i];
+      for (int k = 0; k < D; ++k) {
+        coords[k] = rest % cells_[k];
+        rest /= cells_[k];
       }
-    }
-    pairs_.clear();
-    for (const auto& part : thread_pairs_) pairs_.insert(pairs_.end(), part.begin(), part.end());
+      visit_stencil(coords, [&](int cell) {
+        for (int m = cell_start_[cell]; m < cell_start_[cell + 1]; ++m) {
+          const std::uint32_t j = cell_members_[m];
+          if (j <= i) continue;
+          const double reach = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]) + skin_;
+          if (norm2(p.position[j] - p.position[i]) >= reach * reach) continue;
+          if (p.id[i] < p.id[j]) mine.push_back({static_cast<std::uint32_t>(i), j});
+          else mine.push_back({j, static_cast<std::uint32_t>(i)});
+        }
+      });
+    });
 
     keys_.resize(pairs_.size());
     const std::size_t pair_count = pairs_.size();

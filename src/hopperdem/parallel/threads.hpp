@@ -4,6 +4,9 @@
 #include <omp.h>
 #endif
 
+#include <cstddef>
+#include <vector>
+
 namespace hopperdem {
 
 // The thread's number inside a parallel region.
@@ -22,6 +25,24 @@ inline int thread_count() {
 #else
   return 1;
 #endif
+}
+
+// Calls visit(k, part) for every k in [0, count) on `threads` threads, each over a contiguous
+// share into its own part (kept in `parts` between calls, so its memory is reused), and joins
+// the parts in share order into `result`: the same result for any thread count.
+template <class T, class Visit>
+void collect_in_order(std::size_t count, int threads, std::vector<std::vector<T>>& parts, std::vector<T>& result,
+                      Visit&& visit) {
+  parts.resize(static_cast<std::size_t>(threads));
+#pragma omp parallel num_threads(threads)
+  {
+    auto& mine = parts[static_cast<std::size_t>(thread_index())];
+    mine.clear();
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < count; ++k) visit(k, mine);
+  }
+  result.clear();
+  for (const auto& part : parts) result.insert(result.end(), part.begin(), part.end());
 }
 
 // The threads a run uses for `requested` (0: every core).
