@@ -320,9 +320,10 @@ void Simulation<D>::pair_contact(const Law& law, const Tangential& tangential, s
 
 // The pair loop, over the contact list. With several threads each works on a contiguous share
 // of it into its own force buffers, which are then added in thread order: the result is the
-// same for a given thread count, and differs between thread counts only by rounding. A share goes through the
-// vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop) unless the contacts
-// are to be listed for a measurement, the law is one it lacks, or simulation.vector_pass is off.
+// same for a given thread count, and differs between thread counts only by rounding. A share
+// goes through the vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop)
+// unless the contacts are to be listed for a measurement, the law is one it lacks, or
+// simulation.vector_pass is off.
 template <int D>
 template <class Law, class Tangential>
 void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
@@ -335,10 +336,11 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
       for (std::size_t k = begin; k < end; ++k) pair_contact(law, tangential, k, force, torque, counters, records);
       return;
     }
-    vector_pair_pass(PairPass<D>{p.position.data(), p.velocity.data(), p.angular_velocity.data(), p.diameter.data(), p.inverse_mass.data(),
-                                 neighbors_.contact_pairs().data(), neighbors_.contact_history().data(), begin,
-                                 end, law, tangential, settings_.particle_pair, settings_.conventions, cutoff_ratio_,
-                                 settings_.step, force, torque, &counters});
+    vector_pair_pass(PairPass<D>{p.position.data(), p.velocity.data(), p.angular_velocity.data(), p.diameter.data(),
+                                 p.inverse_mass.data(), neighbors_.contact_pairs().data(),
+                                 neighbors_.contact_history().data(), begin, end, law, tangential,
+                                 settings_.particle_pair, settings_.conventions, cutoff_ratio_, settings_.step, force,
+                                 torque, &counters});
   };
   if (threads_ == 1) {
     share(0, pairs, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
