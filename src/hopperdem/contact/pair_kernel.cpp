@@ -292,9 +292,8 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
   for (std::size_t block = p.begin; block < p.end; block += kBlock) {
     const std::size_t block_end = std::min(block + kBlock, p.end);
     // 1: the block's entries as gather indices, padded to whole vectors with the first; then,
-    // a vector at a time, the entries inside their cut-off listed in order (compressed, in
-    // registers: a compressing store to memory is slow on some CPUs), and the others'
-    // histories deleted (SPEC §3.3).
+    // a vector at a time, the entries inside their cut-off listed in order (compressing
+    // stores), and the others' histories deleted (SPEC §3.3).
     const std::size_t n = block_end - block;
     for (std::size_t m = 0; m < n + lanes; ++m) {
       const std::size_t k = m < n ? block + m : block;

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <limits>
 #include <sstream>
 
 #include "hopperdem/contact/pair_kernel.hpp"
@@ -353,7 +352,7 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
     share_windows_.assign(threads_, SlotWindow{});
 #pragma omp parallel for num_threads(threads_) schedule(static, 1)
     for (int t = 0; t < threads_; ++t) {
-      SlotWindow window{std::numeric_limits<std::size_t>::max(), 0};  // none until a pair is seen
+      SlotWindow window;  // none until a pair is seen
       for (std::size_t k = pairs * t / threads_; k < pairs * (t + 1) / threads_; ++k) {
         const auto [i, j] = neighbors_.contact_pairs()[k];
         window = {std::min<std::size_t>({window.first, i, j}), std::max<std::size_t>({window.last, i, j})};

@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -174,10 +175,10 @@ private:
   int threads_ = 1;
   std::vector<std::vector<Vec<D>>> thread_force_;
   std::vector<std::vector<Spin<D>>> thread_torque_;
-  // The slots each thread's share of the pair list touches, [first, last] (first > last: none),
+  // The slots each thread's share of the contact list touches, [first, last] (first > last: none),
   // as of contact-list revision share_windows_revision_: only these of its buffers are used.
   struct SlotWindow {
-    std::size_t first = 1, last = 0;
+    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
   };
   std::vector<SlotWindow> share_windows_;
   std::uint64_t share_windows_revision_ = ~std::uint64_t{0};
