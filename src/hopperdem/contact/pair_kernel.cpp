@@ -9,6 +9,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "hopperdem/contact/pair_kernel.hpp"
@@ -23,8 +24,6 @@ using DI = hn::RebindToSigned<DF>;
 using V = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
 using M = hn::Mask<DF>;
-
-constexpr std::size_t kBlock = 128;  // pairs listed, then computed, then added, at a time
 
 template <int D>
 struct VVec {
@@ -238,22 +237,11 @@ HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displaceme
   return select(no_spring, zeros<D>(), force);
 }
 
-// A block's entries (gather indices, padded to whole vectors) and, of those in contact, what
-// the first step already has in lanes: their separations and diameters, so that the second
-// step loads them in order instead of gathering them again.
-constexpr std::size_t kPadded = kBlock + HWY_MAX_BYTES / 8;
-struct Entries {
-  alignas(64) std::int64_t entry[kPadded], i[kPadded], j[kPadded];
-};
 template <int D>
-struct Contacts : Entries {
-  alignas(64) double separation[D][kPadded], diameter_i[kPadded], diameter_j[kPadded];
-};
-
-template <int D>
-struct Results {  // the third step's input, per listed contact
+struct Results {  // a vector's contacts, for the adding in order
   static constexpr int kSpin = D == 3 ? 3 : 1;
-  alignas(64) double force[D][kBlock], torque_i[kSpin][kBlock], torque_j[kSpin][kBlock], history[D][kBlock];
+  alignas(64) double force[D][HWY_MAX_BYTES / 8], torque_i[kSpin][HWY_MAX_BYTES / 8],
+      torque_j[kSpin][HWY_MAX_BYTES / 8], history[D][HWY_MAX_BYTES / 8];
 };
 
 template <int D>
@@ -263,21 +251,68 @@ HWY_INLINE VVec<D> gather_vec(const Vec<D>* base, VI slot_times_d) {
     r.c[k] = hn::GatherIndex(DF(), base[0].c.data(), hn::Add(slot_times_d, hn::Set(DI(), k)));
   return r;
 }
+// A whole vector of consecutive Vec<D> (a history's rows) to and from lanes.
+template <int D>
+HWY_INLINE void load_consecutive(const Vec<D>* rows, VVec<D>& v) {
+  if constexpr (D == 3) hn::LoadInterleaved3(DF(), rows[0].c.data(), v.c[0], v.c[1], v.c[2]);
+  else hn::LoadInterleaved2(DF(), rows[0].c.data(), v.c[0], v.c[1]);
+}
+template <int D>
+HWY_INLINE void store_consecutive(const VVec<D>& v, Vec<D>* rows) {
+  if constexpr (D == 3) hn::StoreInterleaved3(v.c[0], v.c[1], v.c[2], DF(), rows[0].c.data());
+  else hn::StoreInterleaved2(v.c[0], v.c[1], DF(), rows[0].c.data());
+}
 template <int D>
 HWY_INLINE VI times_d(VI slot) {
   if constexpr (D == 3) return hn::Add(hn::Add(slot, slot), slot);
   else return hn::Add(slot, slot);
 }
+
+// A row (ParticleRows: four doubles from `offset`) of each lane's particle, as four vectors.
+struct RowLanes {
+  V c[4];
+};
+HWY_INLINE RowLanes row_lanes(const ParticleRows* rows, VI slot, int offset) {
+  RowLanes out;
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+  // Eight rows loaded whole, two to a register, and transposed (4 unpacks, 4 permutes).
+  alignas(64) std::int64_t slots[8];
+  hn::Store(slot, DI(), slots);
+  auto two = [&](int a) {
+    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(rows[slots[a]].c + offset)),
+                              _mm256_load_pd(rows[slots[a + 1]].c + offset), 1);
+  };
+  const __m512d r01 = two(0), r23 = two(2), r45 = two(4), r67 = two(6);
+  const __m512d even_a = _mm512_unpacklo_pd(r01, r23), odd_a = _mm512_unpackhi_pd(r01, r23);
+  const __m512d even_b = _mm512_unpacklo_pd(r45, r67), odd_b = _mm512_unpackhi_pd(r45, r67);
+  const __m512i first = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), second = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
+  out.c[0] = V{_mm512_permutex2var_pd(even_a, first, even_b)};
+  out.c[1] = V{_mm512_permutex2var_pd(odd_a, first, odd_b)};
+  out.c[2] = V{_mm512_permutex2var_pd(even_a, second, even_b)};
+  out.c[3] = V{_mm512_permutex2var_pd(odd_a, second, odd_b)};
+#else
+  const VI at = hn::Add(hn::ShiftLeft<3>(slot), hn::ShiftLeft<2>(slot));  // 12 doubles a row
+  for (int k = 0; k < 4; ++k) out.c[k] = hn::GatherIndex(DF(), rows[0].c + offset + k, at);
+#endif
+  return out;
+}
 template <int D>
-HWY_INLINE VSpin<D> gather_spin(const Spin<D>* base, VI slot) {
-  if constexpr (D == 3) return gather_vec<3>(base, times_d<3>(slot));
-  else return hn::GatherIndex(DF(), base, slot);
+HWY_INLINE VVec<D> first_of(const RowLanes& row) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = row.c[k];
+  return r;
+}
+template <int D>
+HWY_INLINE VSpin<D> spin_of(const RowLanes& row) {
+  if constexpr (D == 3) return first_of<3>(row);
+  else return row.c[0];
 }
 
 template <int D, class Law, class Tangential>
 void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
   const DF d;
   const DI di;
+  const hn::RebindToUnsigned<DI> du;
   const std::size_t lanes = hn::Lanes(d);
   const MaterialPair& material = p.material;
   const ContactConventions& conventions = p.conventions;
@@ -285,148 +320,120 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
   const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
   LaneCounters counters{0, 0, hn::Zero(d), hn::Zero(d), hn::Zero(d)};
   std::uint64_t contacts = 0;
-  Entries all;             // the block's entries
-  Contacts<D> listed;      // those in contact
   Results<D> out;
 
-  for (std::size_t block = p.begin; block < p.end; block += kBlock) {
-    const std::size_t block_end = std::min(block + kBlock, p.end);
-    // 1: the block's entries as gather indices, padded to whole vectors with the first; then,
-    // a vector at a time, the entries inside their cut-off listed in order (compressing
-    // stores), and the others' histories deleted (SPEC §3.3).
-    const std::size_t n = block_end - block;
-    for (std::size_t m = 0; m < n + lanes; ++m) {
-      const std::size_t k = m < n ? block + m : block;
-      all.entry[m] = static_cast<std::int64_t>(k);
-      all.i[m] = p.pairs[k].i;
-      all.j[m] = p.pairs[k].j;
-    }
-    std::size_t count = 0;
-    for (std::size_t m = 0; m < n; m += lanes) {
-      const std::size_t first = block + m;
-      const M in_block = hn::FirstN(d, n - m);
-      const VI i = hn::LoadU(di, all.i + m), j = hn::LoadU(di, all.j + m);
-      const VVec<D> separation_vector = minus(gather_vec<D>(p.position, times_d<D>(j)), gather_vec<D>(p.position, times_d<D>(i)));
-      const V r2 = dot(separation_vector, separation_vector);
-      const V diameter_i = hn::GatherIndex(d, p.diameter, i);
-      const V diameter_j = hn::GatherIndex(d, p.diameter, j);
-      const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), hn::Mul(hn::Set(d, 0.5), hn::Add(diameter_i, diameter_j)));
-      const M touching = hn::And(in_block, hn::Lt(r2, hn::Mul(cutoff, cutoff)));
-      const auto touching_i = hn::RebindMask(di, touching);
-      hn::CompressStore(hn::LoadU(di, all.entry + m), touching_i, di, listed.entry + count);
-      hn::CompressStore(i, touching_i, di, listed.i + count);
-      hn::CompressStore(j, touching_i, di, listed.j + count);
-      for (int k = 0; k < D; ++k) hn::CompressStore(separation_vector.c[k], touching, d, listed.separation[k] + count);
-      hn::CompressStore(diameter_i, touching, d, listed.diameter_i + count);
-      hn::CompressStore(diameter_j, touching, d, listed.diameter_j + count);
-      count += hn::CountTrue(d, touching);
-      std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
-      hn::StoreMaskBits(d, hn::AndNot(touching, in_block), bits);
-      for (std::size_t b = 0; b * 8 < lanes; ++b)
-        for (unsigned parted = bits[b]; parted; parted &= parted - 1)
-          p.history[first + 8 * b + static_cast<std::size_t>(__builtin_ctz(parted))] = {};
-    }
-    if (count == 0) continue;
-    for (std::size_t m = count; m < count + lanes; ++m) {  // pad with the first contact (results unused)
-      listed.entry[m] = listed.entry[0];
-      listed.i[m] = listed.i[0];
-      listed.j[m] = listed.j[0];
-      for (int k = 0; k < D; ++k) listed.separation[k][m] = listed.separation[k][0];
-      listed.diameter_i[m] = listed.diameter_i[0];
-      listed.diameter_j[m] = listed.diameter_j[0];
+  // A vector of entries at a time, in list order. Most entries of the contact list touch, so
+  // every lane is computed and those that do not touch are masked: no listing of the touching
+  // ones first. The entries' indices are read as one 64-bit word each (i low, j high).
+  static_assert(sizeof(PairIndices) == sizeof(std::uint64_t) && std::endian::native == std::endian::little);
+  const auto* words = reinterpret_cast<const std::uint64_t*>(p.pairs);
+  for (std::size_t first = p.begin; first < p.end; first += lanes) {
+    const std::size_t count = std::min(lanes, p.end - first);
+    const M in_range = hn::FirstN(d, count);
+    // Lanes past the end repeat the last entry (their results unused).
+    const VI entry = hn::Min(hn::Add(hn::Iota(di, 0), hn::Set(di, static_cast<std::int64_t>(first))),
+                             hn::Set(di, static_cast<std::int64_t>(first + count - 1)));
+    const auto word = count == lanes ? hn::LoadU(du, words + first) : hn::GatherIndex(du, words, entry);
+    const VI i = hn::BitCast(di, hn::And(word, hn::Set(du, 0xffffffffu))), j = hn::BitCast(di, hn::ShiftRight<32>(word));
+    const RowLanes place_i = row_lanes(p.rows, i, ParticleRows::kPosition);
+    const RowLanes place_j = row_lanes(p.rows, j, ParticleRows::kPosition);
+    const VVec<D> separation_vector = minus(first_of<D>(place_j), first_of<D>(place_i));
+    const V r2 = dot(separation_vector, separation_vector);
+    const V di_ = place_i.c[D], dj = place_j.c[D];
+    const V diameter_sum = hn::Add(di_, dj);
+    const V sigma = hn::Mul(hn::Set(d, 0.5), diameter_sum);
+    const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), sigma);
+    const M valid = hn::And(in_range, hn::Lt(r2, hn::Mul(cutoff, cutoff)));  // in contact
+    if (hn::AllFalse(d, valid)) {  // none touches: their histories are deleted (SPEC §3.3)
+      std::fill(p.history + first, p.history + first + count, Vec<D>{});
+      continue;
     }
 
-    // 2: the contacts, a vector at a time (pair_contact, contact_force).
-    for (std::size_t m = 0; m < count; m += lanes) {
-      const M valid = hn::FirstN(d, count - m);
-      const VI i = hn::LoadU(di, listed.i + m), j = hn::LoadU(di, listed.j + m);
-      const VI entry = hn::LoadU(di, listed.entry + m);
-      const VI i_d = times_d<D>(i), j_d = times_d<D>(j);
-      const V di_ = hn::LoadU(d, listed.diameter_i + m), dj = hn::LoadU(d, listed.diameter_j + m);
-      VVec<D> separation_vector;
-      for (int k = 0; k < D; ++k) separation_vector.c[k] = hn::LoadU(d, listed.separation[k] + m);
-      const V r2 = dot(separation_vector, separation_vector);
-      const V diameter_sum = hn::Add(di_, dj);
-      const V sigma = hn::Mul(hn::Set(d, 0.5), diameter_sum);
-      const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), sigma);
-      const V r = hn::Sqrt(r2);
-      const V inverse_r = hn::Div(hn::Set(d, 1.0), r);
-      const VVec<D> normal = scaled(separation_vector, inverse_r);
-      // 1/(d_i + d_j) and m_eff are found here rather than kept per pair: streaming them in
-      // from memory cost more than the two divisions once the list outgrew the cache.
-      const V inverse_sum = hn::Div(hn::Set(d, 1.0), diameter_sum);
-      const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
-      const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
-      const VVec<D> arm_i = scaled(normal, lever_i), arm_j = scaled(normal, lever_j);
-      const VVec<D> velocity_i =
-          plus(gather_vec<D>(p.velocity, i_d), spin_cross(gather_spin<D>(p.angular_velocity, i), arm_i));
-      const VVec<D> velocity_j =
-          minus(gather_vec<D>(p.velocity, j_d), spin_cross(gather_spin<D>(p.angular_velocity, j), arm_j));
-      const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), di_), dj), inverse_sum);
-      const V mass =
-          hn::Div(hn::Set(d, 1.0), hn::Add(hn::GatherIndex(d, p.inverse_mass, i), hn::GatherIndex(d, p.inverse_mass, j)));
-      const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
+    // The contacts (pair_contact, contact_force).
+    const V r = hn::Sqrt(r2);
+    const V inverse_r = hn::Div(hn::Set(d, 1.0), r);
+    const VVec<D> normal = scaled(separation_vector, inverse_r);
+    // 1/(d_i + d_j) and m_eff are found here rather than kept per pair: streaming them in
+    // from memory cost more than the two divisions once the list outgrew the cache.
+    const V inverse_sum = hn::Div(hn::Set(d, 1.0), diameter_sum);
+    const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
+    const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
+    const VVec<D> arm_i = scaled(normal, lever_i), arm_j = scaled(normal, lever_j);
+    const RowLanes motion_i = row_lanes(p.rows, i, ParticleRows::kVelocity);
+    const RowLanes motion_j = row_lanes(p.rows, j, ParticleRows::kVelocity);
+    const VVec<D> velocity_i =
+        plus(first_of<D>(motion_i), spin_cross(spin_of<D>(row_lanes(p.rows, i, ParticleRows::kSpin)), arm_i));
+    const VVec<D> velocity_j =
+        minus(first_of<D>(motion_j), spin_cross(spin_of<D>(row_lanes(p.rows, j, ParticleRows::kSpin)), arm_j));
+    const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), di_), dj), inverse_sum);
+    const V mass = hn::Div(hn::Set(d, 1.0), hn::Add(motion_i.c[D], motion_j.c[D]));
+    const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
-      const Response normal_response = response(law, r, inverse_r, sigma, reduced_radius);
-      const V approach_speed = dot(relative_velocity, normal);
-      const V damping = dashpot(material.normal_damping, mass, normal_response.stiffness, valid,
-                                counters.damping_limited);
-      V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
-      if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
-      const VVec<D> tangential_velocity = minus(relative_velocity, scaled(normal, approach_speed));
-      VVec<D> displacement = gather_vec<D>(p.history, times_d<D>(entry));
-      const TangentialLanes<D> lanes_in{normal,
-                                        tangential_velocity,
-                                        normal_response.force,
-                                        total,
-                                        hn::Sub(cutoff, r),
-                                        normal_response.stiffness,
-                                        mass,
-                                        valid};
-      const VVec<D> tangential_force_i =
-          tangential_force(tangential, displacement, lanes_in, material, conventions, dashpot, counters);
-      counters.largest_overlap =
-          max_of(counters.largest_overlap, hn::IfThenElseZero(valid, hn::Sub(sigma, r)));
-      counters.largest_normal = max_of(counters.largest_normal, hn::IfThenElseZero(valid, normal_response.force));
-      counters.largest_tangential2 = max_of(counters.largest_tangential2,
-                                            hn::IfThenElseZero(valid, dot(tangential_force_i, tangential_force_i)));
-      const VVec<D> force_on_i = minus(tangential_force_i, scaled(normal, total));
-      for (int k = 0; k < D; ++k) {
-        hn::StoreU(force_on_i.c[k], d, out.force[k] + m);
-        hn::StoreU(displacement.c[k], d, out.history[k] + m);
+    const Response normal_response = response(law, r, inverse_r, sigma, reduced_radius);
+    const V approach_speed = dot(relative_velocity, normal);
+    const V damping = dashpot(material.normal_damping, mass, normal_response.stiffness, valid,
+                              counters.damping_limited);
+    V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
+    if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
+    const VVec<D> tangential_velocity = minus(relative_velocity, scaled(normal, approach_speed));
+    VVec<D> displacement;
+    if (count == lanes) load_consecutive<D>(p.history + first, displacement);
+    else displacement = gather_vec<D>(p.history, times_d<D>(entry));
+    const TangentialLanes<D> lanes_in{normal,
+                                      tangential_velocity,
+                                      normal_response.force,
+                                      total,
+                                      hn::Sub(cutoff, r),
+                                      normal_response.stiffness,
+                                      mass,
+                                      valid};
+    const VVec<D> tangential_force_i =
+        tangential_force(tangential, displacement, lanes_in, material, conventions, dashpot, counters);
+    counters.largest_overlap = max_of(counters.largest_overlap, hn::IfThenElseZero(valid, hn::Sub(sigma, r)));
+    counters.largest_normal = max_of(counters.largest_normal, hn::IfThenElseZero(valid, normal_response.force));
+    counters.largest_tangential2 =
+        max_of(counters.largest_tangential2, hn::IfThenElseZero(valid, dot(tangential_force_i, tangential_force_i)));
+    const VVec<D> force_on_i = minus(tangential_force_i, scaled(normal, total));
+    displacement = zero_unless(valid, displacement);  // those not touching: deleted
+    if (count == lanes) store_consecutive<D>(displacement, p.history + first);
+    for (int k = 0; k < D; ++k) {
+      hn::Store(force_on_i.c[k], d, out.force[k]);
+      hn::Store(displacement.c[k], d, out.history[k]);
+    }
+    if constexpr (D == 3) {
+      const VVec<3> ti = torque_cross(arm_i, tangential_force_i), tj = torque_cross(arm_j, tangential_force_i);
+      for (int k = 0; k < 3; ++k) {
+        hn::Store(ti.c[k], d, out.torque_i[k]);
+        hn::Store(tj.c[k], d, out.torque_j[k]);
       }
-      if constexpr (D == 3) {
-        const VVec<3> ti = torque_cross(arm_i, tangential_force_i), tj = torque_cross(arm_j, tangential_force_i);
-        for (int k = 0; k < 3; ++k) {
-          hn::StoreU(ti.c[k], d, out.torque_i[k] + m);
-          hn::StoreU(tj.c[k], d, out.torque_j[k] + m);
+    } else {
+      hn::Store(torque_cross(arm_i, tangential_force_i), d, out.torque_i[0]);
+      hn::Store(torque_cross(arm_j, tangential_force_i), d, out.torque_j[0]);
+    }
+
+    // Histories stored; the touching ones' forces added in list order.
+    if (count < lanes)
+      for (std::size_t m = 0; m < count; ++m)
+        for (int k = 0; k < D; ++k) p.history[first + m][k] = out.history[k][m];
+    std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
+    hn::StoreMaskBits(d, valid, bits);
+    for (std::size_t b = 0; b * 8 < lanes; ++b)
+      for (unsigned touching = bits[b]; touching; touching &= touching - 1) {
+        const std::size_t m = 8 * b + static_cast<std::size_t>(__builtin_ctz(touching));
+        const std::size_t pi = p.pairs[first + m].i, pj = p.pairs[first + m].j;
+        Vec<D> f;
+        for (int k = 0; k < D; ++k) f[k] = out.force[k][m];
+        p.force[pi] += f;
+        p.force[pj] -= f;
+        if constexpr (D == 3) {
+          p.torque[pi] += Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}};
+          p.torque[pj] += Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}};
+        } else {
+          p.torque[pi] += out.torque_i[0][m];
+          p.torque[pj] += out.torque_j[0][m];
         }
-      } else {
-        hn::StoreU(torque_cross(arm_i, tangential_force_i), d, out.torque_i[0] + m);
-        hn::StoreU(torque_cross(arm_j, tangential_force_i), d, out.torque_j[0] + m);
+        ++contacts;
       }
-    }
-
-    // 3: histories stored, forces added in list order.
-    for (std::size_t m = 0; m < count; ++m) {
-      const auto i = static_cast<std::size_t>(listed.i[m]), j = static_cast<std::size_t>(listed.j[m]);
-      Vec<D>& history = p.history[listed.entry[m]];
-      Vec<D> f;
-      for (int k = 0; k < D; ++k) {
-        history[k] = out.history[k][m];
-        f[k] = out.force[k][m];
-      }
-      p.force[i] += f;
-      p.force[j] -= f;
-      if constexpr (D == 3) {
-        p.torque[i] += Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}};
-        p.torque[j] += Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}};
-      } else {
-        p.torque[i] += out.torque_i[0][m];
-        p.torque[j] += out.torque_j[0][m];
-      }
-    }
-    contacts += count;
   }
 
   ContactCounters& c = *p.counters;
@@ -470,6 +477,29 @@ bool vector_pass_covers(const NormalLaw& law) {
   const double power = ci->exponent + 1.0;
   return power == std::floor(power) && power <= 1024.0;  // as ContinuousLaw::force
 }
+template <int D>
+void pack_rows(const Particles<D>& particles, std::size_t begin, std::size_t end, ParticleRows* rows) {
+  // Element by element: a row built apart and copied whole went through the stack.
+  for (std::size_t i = begin; i < end; ++i) {
+    double* row = rows[i].c;
+    for (int k = 0; k < D; ++k) {
+      row[ParticleRows::kPosition + k] = particles.position[i][k];
+      row[ParticleRows::kVelocity + k] = particles.velocity[i][k];
+    }
+    row[ParticleRows::kPosition + D] = particles.diameter[i];
+    row[ParticleRows::kVelocity + D] = particles.inverse_mass[i];
+    constexpr int kSpins = D == 3 ? 3 : 1;
+    if constexpr (D == 3)
+      for (int k = 0; k < 3; ++k) row[ParticleRows::kSpin + k] = particles.angular_velocity[i][k];
+    else
+      row[ParticleRows::kSpin] = particles.angular_velocity[i];
+    for (int k = D + 1; k < 4; ++k) row[ParticleRows::kPosition + k] = row[ParticleRows::kVelocity + k] = 0.0;
+    for (int k = kSpins; k < 4; ++k) row[ParticleRows::kSpin + k] = 0.0;
+  }
+}
+template void pack_rows(const Particles<2>&, std::size_t, std::size_t, ParticleRows*);
+template void pack_rows(const Particles<3>&, std::size_t, std::size_t, ParticleRows*);
+
 void vector_pair_pass(const PairPass<2>& pass) { HWY_DYNAMIC_DISPATCH(PairPass2)(pass); }
 void vector_pair_pass(const PairPass<3>& pass) { HWY_DYNAMIC_DISPATCH(PairPass3)(pass); }
 const char* vector_target() { return HWY_DYNAMIC_DISPATCH(TargetName)(); }

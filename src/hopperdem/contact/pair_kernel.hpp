@@ -4,14 +4,14 @@
 // (AVX-512, AVX2, SSE4 on x86-64; NEON or SVE on aarch64). It does the arithmetic of
 // contact_force (the scalar reference) in the same order with the same roundings, so its
 // forces, torques and histories are the same to the last bit, on every target; forces are
-// added in list order. In three steps per block of the list: the pairs in contact are listed
-// (the others' histories deleted), their contacts computed a vector of lanes at a time, and
-// the results added to the particles in order.
+// added in list order. A vector of consecutive entries at a time: all lanes computed, those
+// not in contact masked (their histories deleted), the others' results added in order.
 #include <cstddef>
 #include <cstdint>
 
 #include "hopperdem/contact/contact_force.hpp"
 #include "hopperdem/contact/normal_laws.hpp"
+#include "hopperdem/particles/particles.hpp"
 
 namespace hopperdem {
 
@@ -20,14 +20,21 @@ struct PairIndices {
   std::uint32_t i, j;
 };
 
+// What the pass reads of one particle, in three rows of four doubles: position and diameter,
+// velocity and inverse mass, angular velocity (padded with zeros). A lane loads a particle's
+// row whole where the CPU can (AVX-512) and the rows of a vector's lanes are transposed into
+// lanes: cheaper than gathering each quantity from its own array.
+struct alignas(32) ParticleRows {
+  static constexpr int kPosition = 0, kVelocity = 4, kSpin = 8;
+  double c[12];
+};
+template <int D>
+void pack_rows(const Particles<D>& particles, std::size_t begin, std::size_t end, ParticleRows* rows);
+
 template <int D>
 struct PairPass {
   // the particles
-  const Vec<D>* position;
-  const Vec<D>* velocity;
-  const Spin<D>* angular_velocity;
-  const double* diameter;
-  const double* inverse_mass;
+  const ParticleRows* rows;
   // the list and its histories, entries [begin, end)
   const PairIndices* pairs;
   Vec<D>* history;

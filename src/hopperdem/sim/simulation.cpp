@@ -335,12 +335,16 @@ void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
       for (std::size_t k = begin; k < end; ++k) pair_contact(law, tangential, k, force, torque, counters, records);
       return;
     }
-    vector_pair_pass(PairPass<D>{p.position.data(), p.velocity.data(), p.angular_velocity.data(), p.diameter.data(),
-                                 p.inverse_mass.data(), neighbors_.contact_pairs().data(),
+    vector_pair_pass(PairPass<D>{particle_rows_.data(), neighbors_.contact_pairs().data(),
                                  neighbors_.contact_history().data(), begin, end, law, tangential,
                                  settings_.particle_pair, settings_.conventions, cutoff_ratio_, settings_.step, force,
                                  torque, &counters});
   };
+  if (vector) {
+    particle_rows_.resize(n);
+#pragma omp parallel num_threads(threads_)
+    pack_rows(p, n * thread_index() / threads_, n * (thread_index() + 1) / threads_, particle_rows_.data());
+  }
   if (threads_ == 1) {
     share(0, pairs, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
     return;

@@ -173,6 +173,7 @@ private:
   // threads: each has its own force buffers (pair loop), counters and records, merged in
   // thread order so that a run is reproducible for a given thread count
   int threads_ = 1;
+  std::vector<ParticleRows> particle_rows_;  // the vector pair pass's copy of the particles
   std::vector<std::vector<Vec<D>>> thread_force_;
   std::vector<std::vector<Spin<D>>> thread_torque_;
   // The slots each thread's share of the contact list touches, [first, last] (first > last: none),
