@@ -1,6 +1,7 @@
-// The vector pair pass (contact/pair_kernel.hpp) against the scalar loop over contact_force:
-// the same forces, torques, histories and counters to the last bit, for every normal law and
-// tangential model, in 2D and 3D, under every convention, on one thread and on two.
+// The vector pair pass and wall batches (contact/pair_kernel.hpp) against the scalar loops over
+// contact_force: the same forces, torques, histories (pair and wall) and counters to the last
+// bit, for every normal law and tangential model, in 2D and 3D, under every convention, on one
+// thread and on two.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -78,6 +79,15 @@ void expect_same_bits(const Case& c, int threads = 1) {
   EXPECT_TRUE(same_bits(p.force, q.force)) << c.name;
   EXPECT_TRUE(same_bits(p.torque, q.torque)) << c.name;
   EXPECT_TRUE(same_bits(fast.neighbors().contact_history(), reference.neighbors().contact_history())) << c.name;
+  std::size_t wall_contacts = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_EQ(p.wall_history[i].patch, q.wall_history[i].patch) << c.name << ", particle " << i;
+    EXPECT_EQ(std::memcmp(p.wall_history[i].displacement.data(), q.wall_history[i].displacement.data(),
+                          sizeof(p.wall_history[i].displacement)), 0)
+        << c.name << ", particle " << i;
+    wall_contacts += !p.wall_history[i].empty();
+  }
+  EXPECT_GT(wall_contacts, 0u) << c.name;  // the wall kernel was exercised
   // The run exercised what it checks: contacts that slid, particles removed.
   EXPECT_GT(sliding, 0u) << c.name;
   EXPECT_LT(p.size(), scene.particles.size()) << c.name;
@@ -93,6 +103,7 @@ std::vector<Case> cases() {
   other.coulomb_cap = CoulombCap::elastic;
   other.lever_arm = LeverArm::radius;
   other.no_attraction = false;
+  other.wall = WallModel::plane;
   std::vector<Case> all;
   const std::pair<const char*, NormalLaw> laws[] = {
       {"hooke", HookeLaw{500.0}}, {"hertz", HertzLaw{5000.0}}, {"ci36", ContinuousLaw{36.0, 1.2}}};

@@ -237,6 +237,68 @@ HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displaceme
   return select(no_spring, zeros<D>(), force);
 }
 
+// A vector of contacts as contact_force sees one (ContactGeometry), and what it gives.
+template <int D>
+struct GeometryLanes {
+  VVec<D> normal, relative_velocity;
+  V separation, inverse_separation, sigma, reduced_radius, cutoff, mass;
+  M valid;  // lanes that hold a contact
+};
+template <int D>
+struct ForceLanes {  // ContactResult
+  VVec<D> force_on_i, tangential;
+  V elastic_normal, total_normal, normal_stiffness;
+};
+
+// contact_force: the normal force, its damping, the tangential force; counted on valid lanes.
+template <int D, class Law, class Tangential>
+HWY_INLINE ForceLanes<D> contact_lanes(const Law& law, const Tangential& tangential, const GeometryLanes<D>& g,
+                                       VVec<D>& displacement, const MaterialPair& material,
+                                       const ContactConventions& conventions, const Dashpot& dashpot,
+                                       LaneCounters& counters) {
+  const DF d;
+  const Response normal_response = response(law, g.separation, g.inverse_separation, g.sigma, g.reduced_radius);
+  const V approach_speed = dot(g.relative_velocity, g.normal);
+  const V damping = dashpot(material.normal_damping, g.mass, normal_response.stiffness, g.valid,
+                            counters.damping_limited);
+  V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
+  if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
+  const VVec<D> tangential_velocity = minus(g.relative_velocity, scaled(g.normal, approach_speed));
+  const TangentialLanes<D> lanes_in{g.normal,
+                                    tangential_velocity,
+                                    normal_response.force,
+                                    total,
+                                    hn::Sub(g.cutoff, g.separation),
+                                    normal_response.stiffness,
+                                    g.mass,
+                                    g.valid};
+  const VVec<D> tangential_force_i =
+      tangential_force(tangential, displacement, lanes_in, material, conventions, dashpot, counters);
+  counters.largest_overlap =
+      max_of(counters.largest_overlap, hn::IfThenElseZero(g.valid, hn::Sub(g.sigma, g.separation)));
+  counters.largest_normal = max_of(counters.largest_normal, hn::IfThenElseZero(g.valid, normal_response.force));
+  counters.largest_tangential2 =
+      max_of(counters.largest_tangential2, hn::IfThenElseZero(g.valid, dot(tangential_force_i, tangential_force_i)));
+  return {minus(tangential_force_i, scaled(g.normal, total)), tangential_force_i, normal_response.force, total,
+          normal_response.stiffness};
+}
+
+// The lane counters added into a pass's ContactCounters.
+HWY_INLINE void fold_counters(const LaneCounters& lanes, std::uint64_t contacts, ContactCounters& c) {
+  const DF d;
+  c.contacts += contacts;
+  c.sliding += lanes.sliding;
+  c.damping_limited += lanes.damping_limited;
+  alignas(64) double lane[HWY_MAX_BYTES / sizeof(double)];
+  auto fold = [&](V v, double& into) {
+    hn::Store(v, d, lane);
+    for (std::size_t k = 0; k < hn::Lanes(d); ++k) into = std::max(into, lane[k]);
+  };
+  fold(lanes.largest_overlap, c.largest_overlap);
+  fold(lanes.largest_normal, c.largest_normal_force);
+  fold(lanes.largest_tangential2, c.largest_tangential_force2);
+}
+
 template <int D>
 struct Results {  // a vector's contacts, for the adding in order
   static constexpr int kSpin = D == 3 ? 3 : 1;
@@ -369,31 +431,13 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
     const V mass = hn::Div(hn::Set(d, 1.0), hn::Add(motion_i.c[D], motion_j.c[D]));
     const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
-    const Response normal_response = response(law, r, inverse_r, sigma, reduced_radius);
-    const V approach_speed = dot(relative_velocity, normal);
-    const V damping = dashpot(material.normal_damping, mass, normal_response.stiffness, valid,
-                              counters.damping_limited);
-    V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
-    if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
-    const VVec<D> tangential_velocity = minus(relative_velocity, scaled(normal, approach_speed));
+    const GeometryLanes<D> geometry{normal, relative_velocity, r, inverse_r, sigma, reduced_radius, cutoff, mass, valid};
     VVec<D> displacement;
     if (count == lanes) load_consecutive<D>(p.history + first, displacement);
     else displacement = gather_vec<D>(p.history, times_d<D>(entry));
-    const TangentialLanes<D> lanes_in{normal,
-                                      tangential_velocity,
-                                      normal_response.force,
-                                      total,
-                                      hn::Sub(cutoff, r),
-                                      normal_response.stiffness,
-                                      mass,
-                                      valid};
-    const VVec<D> tangential_force_i =
-        tangential_force(tangential, displacement, lanes_in, material, conventions, dashpot, counters);
-    counters.largest_overlap = max_of(counters.largest_overlap, hn::IfThenElseZero(valid, hn::Sub(sigma, r)));
-    counters.largest_normal = max_of(counters.largest_normal, hn::IfThenElseZero(valid, normal_response.force));
-    counters.largest_tangential2 =
-        max_of(counters.largest_tangential2, hn::IfThenElseZero(valid, dot(tangential_force_i, tangential_force_i)));
-    const VVec<D> force_on_i = minus(tangential_force_i, scaled(normal, total));
+    const ForceLanes<D> contact =
+        contact_lanes(law, tangential, geometry, displacement, material, conventions, dashpot, counters);
+    const VVec<D>&force_on_i = contact.force_on_i, &tangential_force_i = contact.tangential;
     displacement = zero_unless(valid, displacement);  // those not touching: deleted
     if (count == lanes) store_consecutive<D>(displacement, p.history + first);
     for (int k = 0; k < D; ++k) {
@@ -436,18 +480,44 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       }
   }
 
-  ContactCounters& c = *p.counters;
-  c.contacts += contacts;
-  c.sliding += counters.sliding;
-  c.damping_limited += counters.damping_limited;
-  alignas(64) double lane[HWY_MAX_BYTES / sizeof(double)];
-  auto fold = [&](V v, double& into) {
-    hn::Store(v, d, lane);
-    for (std::size_t k = 0; k < lanes; ++k) into = std::max(into, lane[k]);
-  };
-  fold(counters.largest_overlap, c.largest_overlap);
-  fold(counters.largest_normal, c.largest_normal_force);
-  fold(counters.largest_tangential2, c.largest_tangential_force2);
+  fold_counters(counters, contacts, *p.counters);
+}
+
+template <int D, class Law, class Tangential>
+void batch_pass(ContactBatch<D>& b, const Law& law, const Tangential& tangential, const MaterialPair& material,
+                const ContactConventions& conventions, double dt, ContactCounters& into) {
+  static_assert(ContactBatch<D>::kCapacity % (HWY_MAX_BYTES / sizeof(double)) == 0);
+  const DF d;
+  const std::size_t lanes = hn::Lanes(d);
+  const Dashpot dashpot{conventions.damping, conventions.limit_damping, dt};
+  LaneCounters counters{0, 0, hn::Zero(d), hn::Zero(d), hn::Zero(d)};
+  b.pad_to((b.count + lanes - 1) / lanes * lanes);
+  for (std::size_t m = 0; m < b.count; m += lanes) {
+    GeometryLanes<D> g;
+    VVec<D> displacement;
+    for (int k = 0; k < D; ++k) {
+      g.normal.c[k] = hn::Load(d, b.normal[k] + m);
+      g.relative_velocity.c[k] = hn::Load(d, b.relative_velocity[k] + m);
+      displacement.c[k] = hn::Load(d, b.displacement[k] + m);
+    }
+    g.separation = hn::Load(d, b.separation + m);
+    g.inverse_separation = hn::Load(d, b.inverse_separation + m);
+    g.sigma = hn::Load(d, b.sigma + m);
+    g.reduced_radius = hn::Load(d, b.reduced_radius + m);
+    g.cutoff = hn::Load(d, b.cutoff + m);
+    g.mass = hn::Load(d, b.mass + m);
+    g.valid = hn::FirstN(d, b.count - m);
+    const ForceLanes<D> f = contact_lanes(law, tangential, g, displacement, material, conventions, dashpot, counters);
+    for (int k = 0; k < D; ++k) {
+      hn::Store(displacement.c[k], d, b.displacement[k] + m);
+      hn::Store(f.force_on_i.c[k], d, b.force_on_i[k] + m);
+      hn::Store(f.tangential.c[k], d, b.tangential[k] + m);
+    }
+    hn::Store(f.elastic_normal, d, b.elastic_normal + m);
+    hn::Store(f.total_normal, d, b.total_normal + m);
+    hn::Store(f.normal_stiffness, d, b.normal_stiffness + m);
+  }
+  fold_counters(counters, b.count, into);
 }
 
 template <int D>
@@ -459,6 +529,20 @@ void dispatch(const PairPass<D>& p) {
 
 void PairPass2(const PairPass<2>& p) { dispatch<2>(p); }
 void PairPass3(const PairPass<3>& p) { dispatch<3>(p); }
+template <int D>
+void BatchPass(ContactBatch<D>& b, const NormalLaw& law, const TangentialModel& tangential,
+               const MaterialPair& material, const ContactConventions& conventions, double dt, ContactCounters& c) {
+  std::visit([&](const auto& l, const auto& t) { batch_pass<D>(b, l, t, material, conventions, dt, c); }, law,
+             tangential);
+}
+void BatchPass2(ContactBatch<2>& b, const NormalLaw& law, const TangentialModel& tangential,
+                const MaterialPair& material, const ContactConventions& conventions, double dt, ContactCounters& c) {
+  BatchPass<2>(b, law, tangential, material, conventions, dt, c);
+}
+void BatchPass3(ContactBatch<3>& b, const NormalLaw& law, const TangentialModel& tangential,
+                const MaterialPair& material, const ContactConventions& conventions, double dt, ContactCounters& c) {
+  BatchPass<3>(b, law, tangential, material, conventions, dt, c);
+}
 const char* TargetName() { return hwy::TargetName(HWY_TARGET); }
 
 }  // namespace hopperdem::HWY_NAMESPACE
@@ -470,6 +554,8 @@ namespace hopperdem {
 HWY_EXPORT(PairPass2);
 HWY_EXPORT(PairPass3);
 HWY_EXPORT(TargetName);
+HWY_EXPORT(BatchPass2);
+HWY_EXPORT(BatchPass3);
 
 bool vector_pass_covers(const NormalLaw& law) {
   const auto* ci = std::get_if<ContinuousLaw>(&law);
@@ -502,6 +588,16 @@ template void pack_rows(const Particles<3>&, std::size_t, std::size_t, ParticleR
 
 void vector_pair_pass(const PairPass<2>& pass) { HWY_DYNAMIC_DISPATCH(PairPass2)(pass); }
 void vector_pair_pass(const PairPass<3>& pass) { HWY_DYNAMIC_DISPATCH(PairPass3)(pass); }
+void vector_contact_batch(ContactBatch<2>& batch, const NormalLaw& law, const TangentialModel& tangential,
+                          const MaterialPair& material, const ContactConventions& conventions, double dt,
+                          ContactCounters& counters) {
+  HWY_DYNAMIC_DISPATCH(BatchPass2)(batch, law, tangential, material, conventions, dt, counters);
+}
+void vector_contact_batch(ContactBatch<3>& batch, const NormalLaw& law, const TangentialModel& tangential,
+                          const MaterialPair& material, const ContactConventions& conventions, double dt,
+                          ContactCounters& counters) {
+  HWY_DYNAMIC_DISPATCH(BatchPass3)(batch, law, tangential, material, conventions, dt, counters);
+}
 const char* vector_target() { return HWY_DYNAMIC_DISPATCH(TargetName)(); }
 
 }  // namespace hopperdem

@@ -51,12 +51,86 @@ struct PairPass {
   ContactCounters* counters;
 };
 
+// A batch of contacts whose geometry the caller has found (the particle–wall contacts): a
+// ContactGeometry and a δ_t per contact, field by field, for contact_force in lanes.
+template <int D>
+struct ContactBatch {
+  static constexpr std::size_t kCapacity = 64;  // a multiple of every target's lane count
+  alignas(64) double normal[D][kCapacity], relative_velocity[D][kCapacity], displacement[D][kCapacity];
+  alignas(64) double separation[kCapacity], inverse_separation[kCapacity], sigma[kCapacity],
+      reduced_radius[kCapacity], cutoff[kCapacity], mass[kCapacity];
+  // the results (ContactResult); `displacement` is updated in place
+  alignas(64) double force_on_i[D][kCapacity], tangential[D][kCapacity];
+  alignas(64) double elastic_normal[kCapacity], total_normal[kCapacity], normal_stiffness[kCapacity];
+  std::size_t count = 0;
+
+  void add(const ContactGeometry<D>& g, const Vec<D>& history) { put(count++, g, history); }
+  // Entries [count, end) made copies of the last (lanes computed but not used).
+  void pad_to(std::size_t end) {
+    for (std::size_t m = count; m < end; ++m) {
+      for (int k = 0; k < D; ++k) {
+        normal[k][m] = normal[k][count - 1];
+        relative_velocity[k][m] = relative_velocity[k][count - 1];
+        displacement[k][m] = displacement[k][count - 1];
+      }
+      separation[m] = separation[count - 1];
+      inverse_separation[m] = inverse_separation[count - 1];
+      sigma[m] = sigma[count - 1];
+      reduced_radius[m] = reduced_radius[count - 1];
+      cutoff[m] = cutoff[count - 1];
+      mass[m] = mass[count - 1];
+    }
+  }
+  Vec<D> get(const double (&field)[D][kCapacity], std::size_t m) const {
+    Vec<D> v;
+    for (int k = 0; k < D; ++k) v[k] = field[k][m];
+    return v;
+  }
+  ContactGeometry<D> geometry(std::size_t m) const {
+    return {get(normal, m), separation[m], inverse_separation[m], {sigma[m], reduced_radius[m]},
+            cutoff[m],      mass[m],       get(relative_velocity, m)};
+  }
+  // What contact_force gave for contact m, where the vector kernel does not take it.
+  void set_result(std::size_t m, const ContactResult<D>& f, const Vec<D>& history) {
+    for (int k = 0; k < D; ++k) {
+      force_on_i[k][m] = f.force_on_i[k];
+      tangential[k][m] = f.tangential[k];
+      displacement[k][m] = history[k];
+    }
+    elastic_normal[m] = f.elastic_normal;
+    total_normal[m] = f.total_normal;
+    normal_stiffness[m] = f.normal_stiffness;
+  }
+
+ private:
+  void put(std::size_t m, const ContactGeometry<D>& g, const Vec<D>& history) {
+    for (int k = 0; k < D; ++k) {
+      normal[k][m] = g.normal[k];
+      relative_velocity[k][m] = g.relative_velocity[k];
+      displacement[k][m] = history[k];
+    }
+    separation[m] = g.separation;
+    inverse_separation[m] = g.inverse_separation;
+    sigma[m] = g.shape.sigma;
+    reduced_radius[m] = g.shape.reduced_radius;
+    cutoff[m] = g.cutoff;
+    mass[m] = g.effective_mass;
+  }
+};
+
 // Whether the vector pass covers this law: all but a CI exponent n whose n + 1 is not an
 // integer up to 1024 (std::pow has no vector twin that rounds alike); the caller then loops
 // over contact_force itself.
 bool vector_pass_covers(const NormalLaw& law);
 void vector_pair_pass(const PairPass<2>& pass);
 void vector_pair_pass(const PairPass<3>& pass);
+// contact_force on every contact of the batch (the same bits), counted into `counters`.
+void vector_contact_batch(ContactBatch<2>& batch, const NormalLaw& law, const TangentialModel& tangential,
+                          const MaterialPair& material, const ContactConventions& conventions, double dt,
+                          ContactCounters& counters);
+void vector_contact_batch(ContactBatch<3>& batch, const NormalLaw& law, const TangentialModel& tangential,
+                          const MaterialPair& material, const ContactConventions& conventions, double dt,
+                          ContactCounters& counters);
 // The instruction set the dispatch chose ("AVX3", "AVX2", ...).
 const char* vector_target();
 

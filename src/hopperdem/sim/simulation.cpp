@@ -76,6 +76,7 @@ Simulation<D>::Simulation(const Settings& settings, io::ArchiveReader* state)
   thread_torque_.resize(threads_);
   thread_counters_.resize(threads_);
   thread_records_.resize(threads_);
+  wall_batches_.resize(threads_);
 
   configure_neighbor_grid(neighbors_, settings, container_);
 
@@ -425,6 +426,10 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
   const double dt = settings_.step;
   const std::size_t n = p.size();
   bool overfull = false;
+  // The contacts are found particle by particle, computed a batch at a time (by the vector
+  // kernel, or by contact_force one by one where it lacks the law or is switched off), then
+  // added to their particles in order.
+  const bool vector = settings_.vector_pass && vector_pass_covers(settings_.law);
   const bool every_patch = patches.size() > 64;
   if (!every_patch && wall_candidates_revision_ != neighbors_.revision())
     find_wall_candidates();
@@ -435,6 +440,43 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
     ContactCounters counters;  // on this thread's stack (no false sharing), merged below
     auto& records = thread_records_[t];
     std::array<Candidate, WallHistory<D>::kCapacity + 1> candidates;
+    // The batch's contacts: whose, which of its wall histories, where, and the lever arm.
+    struct Owner {
+      std::uint32_t particle;
+      int slot, patch;
+      Vec<D> point;
+      double lever;
+    };
+    ContactBatch<D>& batch = wall_batches_[t];
+    std::array<Owner, ContactBatch<D>::kCapacity> owners;
+    batch.count = 0;
+    auto flush = [&] {
+      if (vector) {
+        vector_contact_batch(batch, settings_.law, settings_.tangential, material, conventions, dt, counters);
+      } else {
+        for (std::size_t m = 0; m < batch.count; ++m) {
+          Vec<D> displacement = batch.get(batch.displacement, m);
+          batch.set_result(m, contact_force(law, tangential, batch.geometry(m), displacement, material, dt, counters,
+                                            conventions),
+                           displacement);
+        }
+      }
+      for (std::size_t m = 0; m < batch.count; ++m) {
+        const Owner& owner = owners[m];
+        const std::size_t i = owner.particle;
+        const Vec<D> normal = batch.get(batch.normal, m), force = batch.get(batch.force_on_i, m),
+                     tangential_force = batch.get(batch.tangential, m), displacement = batch.get(batch.displacement, m);
+        p.force[i] += force;
+        p.torque[i] += cross(owner.lever * normal, tangential_force);
+        p.wall_history[i].displacement[owner.slot] = displacement;
+        if (recording_ != Recording::none)
+          records.push_back({true, p.id[i], static_cast<std::uint64_t>(owner.patch), owner.point, normal, force,
+                             batch.elastic_normal[m], tangential_force, displacement,
+                             tangential.displacement_limit(material, batch.cutoff[m] - batch.separation[m],
+                                                           batch.total_normal[m], batch.normal_stiffness[m])});
+      }
+      batch.count = 0;
+    };
     // Beyond 64 patches every particle is looked at; else only those near a wall (the others
     // have no wall history: find_wall_candidates ended it).
     const std::size_t looked_at = every_patch ? n : near_wall_.size();
@@ -503,20 +545,14 @@ void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
                                           cutoff_ratio_ * shape.sigma,
                                           p.mass[i],  // m_eff = m_i (SPEC §4)
                                           p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
-        const ContactResult<D> f =
-            contact_force(law, tangential, geometry, displacement, material, dt, counters, conventions);
-        p.force[i] += f.force_on_i;
-        p.torque[i] += cross(lever * normal, f.tangential);
-        fresh.patch[c] = static_cast<std::int16_t>(contact.patch);
-        fresh.displacement[c] = displacement;
-        if (recording_ != Recording::none)
-          records.push_back({true, p.id[i], static_cast<std::uint64_t>(contact.patch), contact.point, normal,
-                             f.force_on_i, f.elastic_normal, f.tangential, displacement,
-                             tangential.displacement_limit(material, geometry.cutoff - separation, f.total_normal,
-                                                           f.normal_stiffness)});
+        fresh.patch[c] = static_cast<std::int16_t>(contact.patch);  // its δ_t comes with the batch
+        owners[batch.count] = {static_cast<std::uint32_t>(i), c, contact.patch, contact.point, lever};
+        batch.add(geometry, displacement);
       }
       old = fresh;  // contacts not seen this step have ended: their histories go
+      if (batch.count + WallHistory<D>::kCapacity > ContactBatch<D>::kCapacity) flush();  // room for the next
     }
+    flush();
     thread_counters_[t].merge(counters);
   }
   if (overfull)

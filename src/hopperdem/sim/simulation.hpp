@@ -174,6 +174,7 @@ private:
   // thread order so that a run is reproducible for a given thread count
   int threads_ = 1;
   std::vector<ParticleRows> particle_rows_;  // the vector pair pass's copy of the particles
+  std::vector<ContactBatch<D>> wall_batches_;  // a thread's particle–wall contacts for the vector kernel
   std::vector<std::vector<Vec<D>>> thread_force_;
   std::vector<std::vector<Spin<D>>> thread_torque_;
   // The slots each thread's share of the contact list touches, [first, last] (first > last: none),
