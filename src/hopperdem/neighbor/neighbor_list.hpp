@@ -222,12 +222,11 @@ public:
 
 private:
   bool moved_more_than(const Particles<D>& p, const std::vector<Vec<D>>& reference, double distance, int threads) const {
-    const double limit = distance * distance;
     const std::size_t n = p.size();
-    bool moved = false;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(|| : moved)
-    for (std::size_t i = 0; i < n; ++i) moved = moved || norm2(p.position[i] - reference[i]) > limit;
-    return moved;
+    double largest = 0.0;  // a reduction without an early exit, so that it vectorises
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : largest)
+    for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, norm2(p.position[i] - reference[i]));
+    return largest > distance * distance;
   }
 
   // The contact list anew (histories left for the caller): the pair-list entries within their

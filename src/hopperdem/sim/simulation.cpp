@@ -595,14 +595,24 @@ void Simulation<D>::check_health() const {
   const double limit2 = settings_.max_speed * settings_.max_speed;
   const bool check_walls = step_count_ % 16 == 0;
   const std::size_t n = p.size();
-  // The first failing particle, if any (a reduction, so the diagnosis names the same one for
-  // any thread count).
-  std::size_t fast = n, escaped = n;
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(min : fast, escaped)
-  for (std::size_t i = 0; i < n; ++i) {
+  // Whether all are well, in a loop without branches (it vectorises: this runs every step);
+  // then, only if not, the first failing particle (a reduction, so the diagnosis names the
+  // same one for any thread count).
+  constexpr double kInfinity = std::numeric_limits<double>::infinity();
+  auto well = [&](std::size_t i) {
     const double speed2 = norm2(p.velocity[i]);
-    if (!(std::isfinite(speed2) && std::isfinite(norm2(p.position[i]))) || speed2 > limit2) fast = std::min(fast, i);
-    if (check_walls && !container_.contains(p.position[i], 0.25)) escaped = std::min(escaped, i);
+    return (speed2 <= limit2) & (speed2 < kInfinity) & (norm2(p.position[i]) < kInfinity);  // false for NaN
+  };
+  bool all_well = true;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(&& : all_well)
+  for (std::size_t i = 0; i < n; ++i) all_well &= well(i);
+  std::size_t fast = n, escaped = n;
+  if (!all_well || check_walls) {
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(min : fast, escaped)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!well(i)) fast = std::min(fast, i);
+      if (check_walls && !container_.contains(p.position[i], 0.25)) escaped = std::min(escaped, i);
+    }
   }
   if (fast < n) {
     const double speed2 = norm2(p.velocity[fast]);
