@@ -15,7 +15,7 @@ namespace hopperdem {
 
 // Nearest point of segment [a, b] to x (any dimension).
 template <int D>
-Vec<D> nearest_on_segment(const Vec<D>& a, const Vec<D>& b, const Vec<D>& x) {
+[[gnu::always_inline]] inline Vec<D> nearest_on_segment(const Vec<D>& a, const Vec<D>& b, const Vec<D>& x) {
   const Vec<D> ab = b - a;
   const double length2 = norm2(ab);
   const double t = length2 > 0.0 ? std::clamp(dot(x - a, ab) / length2, 0.0, 1.0) : 0.0;
