@@ -85,10 +85,18 @@ struct WallPatch {
   bool is_gate = false;
 
   Vec<D> nearest(const Vec<D>& x) const {
-    return std::visit([&](const auto& s) { return s.nearest(x); }, shape);
+    return visit([&](const auto& s) { return s.nearest(x); });
   }
   bool may_touch(const Vec<D>& x, double reach) const {
-    return std::visit([&](const auto& s) { return s.may_touch(x, reach); }, shape);
+    return visit([&](const auto& s) { return s.may_touch(x, reach); });
+  }
+
+ private:
+  // std::visit, by hand: GCC called through a table for every candidate patch.
+  template <class F>
+  auto visit(F&& f) const {
+    if constexpr (std::variant_size_v<WallShape<D>> == 1) return f(*std::get_if<0>(&shape));
+    else return shape.index() == 0 ? f(*std::get_if<0>(&shape)) : f(*std::get_if<1>(&shape));
   }
 };
 
