@@ -5,7 +5,8 @@
 
 Draws microseconds per particle-step (wall time / particles / steps, the same 200 steps after
 the same 200 at every N) for each thread count; prints the table it drew, with the share of
-the pair forces and the contacts per particle.
+the pair forces and the contacts per particle. Where a configuration was run more than once
+(--benchmark_repetitions), the fastest run counts: the machine is shared.
 """
 import csv
 import re
@@ -18,14 +19,19 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 
 def main(source, target):
-    series = {}
+    fastest = {}
     for row in csv.DictReader(open(source)):
-        match = re.match(r'"?BM_Hopper<3>/(\d+)/(\d+)/', row["name"])
+        match = re.match(r'"?BM_Hopper<3>/(\d+)/(\d+)/iterations:1/real_time"?$', row["name"])
         if not match or not row.get("particle_steps_per_second"):
-            continue
-        n, threads = int(match.group(1)), int(match.group(2))
-        cost = 1e6 / float(row["particle_steps_per_second"])
-        series.setdefault(threads, []).append((n, cost, float(row["pair_share"]), float(row["contacts_per_particle"])))
+            continue  # another benchmark, or a repetitions aggregate (mean, median, ...)
+        key = int(match.group(2)), int(match.group(1))
+        point = (1e6 / float(row["particle_steps_per_second"]), float(row["pair_share"]),
+                 float(row["contacts_per_particle"]))
+        if key not in fastest or point[0] < fastest[key][0]:
+            fastest[key] = point
+    series = {}
+    for (threads, n), point in fastest.items():
+        series.setdefault(threads, []).append((n, *point))
     figure, axes = plt.subplots(figsize=(6.4, 4.2))
     print(f"{'N':>9s} {'threads':>7s} {'us/particle-step':>17s} {'pair share':>10s} {'contacts/particle':>17s}")
     for threads, points in sorted(series.items()):

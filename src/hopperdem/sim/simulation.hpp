@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hopperdem/contact/contact_force.hpp"
+#include "hopperdem/contact/pair_kernel.hpp"
 #include "hopperdem/geometry/container.hpp"
 #include "hopperdem/io/archive.hpp"
 #include "hopperdem/neighbor/neighbor_list.hpp"
