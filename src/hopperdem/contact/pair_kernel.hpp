@@ -67,19 +67,7 @@ struct ContactBatch {
   void add(const ContactGeometry<D>& g, const Vec<D>& history) { put(count++, g, history); }
   // Entries [count, end) made copies of the last (lanes computed but not used).
   void pad_to(std::size_t end) {
-    for (std::size_t m = count; m < end; ++m) {
-      for (int k = 0; k < D; ++k) {
-        normal[k][m] = normal[k][count - 1];
-        relative_velocity[k][m] = relative_velocity[k][count - 1];
-        displacement[k][m] = displacement[k][count - 1];
-      }
-      separation[m] = separation[count - 1];
-      inverse_separation[m] = inverse_separation[count - 1];
-      sigma[m] = sigma[count - 1];
-      reduced_radius[m] = reduced_radius[count - 1];
-      cutoff[m] = cutoff[count - 1];
-      mass[m] = mass[count - 1];
-    }
+    for (std::size_t m = count; m < end; ++m) put(m, geometry(count - 1), get(displacement, count - 1));
   }
   Vec<D> get(const double (&field)[D][kCapacity], std::size_t m) const {
     Vec<D> v;
