@@ -5,7 +5,7 @@
 //
 // The pair list is a flat array of pairs, each oriented so that id[i] < id[j], with its id
 // key. The contact list holds, in pair-list order, the entries within the cut-off plus a thin
-// contact skin (a quarter of the skin), each with its tangential history beside it: the force
+// contact skin (a tenth of the skin), each with its tangential history beside it: the force
 // loop reads its history with no lookup, and entries that cannot touch cost it nothing. It is
 // made anew from the pair list once a particle has moved half the contact skin. An entry left
 // out is farther than its cut-off plus the contact skin, and until the next refresh each of its
@@ -44,8 +44,10 @@ public:
   // cell_size must be at least the largest cut-off plus the skin.
   static constexpr double kMaxCells = 2e8;
 
-  // The thickness of the contact list's skin, as a fraction of the pair list's.
-  static constexpr double kContactSkinFraction = 0.25;
+  // The thickness of the contact list's skin, as a fraction of the pair list's: thinner means
+  // fewer entries that do not touch (the vector pass computes every entry) but more refreshes;
+  // 0.1 measured fastest against 0.25 and 0.15, and the same as 0.05.
+  static constexpr double kContactSkinFraction = 0.1;
 
   void configure(const Vec<D>& lower, const Vec<D>& upper, double largest_cutoff, double skin) {
     lower_ = lower;
@@ -234,13 +236,11 @@ private:
   template <class Also>
   void find_contact_entries(const Particles<D>& p, int threads, Also&& also) {
     const double thin = contact_skin();
-    collect_in_order(pairs_.size(), threads, thread_entries_, contact_entry_,
-                     [&](std::size_t k, std::vector<std::uint32_t>& mine) {
-                       const auto [i, j] = pairs_[k];
-                       const double reach = cutoff_ratio_ * 0.5 * (p.diameter[i] + p.diameter[j]) + thin;
-                       if (norm2(p.position[j] - p.position[i]) < reach * reach || also(k))
-                         mine.push_back(static_cast<std::uint32_t>(k));
-                     });
+    select_in_order(pairs_.size(), threads, thread_entries_, contact_entry_, [&](std::size_t k) {
+      const auto [i, j] = pairs_[k];
+      const double reach = cutoff_ratio_ * 0.5 * (p.diameter[i] + p.diameter[j]) + thin;
+      return (norm2(p.position[j] - p.position[i]) < reach * reach) | also(k);
+    });
     contact_pairs_.resize(contact_entry_.size());
     contact_history_.resize(contact_entry_.size());
     for (std::size_t c = 0; c < contact_entry_.size(); ++c) contact_pairs_[c] = pairs_[contact_entry_[c]];

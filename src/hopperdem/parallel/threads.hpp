@@ -5,6 +5,7 @@
 #endif
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace hopperdem {
@@ -27,6 +28,13 @@ inline int thread_count() {
 #endif
 }
 
+// The parts joined in share order into `result`.
+template <class T>
+void join_in_order(const std::vector<std::vector<T>>& parts, std::vector<T>& result) {
+  result.clear();
+  for (const auto& part : parts) result.insert(result.end(), part.begin(), part.end());
+}
+
 // Calls visit(k, part) for every k in [0, count) on `threads` threads, each over a contiguous
 // share into its own part (kept in `parts` between calls, so its memory is reused), and joins
 // the parts in share order into `result`: the same result for any thread count.
@@ -41,8 +49,29 @@ void collect_in_order(std::size_t count, int threads, std::vector<std::vector<T>
 #pragma omp for schedule(static)
     for (std::size_t k = 0; k < count; ++k) visit(k, mine);
   }
-  result.clear();
-  for (const auto& part : parts) result.insert(result.end(), part.begin(), part.end());
+  join_in_order(parts, result);
+}
+
+// The k in [0, count) for which keep(k), in order, found on `threads` threads over contiguous
+// shares without a branch per k (each k is written, and the end moved on if it is kept).
+template <class Keep>
+void select_in_order(std::size_t count, int threads, std::vector<std::vector<std::uint32_t>>& parts,
+                     std::vector<std::uint32_t>& result, Keep&& keep) {
+  parts.resize(static_cast<std::size_t>(threads));
+#pragma omp parallel num_threads(threads)
+  {
+    const auto share = static_cast<std::size_t>(thread_index()), shares = static_cast<std::size_t>(thread_count());
+    const std::size_t begin = count * share / shares, end = count * (share + 1) / shares;
+    auto& mine = parts[share];
+    mine.resize(end - begin);
+    std::size_t kept = 0;
+    for (std::size_t k = begin; k < end; ++k) {
+      mine[kept] = static_cast<std::uint32_t>(k);
+      kept += keep(k) ? 1 : 0;
+    }
+    mine.resize(kept);
+  }
+  join_in_order(parts, result);
 }
 
 // The threads a run uses for `requested` (0: every core).
