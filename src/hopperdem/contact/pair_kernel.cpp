@@ -401,8 +401,8 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
     const RowLanes place_j = row_lanes(p.rows, j, ParticleRows::kPosition);
     const VVec<D> separation_vector = minus(first_of<D>(place_j), first_of<D>(place_i));
     const V r2 = dot(separation_vector, separation_vector);
-    const V di_ = place_i.c[D], dj = place_j.c[D];
-    const V diameter_sum = hn::Add(di_, dj);
+    const V diameter_i = place_i.c[D], diameter_j = place_j.c[D];
+    const V diameter_sum = hn::Add(diameter_i, diameter_j);
     const V sigma = hn::Mul(hn::Set(d, 0.5), diameter_sum);
     const V cutoff = hn::Mul(hn::Set(d, p.cutoff_ratio), sigma);
     const M valid = hn::And(in_range, hn::Lt(r2, hn::Mul(cutoff, cutoff)));  // in contact
@@ -418,8 +418,8 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
     // 1/(d_i + d_j) and m_eff are found here rather than kept per pair: streaming them in
     // from memory cost more than the two divisions once the list outgrew the cache.
     const V inverse_sum = hn::Div(hn::Set(d, 1.0), diameter_sum);
-    const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, di_), inverse_sum) : hn::Mul(hn::Set(d, 0.5), di_);
-    const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), dj);
+    const V lever_i = by_ratio ? hn::Mul(hn::Mul(r, diameter_i), inverse_sum) : hn::Mul(hn::Set(d, 0.5), diameter_i);
+    const V lever_j = by_ratio ? hn::Sub(r, lever_i) : hn::Mul(hn::Set(d, 0.5), diameter_j);
     const VVec<D> arm_i = scaled(normal, lever_i), arm_j = scaled(normal, lever_j);
     const RowLanes motion_i = row_lanes(p.rows, i, ParticleRows::kVelocity);
     const RowLanes motion_j = row_lanes(p.rows, j, ParticleRows::kVelocity);
@@ -427,7 +427,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
         plus(first_of<D>(motion_i), spin_cross(spin_of<D>(row_lanes(p.rows, i, ParticleRows::kSpin)), arm_i));
     const VVec<D> velocity_j =
         minus(first_of<D>(motion_j), spin_cross(spin_of<D>(row_lanes(p.rows, j, ParticleRows::kSpin)), arm_j));
-    const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), di_), dj), inverse_sum);
+    const V reduced_radius = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, 0.5), diameter_i), diameter_j), inverse_sum);
     const V mass = hn::Div(hn::Set(d, 1.0), hn::Add(motion_i.c[D], motion_j.c[D]));
     const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
