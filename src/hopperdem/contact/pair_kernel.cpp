@@ -1,8 +1,9 @@
-// The vector pair pass (pair_kernel.hpp). Compiled once per instruction set by Highway's
-// foreach_target; each operation below mirrors one of contact_force.hpp and normal_laws.hpp
-// in the same order (no fused multiply-adds, std::max's choice on ties), which is what keeps
-// the results bit-identical to the scalar reference. A change to the contact there must be
-// made here too: the tests VectorPairPass.* compare the two on every law and model.
+// The vector pair pass and wall batches (pair_kernel.hpp). Compiled once per instruction set
+// by Highway's foreach_target; each operation below mirrors one of contact_force.hpp and
+// normal_laws.hpp in the same order (no fused multiply-adds, std::max's choice on ties),
+// which is what keeps the results bit-identical to the scalar reference. A change to the
+// contact there must be made here too: the tests VectorPairPass.* compare the two on every
+// law and model.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "hopperdem/contact/pair_kernel.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
@@ -439,11 +440,14 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
         contact_lanes(law, tangential, geometry, displacement, material, conventions, dashpot, counters);
     const VVec<D>&force_on_i = contact.force_on_i, &tangential_force_i = contact.tangential;
     displacement = zero_unless(valid, displacement);  // those not touching: deleted
-    if (count == lanes) store_consecutive<D>(displacement, p.history + first);
-    for (int k = 0; k < D; ++k) {
-      hn::Store(force_on_i.c[k], d, out.force[k]);
-      hn::Store(displacement.c[k], d, out.history[k]);
+    if (count == lanes) {
+      store_consecutive<D>(displacement, p.history + first);
+    } else {  // the last, partial vector: through the lanes' buffer
+      for (int k = 0; k < D; ++k) hn::Store(displacement.c[k], d, out.history[k]);
+      for (std::size_t m = 0; m < count; ++m)
+        for (int k = 0; k < D; ++k) p.history[first + m][k] = out.history[k][m];
     }
+    for (int k = 0; k < D; ++k) hn::Store(force_on_i.c[k], d, out.force[k]);
     if constexpr (D == 3) {
       const VVec<3> ti = torque_cross(arm_i, tangential_force_i), tj = torque_cross(arm_j, tangential_force_i);
       for (int k = 0; k < 3; ++k) {
@@ -455,10 +459,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
       hn::Store(torque_cross(arm_j, tangential_force_i), d, out.torque_j[0]);
     }
 
-    // Histories stored; the touching ones' forces added in list order.
-    if (count < lanes)
-      for (std::size_t m = 0; m < count; ++m)
-        for (int k = 0; k < D; ++k) p.history[first + m][k] = out.history[k][m];
+    // The touching ones' forces added in list order.
     std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
     hn::StoreMaskBits(d, valid, bits);
     for (std::size_t b = 0; b * 8 < lanes; ++b)
