@@ -48,6 +48,7 @@ add_library(hopperdem_core
   src/hopperdem/io/settings.cpp
   src/hopperdem/io/scenario.cpp
   src/hopperdem/geometry/hopper.cpp
+  src/hopperdem/sim/engine.cpp
   src/hopperdem/sim/simulation.cpp
   src/hopperdem/sim/memory.cpp
   src/hopperdem/sim/run.cpp

@@ -9,7 +9,7 @@
 
 namespace hopperdem::io {
 
-inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
+inline constexpr std::uint32_t kCheckpointFormatVersion = 2;  // 2: the experiment's state before the engine's
 
 // A checked checkpoint file: its bytes and where the payload lies in them (not copied: a
 // checkpoint of millions of particles is large).

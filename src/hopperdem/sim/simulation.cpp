@@ -3,11 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 
-#include "hopperdem/contact/pair_kernel.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
 
@@ -31,74 +30,26 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-// Height of the top layer of the en-masse lattice (fill.method = "lattice"), roughly.
-double lattice_top_height(const Settings& s) {
-  const double width = s.container == ContainerKind::hopper ? s.hopper.diameter : s.box.width;
-  const double per_layer = std::pow(std::max(1.0, std::floor(width / s.fill.lattice_spacing)), s.dimension - 1);
-  return s.fill.lattice_bottom + s.fill.lattice_spacing * (s.count / per_layer + 2);
-}
-
 }  // namespace
 
 template <int D>
-Container<D> build_container(const Settings& s) {
-  return s.container == ContainerKind::hopper ? build_hopper<D>(s.hopper) : build_box<D>(s.box);
-}
-template Container<2> build_container(const Settings&);
-template Container<3> build_container(const Settings&);
-
-template <int D>
-void configure_neighbor_grid(NeighborList<D>& list, const Settings& settings, const Container<D>& container) {
-  // The grid covers the container, the fall to the removal depth and room above the top
-  // (lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
-  Vec<D> lower = container.lower, upper = container.upper;
-  for (int k = 0; k < D - 1; ++k) {
-    lower[k] -= 1.0;
-    upper[k] += 1.0;
-  }
-  lower[D - 1] = -settings.removal_depth - 2.0;
-  const double lattice_top = settings.fill.method == FillMethod::lattice ? lattice_top_height(settings) : 0.0;
-  upper[D - 1] = std::max(container.top(), lattice_top) + 10.0;
-  list.configure(lower, upper, cutoff_ratio(settings.law), settings.skin);
-}
-template void configure_neighbor_grid(NeighborList<2>&, const Settings&, const Container<2>&);
-template void configure_neighbor_grid(NeighborList<3>&, const Settings&, const Container<3>&);
-
-template <int D>
 Simulation<D>::Simulation(const Settings& settings, io::ArchiveReader* state)
-    : settings_(settings), container_(build_container<D>(settings)), random_(settings.seed) {
-  for (int k = 0; k < D; ++k) gravity_[k] = settings.gravity.size() == D ? settings.gravity[k] : 0.0;
-  if (settings.gravity.size() != D) gravity_[D - 1] = -1.0;
-  cutoff_ratio_ = hopperdem::cutoff_ratio(settings.law);
-  if (container_.patches.size() > 32767) throw InputError("too many wall patches");  // int16 in WallHistory
-  threads_ = resolve_threads(settings.threads);
-  thread_force_.resize(threads_);
-  thread_torque_.resize(threads_);
-  thread_counters_.resize(threads_);
-  thread_records_.resize(threads_);
-  wall_batches_.resize(threads_);
-
-  configure_neighbor_grid(neighbors_, settings, container_);
-
+    : settings_(settings), engine_(settings), random_(settings.seed) {
   if (state) {
     transfer(*state);
     return;
   }
   if (settings.fill.method == FillMethod::lattice) place_lattice();
   if (settings.fill.method == FillMethod::file) place_from_file();
-  neighbors_.rebuild(particles_, cutoff_ratio_, threads_);
-  compute_forces();  // the first half-kick needs the forces of the starting configuration
+  engine_.start();
   advance_phase();
 }
 
-// Every member that carries the run from one step to the next, once, for save and restore;
-// the rest (thread buffers, contact records) is scratch rebuilt by the next step.
+// The experiment's state, then the engine's: once, for save and restore.
 template <int D>
 template <class Archive>
 void Simulation<D>::transfer(Archive& archive) {
   archive.bounded(phase_, static_cast<std::uint32_t>(Phase::done) + 1);
-  archive(time_);
-  archive(step_count_);
   std::string generator;
   if constexpr (!Archive::loading) {
     std::ostringstream out;
@@ -121,32 +72,17 @@ void Simulation<D>::transfer(Archive& archive) {
   archive(discharged_mass_);
   archive(discharged_not_removed_);
   archive(inside_mass_at_open_);
-  archive(counters_);
-  archive(damping_limited_total_);
-  archive(particle_steps_);
-  archive(stage_times_);
+  archive(bookkeeping_seconds_);
   archive(log_);
-  std::vector<char> active;  // the gate's state
-  for (const auto& patch : container_.patches) active.push_back(patch.active);
-  archive(active);
-  if constexpr (Archive::loading) {
-    if (active.size() != container_.patches.size()) archive.fail("wall patches of another container");
-    for (std::size_t w = 0; w < active.size(); ++w) container_.patches[w].active = active[w] != 0;
-  }
-  particles_.transfer(archive);
-  neighbors_.transfer(archive, particles_);
-  if constexpr (Archive::loading) {
-    const auto patches = static_cast<int>(container_.patches.size());
-    for (const auto& history : particles_.wall_history)
-      for (auto patch : history.patch)
-        if (patch < -1 || patch >= patches) archive.fail("a wall history on a patch that does not exist");
-    if (discharged_not_removed_ > particles_.size()) archive.fail("more particles below the outlet than particles");
-  }
+  engine_.transfer(archive);
+  if constexpr (Archive::loading)
+    if (discharged_not_removed_ > engine_.particles().size())
+      archive.fail("more particles below the outlet than particles");
 }
 
 template <int D>
 void Simulation<D>::note(std::string message) {
-  log_.push_back(fmt::format("t={:.3f}: {}", time_, message));
+  log_.push_back(fmt::format("t={:.3f}: {}", time(), message));
 }
 
 template <int D>
@@ -154,496 +90,46 @@ ParticleId Simulation<D>::add_particle(const Vec<D>& position, const Vec<D>& vel
                                        double diameter, ParticleId id) {
   if (id == kNextId) id = next_id_;
   next_id_ = std::max(next_id_, id + 1);
-  particles_.add(id, position, velocity, angular_velocity, diameter);
-  // Inserted away from every contact, so gravity is the whole force of its first half-kick.
-  particles_.force.back() = particles_.mass.back() * gravity_;
-  neighbors_.invalidate();
+  engine_.add_particle(id, position, velocity, angular_velocity, diameter);
   ++inserted_;
   return id;
 }
 
-// ---------------------------------------------------------------- the time step
+// The engine's step, then the experiment's bookkeeping between steps.
 template <int D>
 void Simulation<D>::step() {
-  const double dt = settings_.step;
-  auto t0 = Clock::now();
-  half_kick();
-  drift();
-  stage_times_.integration += seconds_since(t0);
-
-  t0 = Clock::now();
-  if (neighbors_.needs_rebuild(particles_, threads_)) {
-    // Now and then re-order the particles along the cell grid, so that neighbours sit close in
-    // memory; histories are keyed by id and survive it.
-    if (settings_.sort_interval > 0 && neighbors_.rebuilds() % settings_.sort_interval == 0) sort_particles();
-    neighbors_.rebuild(particles_, cutoff_ratio_, threads_);
-  } else {
-    neighbors_.update_contacts(particles_, threads_);
-  }
-  stage_times_.neighbors += seconds_since(t0);
-
-  compute_forces();
-
-  t0 = Clock::now();
-  half_kick();
-  stage_times_.integration += seconds_since(t0);
-
-  time_ = static_cast<double>(++step_count_) * dt;
-  particle_steps_ += particles_.size();
-
-  t0 = Clock::now();
-  check_health();
+  engine_.step();
+  const auto t0 = Clock::now();
   count_and_remove_discharged();
   advance_phase();
-  stage_times_.bookkeeping += seconds_since(t0);
+  bookkeeping_seconds_ += seconds_since(t0);
 }
 
 template <int D>
 void Simulation<D>::run_until(double time) {
   // Half a step of slack so round-off in the clock never costs or adds a step.
-  while (phase_ != Phase::done && time_ < time - 0.5 * settings_.step) step();
-}
-
-// Velocity Verlet half-kick for translation and rotation (SPEC §3.4, eqs 7–8).
-template <int D>
-void Simulation<D>::half_kick() {
-  const double half_dt = 0.5 * settings_.step;
-  Particles<D>& p = particles_;
-  const std::size_t n = p.size();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    p.velocity[i] += (half_dt * p.inverse_mass[i]) * p.force[i];
-    p.angular_velocity[i] += (half_dt * p.inverse_inertia[i]) * p.torque[i];
-  }
+  while (phase_ != Phase::done && this->time() < time - 0.5 * settings_.step) step();
 }
 
 template <int D>
-void Simulation<D>::sort_particles() {
-  const std::size_t n = particles_.size();
-  std::vector<std::pair<std::int64_t, std::uint32_t>> keys(n);
-  for (std::size_t i = 0; i < n; ++i) keys[i] = {neighbors_.cell_key(particles_.position[i]), static_cast<std::uint32_t>(i)};
-  std::sort(keys.begin(), keys.end());
-  std::vector<std::uint32_t> order(n);
-  for (std::size_t k = 0; k < n; ++k) order[k] = keys[k].second;
-  particles_.permute(order);
-}
-
-template <int D>
-void Simulation<D>::drift() {
-  const double dt = settings_.step;
-  Particles<D>& p = particles_;
-  const std::size_t n = p.size();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) p.position[i] += dt * p.velocity[i];
-}
-
-template <int D>
-void Simulation<D>::compute_forces() {
-  Particles<D>& p = particles_;
-  const std::size_t n = p.size();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    p.force[i] = p.mass[i] * gravity_;
-    p.torque[i] = Spin<D>{};
-  }
-  for (auto& c : thread_counters_) c = {};
-  for (auto& r : thread_records_) r.clear();
-  // Dispatch on the normal law and the tangential model once per force pass, not per contact.
-  std::visit(
-      [&](const auto& law, const auto& tangential) {
-        auto t0 = Clock::now();
-        pair_forces(law, tangential);
-        stage_times_.pair_forces += seconds_since(t0);
-        t0 = Clock::now();
-        wall_forces(law, tangential);
-        stage_times_.wall_forces += seconds_since(t0);
-      },
-      settings_.law, settings_.tangential);
-  counters_ = {};
-  records_.clear();
-  for (int t = 0; t < threads_; ++t) {  // in thread order: deterministic
-    counters_.merge(thread_counters_[t]);
-    records_.insert(records_.end(), thread_records_[t].begin(), thread_records_[t].end());
-  }
-  damping_limited_total_ += counters_.damping_limited;
-}
-
-// One particle–particle contact of the pair list (SPEC §3), accumulated into `force` and
-// `torque` (the particle arrays, or a thread's private buffers).
-template <int D>
-template <class Law, class Tangential>
-void Simulation<D>::pair_contact(const Law& law, const Tangential& tangential, std::size_t k, Vec<D>* force, Spin<D>* torque,
-                                 ContactCounters& counters, std::vector<ContactRecord<D>>& records) {
-  Particles<D>& p = particles_;
-  const MaterialPair& material = settings_.particle_pair;
-  const ContactConventions& conventions = settings_.conventions;
-  const std::uint32_t i = neighbors_.contact_pairs()[k].i, j = neighbors_.contact_pairs()[k].j;
-  Vec<D>& history = neighbors_.contact_history()[k];
-  const Vec<D> separation_vector = p.position[j] - p.position[i];
-  const double r2 = norm2(separation_vector);
-  const double diameter_sum = p.diameter[i] + p.diameter[j];
-  const double sigma = 0.5 * diameter_sum;  // σ_ij (SPEC §2)
-  const double cutoff = cutoff_ratio_ * sigma;
-  if (r2 >= cutoff * cutoff) {
-    history = {};  // the contact has ended: its history is deleted (SPEC §3.3)
-    return;
-  }
-  const double r = std::sqrt(r2);
-  const double inverse_r = 1.0 / r;
-  const Vec<D> normal = separation_vector * inverse_r;
-  const double radius_i = 0.5 * p.diameter[i], radius_j = 0.5 * p.diameter[j];
-  const double inverse_sum = 1.0 / diameter_sum;  // shared by the lever arm and R*
-  // Lever arms divide the centre line in the ratio of the diameters (SPEC §3.3.1).
-  const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
-  const double lever_i = by_ratio ? r * p.diameter[i] * inverse_sum : radius_i;
-  const double lever_j = by_ratio ? r - lever_i : radius_j;
-  const Vec<D> velocity_i = p.velocity[i] + cross(p.angular_velocity[i], lever_i * normal);
-  const Vec<D> velocity_j = p.velocity[j] - cross(p.angular_velocity[j], lever_j * normal);
-  const ContactGeometry<D> geometry{normal,
-                                    r,
-                                    inverse_r,
-                                    {sigma, 0.5 * p.diameter[i] * p.diameter[j] * inverse_sum},  // R*
-                                    cutoff,
-                                    1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
-                                    velocity_i - velocity_j};
-  const ContactResult<D> f =
-      contact_force(law, tangential, geometry, history, material, settings_.step, counters, conventions);
-  force[i] += f.force_on_i;
-  force[j] -= f.force_on_i;
-  torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
-  torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
-  if (recording_ == Recording::all)
-    records.push_back({false, p.id[i], p.id[j], p.position[i] + lever_i * normal, normal, f.force_on_i,
-                       f.elastic_normal, f.tangential, history,
-                       tangential.displacement_limit(material, cutoff - r, f.total_normal, f.normal_stiffness)});
-}
-
-// The pair loop, over the contact list. With several threads each works on a contiguous share
-// of it into its own force buffers, which are then added in thread order: the result is the
-// same for a given thread count, and differs between thread counts only by rounding. A share
-// goes through the vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop)
-// unless the contacts are to be listed for a measurement, the law is one it lacks, or
-// simulation.vector_pass is off.
-template <int D>
-template <class Law, class Tangential>
-void Simulation<D>::pair_forces(const Law& law, const Tangential& tangential) {
-  Particles<D>& p = particles_;
-  const std::size_t pairs = neighbors_.contact_pairs().size(), n = p.size();
-  const bool vector = settings_.vector_pass && recording_ != Recording::all && vector_pass_covers(settings_.law);
-  auto share = [&](std::size_t begin, std::size_t end, Vec<D>* force, Spin<D>* torque, ContactCounters& counters,
-                   std::vector<ContactRecord<D>>& records) {
-    if (!vector) {
-      for (std::size_t k = begin; k < end; ++k) pair_contact(law, tangential, k, force, torque, counters, records);
-      return;
-    }
-    vector_pair_pass(PairPass<D>{particle_rows_.data(), neighbors_.contact_pairs().data(),
-                                 neighbors_.contact_history().data(), begin, end, law, tangential,
-                                 settings_.particle_pair, settings_.conventions, cutoff_ratio_, settings_.step, force,
-                                 torque, &counters});
-  };
-  if (vector) {
-    particle_rows_.resize(n);
-#pragma omp parallel num_threads(threads_)
-    pack_rows(p, n * thread_index() / threads_, n * (thread_index() + 1) / threads_, particle_rows_.data());
-  }
-  if (threads_ == 1) {
-    share(0, pairs, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
-    return;
-  }
-  // A share of the list touches a window of slots (the list runs through the particles in slot
-  // order, each with its neighbours): only that part of a thread's buffers is cleared and added.
-  if (share_windows_revision_ != neighbors_.contact_revision() ||
-      share_windows_.size() != static_cast<std::size_t>(threads_)) {
-    share_windows_.assign(threads_, SlotWindow{});
-#pragma omp parallel for num_threads(threads_) schedule(static, 1)
-    for (int t = 0; t < threads_; ++t) {
-      SlotWindow window;  // none until a pair is seen
-      for (std::size_t k = pairs * t / threads_; k < pairs * (t + 1) / threads_; ++k) {
-        const auto [i, j] = neighbors_.contact_pairs()[k];
-        window = {std::min<std::size_t>({window.first, i, j}), std::max<std::size_t>({window.last, i, j})};
-      }
-      share_windows_[t] = window;
-    }
-    share_windows_revision_ = neighbors_.contact_revision();
-  }
-  std::size_t buffered_first = n, buffered_last = 0;
-  for (int t = 1; t < threads_; ++t) {
-    buffered_first = std::min(buffered_first, share_windows_[t].first);
-    buffered_last = std::max(buffered_last, share_windows_[t].last);
-  }
-#pragma omp parallel num_threads(threads_)
-  {
-    // Thread 0 accumulates straight into the particle arrays, the others into their buffers.
-    const int t = thread_index();
-    Vec<D>* force = p.force.data();
-    Spin<D>* torque = p.torque.data();
-    if (t > 0) {
-      const SlotWindow window = share_windows_[t];
-      if (thread_force_[t].size() < n) {
-        thread_force_[t].resize(n);
-        thread_torque_[t].resize(n);
-      }
-      if (window.first <= window.last) {
-        std::fill(thread_force_[t].begin() + window.first, thread_force_[t].begin() + window.last + 1, Vec<D>{});
-        std::fill(thread_torque_[t].begin() + window.first, thread_torque_[t].begin() + window.last + 1, Spin<D>{});
-      }
-      force = thread_force_[t].data();
-      torque = thread_torque_[t].data();
-    }
-    ContactCounters counters;  // on this thread's stack: the threads' counters would share cache lines
-    share(pairs * t / threads_, pairs * (t + 1) / threads_, force, torque, counters, thread_records_[t]);
-    thread_counters_[t].merge(counters);
-#pragma omp barrier
-    if (buffered_first <= buffered_last) {
-#pragma omp for schedule(static)
-      for (std::size_t i = buffered_first; i <= buffered_last; ++i)
-        for (int u = 1; u < threads_; ++u)
-          if (i >= share_windows_[u].first && i <= share_windows_[u].last) {
-            p.force[i] += thread_force_[u][i];
-            p.torque[i] += thread_torque_[u][i];
-          }
-    }
-  }
-}
-
-// Particle–wall contacts: the mirror-image particle of SPEC §4, one history per
-// (particle, patch), one contact where two patches of a surface meet at the same point,
-// and the history handed on when the nearest point moves to the neighbouring patch. Each
-// particle's contacts and histories are its own, so particles are independent.
-template <int D>
-template <class Law, class Tangential>
-void Simulation<D>::wall_forces(const Law& law, const Tangential& tangential) {
-  struct Candidate {
-    int patch;
-    Vec<D> point;
-    double distance2;
-  };
-  Particles<D>& p = particles_;
-  const auto& patches = container_.patches;
-  const MaterialPair& material = settings_.wall_pair;
-  const ContactConventions& conventions = settings_.conventions;
-  const bool mirror = conventions.wall == WallModel::mirror;
-  const double dt = settings_.step;
-  const std::size_t n = p.size();
-  bool overfull = false;
-  // The contacts are found particle by particle, computed a batch at a time (by the vector
-  // kernel, or by contact_force one by one where it lacks the law or is switched off), then
-  // added to their particles in order.
-  const bool vector = settings_.vector_pass && vector_pass_covers(settings_.law);
-  const bool every_patch = patches.size() > 64;
-  if (!every_patch && wall_candidates_revision_ != neighbors_.revision())
-    find_wall_candidates();
-
-#pragma omp parallel num_threads(threads_) reduction(|| : overfull)
-  {
-    const int t = thread_index();
-    ContactCounters counters;  // on this thread's stack (no false sharing), merged below
-    auto& records = thread_records_[t];
-    std::array<Candidate, WallHistory<D>::kCapacity + 1> candidates;
-    // The batch's contacts: whose, which of its wall histories, where, and the lever arm.
-    struct Owner {
-      std::uint32_t particle;
-      int slot, patch;
-      Vec<D> point;
-      double lever;
-    };
-    ContactBatch<D>& batch = wall_batches_[t];
-    std::array<Owner, ContactBatch<D>::kCapacity> owners;
-    batch.count = 0;
-    auto flush = [&] {
-      if (vector) {
-        vector_contact_batch(batch, settings_.law, settings_.tangential, material, conventions, dt, counters);
-      } else {
-        for (std::size_t m = 0; m < batch.count; ++m) {
-          Vec<D> displacement = batch.get(batch.displacement, m);
-          batch.set_result(m, contact_force(law, tangential, batch.geometry(m), displacement, material, dt, counters,
-                                            conventions),
-                           displacement);
-        }
-      }
-      for (std::size_t m = 0; m < batch.count; ++m) {
-        const Owner& owner = owners[m];
-        const std::size_t i = owner.particle;
-        const Vec<D> normal = batch.get(batch.normal, m), force = batch.get(batch.force_on_i, m),
-                     tangential_force = batch.get(batch.tangential, m), displacement = batch.get(batch.displacement, m);
-        p.force[i] += force;
-        p.torque[i] += cross(owner.lever * normal, tangential_force);
-        p.wall_history[i].displacement[owner.slot] = displacement;
-        if (recording_ != Recording::none)
-          records.push_back({true, p.id[i], static_cast<std::uint64_t>(owner.patch), owner.point, normal, force,
-                             batch.elastic_normal[m], tangential_force, displacement,
-                             tangential.displacement_limit(material, batch.cutoff[m] - batch.separation[m],
-                                                           batch.total_normal[m], batch.normal_stiffness[m])});
-      }
-      batch.count = 0;
-    };
-    // Beyond 64 patches every particle is looked at; else only those near a wall (the others
-    // have no wall history: find_wall_candidates ended it).
-    const std::size_t looked_at = every_patch ? n : near_wall_.size();
-#pragma omp for schedule(static)
-    for (std::size_t q = 0; q < looked_at; ++q) {
-      const std::size_t i = every_patch ? q : near_wall_[q];
-      const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
-      int found = 0;
-      // may_touch is only a pre-filter: the candidates have passed a stricter one.
-      auto consider = [&](std::size_t w, bool prefilter) {
-        if (!patches[w].active || (prefilter && !patches[w].may_touch(p.position[i], reach))) return;
-        const Vec<D> point = patches[w].nearest(p.position[i]);
-        const double distance2 = norm2(point - p.position[i]);
-        if (distance2 >= reach * reach) return;
-        bool shared_edge = false;  // same point as an earlier patch of the same surface
-        for (int c = 0; c < found; ++c)
-          shared_edge |= patches[candidates[c].patch].surface == patches[w].surface &&
-                         norm2(candidates[c].point - point) < 1e-20;
-        if (!shared_edge) candidates[found++] = {static_cast<int>(w), point, distance2};
-      };
-      // The patches it may touch, in order (most particles: none); beyond 64 patches, all.
-      if (every_patch)
-        for (std::size_t w = 0; w < patches.size() && found <= WallHistory<D>::kCapacity; ++w) consider(w, true);
-      else
-        for (std::uint64_t near = wall_candidates_[i]; near && found <= WallHistory<D>::kCapacity; near &= near - 1)
-          consider(static_cast<std::size_t>(std::countr_zero(near)), false);
-      if (found > WallHistory<D>::kCapacity) {
-        overfull = true;
-        found = WallHistory<D>::kCapacity;
-      }
-      WallHistory<D>& old = p.wall_history[i];
-      if (found == 0) {  // most particles: nothing to compute, and no history to rewrite unless one ended
-        if (!old.empty()) old = {};
-        continue;
-      }
-      WallHistory<D> fresh;
-      auto touching = [&](int patch) {
-        return std::any_of(candidates.begin(), candidates.begin() + found,
-                           [&](const Candidate& c) { return c.patch == patch; });
-      };
-      for (int c = 0; c < found; ++c) {
-        const Candidate& contact = candidates[c];
-        // Its own history, else that of a patch of the same surface it has just left.
-        int slot = -1;
-        for (int s = 0; s < WallHistory<D>::kCapacity && slot < 0; ++s)
-          if (old.patch[s] == contact.patch) slot = s;
-        for (int s = 0; s < WallHistory<D>::kCapacity && slot < 0; ++s)
-          if (old.patch[s] >= 0 && patches[old.patch[s]].surface == patches[contact.patch].surface &&
-              !touching(old.patch[s]))
-            slot = s;
-        Vec<D> displacement = slot >= 0 ? old.displacement[slot] : Vec<D>{};
-        if (slot >= 0) old.patch[slot] = -1;  // handed on once
-
-        const double h = std::sqrt(contact.distance2);
-        const double inverse_h = 1.0 / h;
-        const Vec<D> normal = (contact.point - p.position[i]) * inverse_h;
-        const double radius = 0.5 * p.diameter[i];
-        // Mirror image (SPEC §4): r = 2h, σ_ij = d_i, R* = R_i/2. Plane: r = h, σ_ij = R* = R_i.
-        const double separation = mirror ? 2.0 * h : h;
-        const PairShape shape = mirror ? PairShape{p.diameter[i], 0.5 * radius} : PairShape{radius, radius};
-        const double lever = conventions.lever_arm == LeverArm::diameter_ratio ? h : radius;
-        const ContactGeometry<D> geometry{normal,
-                                          separation,
-                                          mirror ? 0.5 * inverse_h : inverse_h,  // 1/(2h) exactly
-                                          shape,
-                                          cutoff_ratio_ * shape.sigma,
-                                          p.mass[i],  // m_eff = m_i (SPEC §4)
-                                          p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
-        fresh.patch[c] = static_cast<std::int16_t>(contact.patch);  // its δ_t comes with the batch
-        owners[batch.count] = {static_cast<std::uint32_t>(i), c, contact.patch, contact.point, lever};
-        batch.add(geometry, displacement);
-      }
-      old = fresh;  // contacts not seen this step have ended: their histories go
-      if (batch.count + WallHistory<D>::kCapacity > ContactBatch<D>::kCapacity) flush();  // room for the next
-    }
-    flush();
-    thread_counters_[t].merge(counters);
-  }
-  if (overfull)
-    throw SimulationError(fmt::format("t = {:.4f}: a particle touches more than {} wall patches at once", time_,
-                                      WallHistory<D>::kCapacity));
-}
-
-// The wall patches each particle may touch before the next neighbour rebuild: those within its
-// reach plus the skin. Between rebuilds a particle moves less than half the skin from where
-// the list was built, and this is found at that build or later, so less than the skin from
-// here. Removal (renumbering) and a rebuild make it anew. Up to 64 patches (one bit each).
-// A particle with none cannot touch a wall before then: its wall histories end here.
-template <int D>
-void Simulation<D>::find_wall_candidates() {
-  Particles<D>& p = particles_;
-  const auto& patches = container_.patches;
-  const std::size_t n = p.size();
-  wall_candidates_.resize(n);
-  wall_candidates_revision_ = neighbors_.revision();
-  const double skin = neighbors_.skin();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double reach = 0.5 * cutoff_ratio_ * p.diameter[i] + skin;
-    std::uint64_t near = 0;
-    for (std::size_t w = 0; w < patches.size(); ++w)
-      if (patches[w].may_touch(p.position[i], reach) && norm2(patches[w].nearest(p.position[i]) - p.position[i]) < reach * reach)
-        near |= std::uint64_t{1} << w;
-    wall_candidates_[i] = near;
-    if (!near && !p.wall_history[i].empty()) p.wall_history[i] = {};
-  }
-  near_wall_.clear();
-  for (std::size_t i = 0; i < n; ++i)
-    if (wall_candidates_[i]) near_wall_.push_back(static_cast<std::uint32_t>(i));
-}
-
-// ---------------------------------------------------------------- run health
-template <int D>
-void Simulation<D>::check_health() const {
-  const Particles<D>& p = particles_;
-  const double limit2 = settings_.max_speed * settings_.max_speed;
-  const bool check_walls = step_count_ % 16 == 0;
-  const std::size_t n = p.size();
-  // Whether all are well, in a loop without branches (it vectorises: this runs every step);
-  // then, only if not, the first failing particle (a reduction, so the diagnosis names the
-  // same one for any thread count).
-  constexpr double kInfinity = std::numeric_limits<double>::infinity();
-  auto well = [&](std::size_t i) {
-    const double speed2 = norm2(p.velocity[i]);
-    return (speed2 <= limit2) & (speed2 < kInfinity) & (norm2(p.position[i]) < kInfinity);  // false for NaN
-  };
-  bool all_well = true;
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(&& : all_well)
-  for (std::size_t i = 0; i < n; ++i) all_well &= well(i);
-  std::size_t fast = n, escaped = n;
-  if (!all_well || check_walls) {
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(min : fast, escaped)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!well(i)) fast = std::min(fast, i);
-      if (check_walls && !container_.contains(p.position[i], 0.25)) escaped = std::min(escaped, i);
-    }
-  }
-  if (fast < n) {
-    const double speed2 = norm2(p.velocity[fast]);
-    const bool finite = std::isfinite(speed2) && std::isfinite(norm2(p.position[fast]));
-    throw SimulationError(fmt::format(
-        "run stopped at t = {:.4f} (step {}): particle {} {} (speed {:.4g}, limit simulation.max_speed = {}). "
-        "The integration has blown up; the usual cause is a time step too large for the contact stiffness "
-        "reached (time.step = {}, limit {:.3g}); try a smaller time.step or a softer law.",
-        time_, step_count_, p.id[fast], finite ? "moves absurdly fast" : "has a non-finite position or velocity",
-        std::sqrt(speed2), settings_.max_speed, settings_.step, time_step_limit(settings_)));
-  }
-  if (escaped < n)
-    throw SimulationError(fmt::format(
-        "run stopped at t = {:.4f} (step {}): particle {} escaped the walls at ({:.3f}). The contact forces were too "
-        "weak or the time step too large to hold it (time.step = {}, limit {:.3g}).",
-        time_, step_count_, p.id[escaped], fmt::join(p.position[escaped].c, ", "), settings_.step,
-        time_step_limit(settings_)));
+StageTimes Simulation<D>::stage_times() const {
+  StageTimes times = engine_.stage_times();
+  times.bookkeeping += bookkeeping_seconds_;
+  return times;
 }
 
 // ---------------------------------------------------------------- the experiment
 template <int D>
 void Simulation<D>::count_and_remove_discharged() {
-  if (!container_.has_outlet() || phase_ != Phase::discharge) return;
-  Particles<D>& p = particles_;
+  if (!engine_.container().has_outlet() || phase_ != Phase::discharge) return;
+  Particles<D>& p = engine_.particles();
   // Until the next rebuild every particle stays within half the skin of where the list was
   // built, so within the skin of where it is now: only those now below the skin can cross.
-  if (outlet_candidates_revision_ != neighbors_.revision()) {
+  if (outlet_candidates_revision_ != engine_.neighbors().revision()) {
     outlet_candidates_.clear();
     for (std::size_t i = 0; i < p.size(); ++i)
-      if (p.position[i][D - 1] < neighbors_.skin()) outlet_candidates_.push_back(static_cast<std::uint32_t>(i));
-    outlet_candidates_revision_ = neighbors_.revision();
+      if (p.position[i][D - 1] < engine_.neighbors().skin()) outlet_candidates_.push_back(static_cast<std::uint32_t>(i));
+    outlet_candidates_revision_ = engine_.neighbors().revision();
   }
   bool any_removed = false;
   for (const std::uint32_t i : outlet_candidates_) {
@@ -652,7 +138,7 @@ void Simulation<D>::count_and_remove_discharged() {
       p.discharged[i] = 1;
       ++discharged_not_removed_;
       discharged_mass_ += p.mass[i];
-      discharge_events_.push_back({p.id[i], time_, p.mass[i]});
+      discharge_events_.push_back({p.id[i], time(), p.mass[i]});
     }
     if (h < -settings_.removal_depth) {
       if (!any_removed) removal_flags_.assign(p.size(), 0);
@@ -662,8 +148,7 @@ void Simulation<D>::count_and_remove_discharged() {
     }
   }
   if (any_removed) {
-    neighbors_.remove_particles(removal_flags_);
-    p.remove_flagged(removal_flags_);
+    engine_.remove_flagged(removal_flags_);
   }
 }
 
@@ -672,26 +157,26 @@ void Simulation<D>::advance_phase() {
   const Phase before = phase_;
   if (phase_ == Phase::fill) {
     if (settings_.fill.method == FillMethod::gradual && inserted_ < static_cast<std::uint64_t>(settings_.count) &&
-        time_ + 0.5 * settings_.step >= next_burst_time_ && time_ < settings_.open)
+        time() + 0.5 * settings_.step >= next_burst_time_ && time() < settings_.open)
       insert_burst();
     if (inserted_ >= static_cast<std::uint64_t>(settings_.count)) {
       phase_ = Phase::settle;
-      fill_end_time_ = time_;
+      fill_end_time_ = time();
       note(fmt::format("filling complete: {} particles inserted", inserted_));
-    } else if (time_ + 0.5 * settings_.step >= settings_.open) {
+    } else if (time() + 0.5 * settings_.step >= settings_.open) {
       phase_ = Phase::settle;
-      fill_end_time_ = time_;
+      fill_end_time_ = time();
       note(fmt::format("warning: filling incomplete at t_open: {} of {} particles inserted; raise fill.rate or "
                        "time.open",
                        inserted_, settings_.count));
     }
   }
-  if (phase_ == Phase::settle && time_ + 0.5 * settings_.step >= settings_.open) {
+  if (phase_ == Phase::settle && time() + 0.5 * settings_.step >= settings_.open) {
     phase_ = Phase::discharge;
-    const int gate = container_.gate();
-    if (gate >= 0) container_.patches[gate].active = false;
-    for (double m : particles_.mass) inside_mass_at_open_ += m;
-    const double per_particle = particles_.empty() ? 0.0 : translational_kinetic_energy() / particles_.size();
+    const int gate = engine_.container().gate();
+    if (gate >= 0) engine_.container().patches[gate].active = false;
+    for (double m : engine_.particles().mass) inside_mass_at_open_ += m;
+    const double per_particle = engine_.particles().empty() ? 0.0 : translational_kinetic_energy() / engine_.particles().size();
     note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3", gate >= 0 ? "gate opened" : "t_open reached",
                      per_particle));
     if (per_particle > 0.01)
@@ -699,14 +184,14 @@ void Simulation<D>::advance_phase() {
            "consider a later time.open");
   }
   if (phase_ == Phase::discharge) {
-    if (settings_.fill.feed && time_ + 0.5 * settings_.step >= next_burst_time_) {
-      next_burst_time_ = std::max(next_burst_time_, time_);  // the feed starts at t_open, not where filling stopped
+    if (settings_.fill.feed && time() + 0.5 * settings_.step >= next_burst_time_) {
+      next_burst_time_ = std::max(next_burst_time_, time());  // the feed starts at t_open, not where filling stopped
       insert_burst();
     }
-    if (time_ + 0.5 * settings_.step >= settings_.stop) {
+    if (time() + 0.5 * settings_.step >= settings_.stop) {
       phase_ = Phase::done;
       note("t_stop reached");
-    } else if (container_.has_outlet() && particles_inside() == 0) {
+    } else if (engine_.container().has_outlet() && particles_inside() == 0) {
       phase_ = Phase::done;
       note("hopper empty");
     }
@@ -722,8 +207,8 @@ template <int D>
 double Simulation<D>::bed_top() const {
   const double slow2 = settings_.fill.bed_speed * settings_.fill.bed_speed;
   double top = 0.0;
-  for (std::size_t i = 0; i < particles_.size(); ++i)
-    if (norm2(particles_.velocity[i]) < slow2) top = std::max(top, particles_.position[i][D - 1]);
+  for (std::size_t i = 0; i < engine_.particles().size(); ++i)
+    if (norm2(engine_.particles().velocity[i]) < slow2) top = std::max(top, engine_.particles().position[i][D - 1]);
   return top;
 }
 
@@ -732,7 +217,7 @@ Vec<D> Simulation<D>::random_velocity() {
   std::uniform_real_distribution<double> component(-settings_.fill.random_speed, settings_.fill.random_speed);
   Vec<D> v;
   for (int k = 0; k < D; ++k) v[k] = component(random_);
-  if (const double g = norm(gravity_); g > 0.0) v += settings_.fill.initial_speed / g * gravity_;
+  if (const double g = norm(engine_.gravity()); g > 0.0) v += settings_.fill.initial_speed / g * engine_.gravity();
   return v;
 }
 
@@ -740,15 +225,15 @@ template <int D>
 bool Simulation<D>::random_point_in_slab(double low, double high, double diameter, Vec<D>& x) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double h = low + (high - low) * unit(random_);
-  const double margin = 0.5 * cutoff_ratio_ * diameter;  // clear of the walls' reach
-  if (container_.kind == ContainerKind::box) {
+  const double margin = 0.5 * engine_.cutoff_ratio() * diameter;  // clear of the walls' reach
+  if (engine_.container().kind == ContainerKind::box) {
     for (int k = 0; k < D - 1; ++k) {
-      const double half = 0.5 * (k == 0 ? container_.box.width : container_.box.depth) - margin;
+      const double half = 0.5 * (k == 0 ? engine_.container().box.width : engine_.container().box.depth) - margin;
       if (half <= 0.0) return false;
       x[k] = half * (2.0 * unit(random_) - 1.0);
     }
   } else {
-    const double half = container_.half_width_at(low) - margin;
+    const double half = engine_.container().half_width_at(low) - margin;
     if (half <= 0.0) return false;
     if constexpr (D == 2) {
       x[0] = half * (2.0 * unit(random_) - 1.0);
@@ -777,16 +262,16 @@ void Simulation<D>::insert_burst() {
   const auto wanted = std::min<std::uint64_t>(static_cast<std::uint64_t>(burst_carry_), remaining);
   burst_carry_ -= static_cast<double>(wanted);
 
-  const double ceiling = container_.top() - 0.5 * cutoff_ratio_;
+  const double ceiling = engine_.container().top() - 0.5 * engine_.cutoff_ratio();
   const double high = fill.slab == SlabPlacement::surface ? std::min(bed_top() + fill.gap + fill.thickness, ceiling)
                                                           : ceiling;
-  const double low = std::max(high - fill.thickness, 0.5 * cutoff_ratio_);
+  const double low = std::max(high - fill.thickness, 0.5 * engine_.cutoff_ratio());
 
   // Everything the new particles could touch: the slab and one reach around it.
   std::vector<std::size_t> nearby;
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
-    const double h = particles_.position[i][D - 1];
-    if (h > low - cutoff_ratio_ && h < high + cutoff_ratio_) nearby.push_back(i);
+  for (std::size_t i = 0; i < engine_.particles().size(); ++i) {
+    const double h = engine_.particles().position[i][D - 1];
+    if (h > low - engine_.cutoff_ratio() && h < high + engine_.cutoff_ratio()) nearby.push_back(i);
   }
   std::vector<std::pair<Vec<D>, double>> placed;
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -797,11 +282,11 @@ void Simulation<D>::insert_burst() {
     for (int attempt = 0; attempt < fill.max_tries && !ok; ++attempt) {
       if (!random_point_in_slab(low, high, diameter, x)) break;
       auto clear = [&](const Vec<D>& other, double other_diameter) {
-        const double reach = 0.5 * cutoff_ratio_ * (diameter + other_diameter);
+        const double reach = 0.5 * engine_.cutoff_ratio() * (diameter + other_diameter);
         return norm2(other - x) >= reach * reach;
       };
       ok = std::all_of(nearby.begin(), nearby.end(),
-                       [&](std::size_t i) { return clear(particles_.position[i], particles_.diameter[i]); }) &&
+                       [&](std::size_t i) { return clear(engine_.particles().position[i], engine_.particles().diameter[i]); }) &&
            std::all_of(placed.begin(), placed.end(), [&](const auto& q) { return clear(q.first, q.second); });
     }
     if (!ok) {
@@ -820,7 +305,7 @@ void Simulation<D>::place_lattice() {
   const FillSettings& fill = settings_.fill;
   const double spacing = fill.lattice_spacing;
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double half = container_.half_width_at(fill.lattice_bottom) - 0.5 * cutoff_ratio_;
+  const double half = engine_.container().half_width_at(fill.lattice_bottom) - 0.5 * engine_.cutoff_ratio();
   const int per_row = std::max(1, static_cast<int>(std::floor(2.0 * half / spacing)) + 1);
   const double start = -0.5 * spacing * (per_row - 1);
   int placed = 0;
@@ -832,7 +317,7 @@ void Simulation<D>::place_lattice() {
         x[0] = start + col * spacing;
         if constexpr (D == 3) x[1] = start + row * spacing;
         x[D - 1] = fill.lattice_bottom + layer * spacing;
-        if (!container_.contains(x, -0.5 * cutoff_ratio_)) continue;  // circular cross-section
+        if (!engine_.container().contains(x, -0.5 * engine_.cutoff_ratio())) continue;  // circular cross-section
         add_particle(x, random_velocity(), Spin<D>{}, 1.0 - settings_.polydispersity * unit(random_));
         ++placed;
       }
@@ -850,104 +335,12 @@ void Simulation<D>::place_from_file() {
     }
     if constexpr (D == 2) w = record.angular_velocity[0];
     else w = Vec3{{record.angular_velocity[0], record.angular_velocity[1], record.angular_velocity[2]}};
-    if (!container_.contains(x, 0.0) || x[D - 1] < 0.0)
+    if (!engine_.container().contains(x, 0.0) || x[D - 1] < 0.0)
       throw InputError(fmt::format("{}: particle {} at ({}) lies outside the container", settings_.fill.file,
                                    record.id, fmt::join(x.c, ", ")));
     add_particle(x, v, w, record.diameter, record.id);
   }
   settings_.count = static_cast<int>(inserted_);  // the file decides how many
-}
-
-// ---------------------------------------------------------------- observers
-template <int D>
-double Simulation<D>::translational_kinetic_energy() const {
-  double e = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) e += 0.5 * particles_.mass[i] * norm2(particles_.velocity[i]);
-  return e;
-}
-
-template <int D>
-double Simulation<D>::rotational_kinetic_energy() const {
-  double e = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i)
-    e += 0.5 / particles_.inverse_inertia[i] * spin_norm2(particles_.angular_velocity[i]);
-  return e;
-}
-
-template <int D>
-double Simulation<D>::gravitational_potential_energy() const {
-  double e = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) e -= particles_.mass[i] * dot(gravity_, particles_.position[i]);
-  return e;
-}
-
-template <int D>
-double Simulation<D>::elastic_energy() const {
-  return std::visit(
-      [&](const auto& law) {
-        double e = 0;
-        const Particles<D>& p = particles_;
-        for (const auto& pair : neighbors_.pairs()) {
-          const double sigma = 0.5 * (p.diameter[pair.i] + p.diameter[pair.j]);
-          const double r = norm(p.position[pair.j] - p.position[pair.i]);
-          if (r < cutoff_ratio_ * sigma) e += law.energy(r, {sigma, 0.25 * p.diameter[pair.i] * p.diameter[pair.j] / sigma});
-        }
-        // A mirror wall moves r = 2h by twice the particle's displacement: half the pair's energy.
-        const bool mirror = settings_.conventions.wall == WallModel::mirror;
-        for (std::size_t i = 0; i < p.size(); ++i)
-          for (const auto& patch : container_.patches) {
-            if (!patch.active) continue;
-            const double h = norm(patch.nearest(p.position[i]) - p.position[i]);
-            const double radius = 0.5 * p.diameter[i];
-            const PairShape shape = mirror ? PairShape{p.diameter[i], 0.5 * radius} : PairShape{radius, radius};
-            const double r = mirror ? 2.0 * h : h;
-            if (r < cutoff_ratio_ * shape.sigma) e += (mirror ? 0.5 : 1.0) * law.energy(r, shape);
-          }
-        return e;
-      },
-      settings_.law);
-}
-
-// ---------------------------------------------------------------- time-step check
-double time_step_limit(const Settings& s, std::string* detail) {
-  const int d = s.dimension;
-  const double smallest = 1.0 - s.polydispersity;
-  const double mass = d == 2 ? smallest * smallest : smallest * smallest * smallest;
-  const double effective_mass = 0.5 * mass;  // two of the smallest particles
-  const double random_speed = std::sqrt(static_cast<double>(d)) * s.fill.random_speed;
-  // The highest fall before the first impact: the insertion slab, the lattice's top layer,
-  // or (particles from a file) the container's height.
-  double drop = 0.0;
-  switch (s.fill.method) {
-    case FillMethod::gradual:
-      drop = s.fill.slab == SlabPlacement::surface ? s.fill.gap + s.fill.thickness + 1.0
-                                                   : (s.container == ContainerKind::hopper ? s.hopper.height
-                                                                                          : s.box.height);
-      break;
-    case FillMethod::lattice: drop = lattice_top_height(s); break;
-    case FillMethod::file:
-    case FillMethod::none: drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height; break;
-  }
-  const double impact_speed = std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed;
-  const PairShape shape{smallest, 0.25 * smallest};
-  return std::visit(
-      [&](const auto& law) {
-        const double cutoff = law.cutoff_ratio() * shape.sigma;
-        const double r_impact = separation_where([&](double r) { return law.energy(r, shape); }, cutoff,
-                                                 0.5 * effective_mass * impact_speed * impact_speed);
-        const double r_load = separation_where([&](double r) { return law.force(r, shape); }, cutoff, s.design_load);
-        const double k_max = std::max(law.stiffness(r_impact, shape), law.stiffness(r_load, shape));
-        const double limit = s.stability_factor * std::sqrt(effective_mass / k_max);
-        if (detail)
-          *detail = fmt::format(
-              "stiffest contact: k_N = {:.4g} (impact at {:.3g} \u221a(g\u03c3) reaches k_N = {:.4g}; the design load "
-              "time.design_load = {} mg reaches k_N = {:.4g}), m_eff = {:.4g}; limit = time.stability_factor ({}) "
-              "\u00d7 \u221a(m_eff/k_N) = {:.4g}",
-              k_max, impact_speed, law.stiffness(r_impact, shape), s.design_load, law.stiffness(r_load, shape),
-              effective_mass, s.stability_factor, limit);
-        return limit;
-      },
-      s.law);
 }
 
 template class Simulation<2>;

@@ -1,0 +1,158 @@
+#pragma once
+// The engine: particles in a container, advanced one time step at a time as a list of named
+// stages (SPEC §3.4 velocity Verlet): neighbour list, pair and wall forces, integration. It
+// knows nothing of filling, gates or outlets; the experiment (sim/simulation.hpp) is a layer
+// above it, and so are the MPI ranks, mesh walls and the Python module as they come.
+#include <chrono>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "hopperdem/contact/contact_force.hpp"
+#include "hopperdem/contact/pair_kernel.hpp"
+#include "hopperdem/geometry/container.hpp"
+#include "hopperdem/io/archive.hpp"
+#include "hopperdem/neighbor/neighbor_list.hpp"
+#include "hopperdem/parallel/threads.hpp"
+#include "hopperdem/particles/particles.hpp"
+#include "hopperdem/sim/settings.hpp"
+
+namespace hopperdem {
+
+// Wall-clock seconds spent in each stage of the step (Box2D-style profile).
+struct StageTimes {
+  double neighbors = 0, pair_forces = 0, wall_forces = 0, integration = 0, bookkeeping = 0;
+};
+
+// One contact as the last force pass computed it, for measurements (recorded only when asked).
+template <int D>
+struct ContactRecord {
+  bool wall;            // particle–wall (b is the patch index) or particle–particle (b is an id)
+  ParticleId a;
+  std::uint64_t b;
+  Vec<D> point;         // contact point
+  Vec<D> normal;        // unit, from a towards b (or the wall)
+  Vec<D> force_on_a;    // total contact force on a
+  double elastic_normal;  // F_N
+  Vec<D> tangential;      // F_t on a
+  Vec<D> displacement;    // δ_t after this step
+  double displacement_limit;  // δ_max = δ_R δ_n
+};
+
+// The run's container, and its neighbour grid (which refuses a grid too large to index).
+template <int D>
+Container<D> build_container(const Settings& settings);
+template <int D>
+void configure_neighbor_grid(NeighborList<D>& list, const Settings& settings, const Container<D>& container);
+
+template <int D>
+class Engine {
+public:
+  explicit Engine(const Settings& settings);
+
+  // Adds a particle at rest from contacts (gravity is its first force) with the id given.
+  void add_particle(ParticleId id, const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
+                    double diameter);
+  // Removes the particles flagged (`remove[i]` set: slot i goes), keeping the others' order.
+  void remove_flagged(const std::vector<char>& remove);
+  // The forces of the configuration as it stands: the first half-kick needs them.
+  void start();
+  // One velocity Verlet step; throws SimulationError when the integration has blown up.
+  void step();
+
+  // Saves or restores the state that carries a run from one step to the next.
+  template <class Archive>
+  void transfer(Archive& archive);
+
+  // --- state ---
+  const Settings& settings() const { return settings_; }
+  const Particles<D>& particles() const { return particles_; }
+  Particles<D>& particles() { return particles_; }
+  const Container<D>& container() const { return container_; }
+  Container<D>& container() { return container_; }  // the experiment opens the gate
+  const NeighborList<D>& neighbors() const { return neighbors_; }
+  double cutoff_ratio() const { return cutoff_ratio_; }
+  int threads() const { return threads_; }
+  double time() const { return time_; }
+  std::uint64_t step_count() const { return step_count_; }
+  const Vec<D>& gravity() const { return gravity_; }
+
+  // --- what the last force pass found ---
+  const ContactCounters& counters() const { return counters_; }
+  // Which contacts the force passes list in contact_records() (for measurements): none, the
+  // wall contacts only (wall stress), or all.
+  enum class Recording { none, walls, all };
+  void record_contacts(Recording what) { recording_ = what; }
+  const std::vector<ContactRecord<D>>& contact_records() const { return records_; }
+  std::uint64_t damping_limited_total() const { return damping_limited_total_; }
+  std::uint64_t particle_steps() const { return particle_steps_; }
+  const StageTimes& stage_times() const { return stage_times_; }
+
+  // --- observers (read-only) ---
+  double translational_kinetic_energy() const;
+  double rotational_kinetic_energy() const;
+  double gravitational_potential_energy() const;  // relative to height 0
+  double elastic_energy() const;                  // stored in the normal springs
+
+private:
+  void half_kick();
+  void drift();
+  void update_neighbors();
+  void compute_forces();
+  template <class Law, class Tangential>
+  void pair_contact(const Law& law, const Tangential& tangential, std::size_t k, Vec<D>* force, Spin<D>* torque,
+                    ContactCounters& counters, std::vector<ContactRecord<D>>& records);
+  template <class Law, class Tangential>
+  void pair_forces(const Law& law, const Tangential& tangential);
+  void sort_particles();
+  template <class Law, class Tangential>
+  void wall_forces(const Law& law, const Tangential& tangential);
+  void find_wall_candidates();
+  void check_health() const;
+
+  Settings settings_;
+  Container<D> container_;
+  Particles<D> particles_;
+  NeighborList<D> neighbors_;
+  Vec<D> gravity_{};
+  double cutoff_ratio_ = 1.0;
+  double time_ = 0.0;
+  std::uint64_t step_count_ = 0;
+
+  // per particle, the wall patches it may touch (bit w: patch w), as of pair-list revision
+  // wall_candidates_revision_ (a rebuild or a removal)
+  std::vector<std::uint64_t> wall_candidates_;
+  std::vector<std::uint32_t> near_wall_;  // the particles with any, in order
+  std::uint64_t wall_candidates_revision_ = ~std::uint64_t{0};
+
+  ContactCounters counters_;
+  Recording recording_ = Recording::none;
+  std::vector<ContactRecord<D>> records_;
+
+  // threads: each has its own force buffers (pair loop), counters and records, merged in
+  // thread order so that a run is reproducible for a given thread count
+  int threads_ = 1;
+  std::vector<ParticleRows> particle_rows_;  // the vector pair pass's copy of the particles
+  std::vector<ContactBatch<D>> wall_batches_;  // a thread's particle–wall contacts for the vector kernel
+  std::vector<std::vector<Vec<D>>> thread_force_;
+  std::vector<std::vector<Spin<D>>> thread_torque_;
+  // The slots each thread's share of the contact list touches, [first, last] (first > last: none),
+  // as of contact-list revision share_windows_revision_: only these of its buffers are used.
+  struct SlotWindow {
+    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
+  };
+  std::vector<SlotWindow> share_windows_;
+  std::uint64_t share_windows_revision_ = ~std::uint64_t{0};
+  std::vector<ContactCounters> thread_counters_;
+  std::vector<std::vector<ContactRecord<D>>> thread_records_;
+  std::uint64_t damping_limited_total_ = 0;
+  std::uint64_t particle_steps_ = 0;
+  StageTimes stage_times_;
+};
+
+// Largest stable Δt for these settings (SPEC §5 and PHYSICS §4): stability_factor ·
+// √(m_eff/k_max), with k_max the stiffness at the larger of the design load and the
+// overlap an impact at the fastest expected speed reaches. `detail` receives how.
+double time_step_limit(const Settings& settings, std::string* detail = nullptr);
+
+}  // namespace hopperdem
