@@ -12,6 +12,7 @@ option(HOPPERDEM_BUILD_TESTS "Build the test suite" ON)
 option(HOPPERDEM_BUILD_BENCHMARKS "Build the benchmarks (bench/)" ON)
 option(HOPPERDEM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HOPPERDEM_FUZZ "Build the libFuzzer targets (fuzz/; clang only)" OFF)
+option(HOPPERDEM_MPI "Run over MPI ranks (OpenMPI, libopenmpi-dev) when found" ON)
 
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -20,6 +21,9 @@ find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of checkpoints
 find_package(OpenMP)
 find_package(hwy REQUIRED)  # Google Highway: the vector pair pass, dispatched at run time
+if(HOPPERDEM_MPI)
+  find_package(MPI COMPONENTS CXX)  # optional: without it there is one rank
+endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # sqrt as one instruction: no errno to set (the results are the same, correctly rounded).
@@ -47,6 +51,7 @@ add_library(hopperdem_core
   src/hopperdem/io/vtk.cpp
   src/hopperdem/io/settings.cpp
   src/hopperdem/io/scenario.cpp
+  src/hopperdem/parallel/communicator.cpp
   src/hopperdem/geometry/hopper.cpp
   src/hopperdem/sim/engine.cpp
   src/hopperdem/sim/simulation.cpp
@@ -60,6 +65,10 @@ target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_
                       hwy::hwy)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(hopperdem_core PUBLIC OpenMP::OpenMP_CXX)
+endif()
+if(MPI_CXX_FOUND)
+  target_link_libraries(hopperdem_core PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(hopperdem_core PUBLIC HOPPERDEM_HAVE_MPI)
 endif()
 
 add_executable(hopperdem app/main.cpp app/reproduce.cpp)

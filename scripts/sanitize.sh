@@ -8,8 +8,10 @@ bash scripts/setup.sh >/dev/null  # the packages the normal build needs
 
 bash scripts/install-packages.sh clang libclang-rt-14-dev libomp-14-dev
 
+# Without MPI: OpenMPI's own allocations would fill LeakSanitizer's report (the ranks' tests run in
+# the normal build).
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-  -DHOPPERDEM_SANITIZE=ON -DHOPPERDEM_FUZZ=ON -DHOPPERDEM_BUILD_BENCHMARKS=OFF >/dev/null
+  -DHOPPERDEM_SANITIZE=ON -DHOPPERDEM_FUZZ=ON -DHOPPERDEM_BUILD_BENCHMARKS=OFF -DHOPPERDEM_MPI=OFF >/dev/null
 cmake --build build-sanitize
 
 echo "== the test suite under ASan + UBSan"

@@ -48,3 +48,17 @@ endif()
 
 # The plotting script (Debian's /usr/bin/python3 with python3-matplotlib).
 add_test(NAME PlotScript.AllFiguresFromSyntheticRuns COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.sh)
+
+# The ranks' tests: their own main (MPI), run under mpirun on 1 to 4 ranks (oversubscribed on
+# this 2-core machine), one at a time.
+if(MPI_CXX_FOUND)
+  add_executable(hopperdem_mpi_tests test_mpi.cpp)
+  target_link_libraries(hopperdem_mpi_tests PRIVATE hopperdem_core GTest::gtest)
+  foreach(ranks 1 2 3 4)
+    add_test(NAME Ranks.OnRanks${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe --allow-run-as-root
+                     $<TARGET_FILE:hopperdem_mpi_tests>)
+    # One thread per rank: the ranks already oversubscribe the cores.
+    set_tests_properties(Ranks.OnRanks${ranks} PROPERTIES RESOURCE_LOCK cores ENVIRONMENT "OMP_NUM_THREADS=1")
+  endforeach()
+endif()

@@ -163,7 +163,7 @@ template <int D>
 struct TangentialLanes {
   VVec<D> normal, velocity;
   V elastic, total, overlap, normal_stiffness, mass;
-  M valid;  // lanes that hold a contact (the last vector of a block's contacts may be short)
+  M counted;  // the lanes whose contacts this pass counts (ContactCounters)
 };
 
 // Both models' first step: δ_t rotated onto the tangent plane and advanced by v_t Δt.
@@ -184,7 +184,7 @@ HWY_INLINE VVec<D> tangential_force(const MindlinTangential&, VVec<D>& displacem
   const M no_limit = hn::Le(limit, zero);
   displacement = select(no_limit, zeros<D>(), displacement);
   if (material.friction <= 0.0) return zeros<D>();
-  const M live = hn::AndNot(no_limit, c.valid);  // the lanes the scalar code goes on with
+  const M live = hn::AndNot(no_limit, c.counted);  // the lanes the scalar code goes on with
   const V inverse_limit = hn::Div(hn::Set(d, 1.0), limit);
   const V magnitude2 = dot(displacement, displacement);
   const V magnitude = hn::Sqrt(magnitude2);
@@ -222,7 +222,7 @@ HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displaceme
   const V stiffness = material.tangential_stiffness > 0.0 ? hn::Set(d, material.tangential_stiffness)
                                                           : hn::Mul(hn::Set(d, 2.0 / 7.0), c.normal_stiffness);
   const M no_spring = hn::Le(stiffness, zero);
-  const M live = hn::AndNot(no_spring, c.valid);
+  const M live = hn::AndNot(no_spring, c.counted);
   const V gamma = dashpot(material.tangential_damping, c.mass, stiffness, live, counters.damping_limited);
   VVec<D> force = minus(scaled(displacement, hn::Neg(stiffness)), scaled(c.velocity, gamma));
   const V cap = coulomb_limit(material, c.elastic, c.total, conventions.coulomb_cap);
@@ -243,7 +243,9 @@ template <int D>
 struct GeometryLanes {
   VVec<D> normal, relative_velocity;
   V separation, inverse_separation, sigma, reduced_radius, cutoff, mass;
-  M valid;  // lanes that hold a contact
+  // the lanes that hold a contact this pass counts: one in the list's range that touches, and
+  // of a pair straddling two ranks only on the rank of its lower id's particle
+  M counted;
 };
 template <int D>
 struct ForceLanes {  // ContactResult
@@ -251,7 +253,7 @@ struct ForceLanes {  // ContactResult
   V elastic_normal, total_normal, normal_stiffness;
 };
 
-// contact_force: the normal force, its damping, the tangential force; counted on valid lanes.
+// contact_force: the normal force, its damping, the tangential force; counted on the lanes `counted`.
 template <int D, class Law, class Tangential>
 HWY_INLINE ForceLanes<D> contact_lanes(const Law& law, const Tangential& tangential, const GeometryLanes<D>& g,
                                        VVec<D>& displacement, const MaterialPair& material,
@@ -260,7 +262,7 @@ HWY_INLINE ForceLanes<D> contact_lanes(const Law& law, const Tangential& tangent
   const DF d;
   const Response normal_response = response(law, g.separation, g.inverse_separation, g.sigma, g.reduced_radius);
   const V approach_speed = dot(g.relative_velocity, g.normal);
-  const V damping = dashpot(material.normal_damping, g.mass, normal_response.stiffness, g.valid,
+  const V damping = dashpot(material.normal_damping, g.mass, normal_response.stiffness, g.counted,
                             counters.damping_limited);
   V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
   if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
@@ -272,14 +274,14 @@ HWY_INLINE ForceLanes<D> contact_lanes(const Law& law, const Tangential& tangent
                                     hn::Sub(g.cutoff, g.separation),
                                     normal_response.stiffness,
                                     g.mass,
-                                    g.valid};
+                                    g.counted};
   const VVec<D> tangential_force_i =
       tangential_force(tangential, displacement, lanes_in, material, conventions, dashpot, counters);
   counters.largest_overlap =
-      max_of(counters.largest_overlap, hn::IfThenElseZero(g.valid, hn::Sub(g.sigma, g.separation)));
-  counters.largest_normal = max_of(counters.largest_normal, hn::IfThenElseZero(g.valid, normal_response.force));
+      max_of(counters.largest_overlap, hn::IfThenElseZero(g.counted, hn::Sub(g.sigma, g.separation)));
+  counters.largest_normal = max_of(counters.largest_normal, hn::IfThenElseZero(g.counted, normal_response.force));
   counters.largest_tangential2 =
-      max_of(counters.largest_tangential2, hn::IfThenElseZero(g.valid, dot(tangential_force_i, tangential_force_i)));
+      max_of(counters.largest_tangential2, hn::IfThenElseZero(g.counted, dot(tangential_force_i, tangential_force_i)));
   return {minus(tangential_force_i, scaled(g.normal, total)), tangential_force_i, normal_response.force, total,
           normal_response.stiffness};
 }
@@ -390,6 +392,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
   // ones first. The entries' indices are read as one 64-bit word each (i low, j high).
   static_assert(sizeof(PairIndices) == sizeof(std::uint64_t) && std::endian::native == std::endian::little);
   const auto* words = reinterpret_cast<const std::uint64_t*>(p.pairs);
+  const auto first_ghost = static_cast<std::int64_t>(std::min<std::size_t>(p.first_ghost, INT64_MAX));
   for (std::size_t first = p.begin; first < p.end; first += lanes) {
     const std::size_t count = std::min(lanes, p.end - first);
     const M in_range = hn::FirstN(d, count);
@@ -432,7 +435,10 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
     const V mass = hn::Div(hn::Set(d, 1.0), hn::Add(motion_i.c[D], motion_j.c[D]));
     const VVec<D> relative_velocity = minus(velocity_i, velocity_j);
 
-    const GeometryLanes<D> geometry{normal, relative_velocity, r, inverse_r, sigma, reduced_radius, cutoff, mass, valid};
+    // A pair with a ghost (the other rank's particle) is counted where its lower id is owned.
+    const M counted = hn::And(valid, hn::RebindMask(d, hn::Lt(i, hn::Set(di, first_ghost))));
+    contacts += hn::CountTrue(d, counted);
+    const GeometryLanes<D> geometry{normal, relative_velocity, r, inverse_r, sigma, reduced_radius, cutoff, mass, counted};
     VVec<D> displacement;
     if (count == lanes) load_consecutive<D>(p.history + first, displacement);
     else displacement = gather_vec<D>(p.history, times_d<D>(entry));
@@ -477,7 +483,6 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
           p.torque[pi] += out.torque_i[0][m];
           p.torque[pj] += out.torque_j[0][m];
         }
-        ++contacts;
       }
   }
 
@@ -507,7 +512,7 @@ void batch_pass(ContactBatch<D>& b, const Law& law, const Tangential& tangential
     g.reduced_radius = hn::Load(d, b.reduced_radius + m);
     g.cutoff = hn::Load(d, b.cutoff + m);
     g.mass = hn::Load(d, b.mass + m);
-    g.valid = hn::FirstN(d, b.count - m);
+    g.counted = hn::FirstN(d, b.count - m);
     const ForceLanes<D> f = contact_lanes(law, tangential, g, displacement, material, conventions, dashpot, counters);
     for (int k = 0; k < D; ++k) {
       hn::Store(displacement.c[k], d, b.displacement[k] + m);

@@ -39,6 +39,8 @@ struct PairPass {
   const PairIndices* pairs;
   Vec<D>* history;
   std::size_t begin, end;
+  // the first ghost's slot (over MPI ranks; no ghosts: the particle count or more)
+  std::size_t first_ghost;
   // the contact
   NormalLaw law;
   TangentialModel tangential;

@@ -295,6 +295,7 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.rate_end_fraction = real("discharge.rate_end_fraction");
   s.skin = real("neighbor.skin");
   s.sort_interval = static_cast<int>(get<std::int64_t>(v, "neighbor.sort_interval"));
+  s.rebalance_threshold = real("parallel.rebalance_threshold");
   s.timeseries_interval = real("output.timeseries_interval");
   s.snapshot_times = get<std::vector<double>>(v, "output.snapshot_times");
   s.snapshot_interval = real("output.snapshot_interval");

@@ -38,6 +38,12 @@ template <int D>
 class NeighborList {
 public:
   using Pair = PairIndices;
+  // A pair's tangential history by its ids: what a rebuild carries over, and what a particle
+  // takes with it to another rank.
+  struct Carried {
+    PairKey key;
+    Vec<D> displacement;
+  };
 
   // The grid covers [lower, upper]; particles outside are clamped into the border cells
   // (the simulation stops runs whose particles escape long before that matters).
@@ -132,14 +138,23 @@ public:
   }
 
   // After insertion, or once a particle has moved more than half the skin.
-  bool needs_rebuild(const Particles<D>& p, int threads = 1) const {
-    return !valid_ || moved_more_than(p, reference_, 0.5 * skin_, threads);
+  // Only the first `owned` particles are looked at: the others are ghosts of another rank's
+  // particles, which that rank looks at.
+  bool needs_rebuild(const Particles<D>& p, int threads = 1, std::size_t owned = SIZE_MAX) const {
+    return !valid_ || moved_more_than(p, reference_, 0.5 * skin_, threads, std::min(owned, p.size()));
+  }
+
+  // Histories that particles arriving from another rank bring, for the next rebuild to carry
+  // over with this list's own (a pair known here too has the same history: both ranks
+  // computed it alike).
+  void add_incoming_histories(const std::vector<Carried>& histories) {
+    incoming_.insert(incoming_.end(), histories.begin(), histories.end());
   }
 
   // Makes the contact list anew from the pair list once a particle has moved more than half
   // the contact skin since it was made (call when no rebuild is needed).
   void update_contacts(const Particles<D>& p, int threads = 1) {
-    if (!moved_more_than(p, contact_reference_, 0.5 * contact_skin(), threads)) return;
+    if (!moved_more_than(p, contact_reference_, 0.5 * contact_skin(), threads, p.size())) return;
     previous_entry_.swap(contact_entry_);
     previous_history_.swap(contact_history_);
     find_contact_entries(p, threads, [](std::size_t) { return false; });
@@ -223,8 +238,8 @@ public:
   }
 
 private:
-  bool moved_more_than(const Particles<D>& p, const std::vector<Vec<D>>& reference, double distance, int threads) const {
-    const std::size_t n = p.size();
+  bool moved_more_than(const Particles<D>& p, const std::vector<Vec<D>>& reference, double distance, int threads,
+                       std::size_t n) const {
     double largest = 0.0;  // a reduction without an early exit, so that it vectorises
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(max : largest)
     for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, norm2(p.position[i] - reference[i]));
@@ -262,11 +277,15 @@ public:
   // Bins the particles and lists every pair closer than its cut-off plus the skin; each
   // thread searches a contiguous range of particles and the ranges are joined in order, so
   // the list is the same for any thread count.
-  void rebuild(const Particles<D>& p, double cutoff_ratio, int threads = 1) {
-    // Keep the live histories, bucketed by their lower id (a counting sort: linear, where a
-    // comparison sort of every contact at every rebuild was a fifth of the rebuild's time).
-    std::size_t live = 0;
+  // Only pairs with one of the first `owned` particles are listed: the others are ghosts, and
+  // a pair of two ghosts is another rank's.
+  void rebuild(const Particles<D>& p, double cutoff_ratio, int threads = 1, std::size_t owned = SIZE_MAX) {
+    // Keep the live histories (and those brought by arriving particles), bucketed by their
+    // lower id (a counting sort: linear, where a comparison sort of every contact at every
+    // rebuild was a fifth of the rebuild's time).
+    std::size_t live = incoming_.size();
     ParticleId largest_id = 0;
+    for (const Carried& c : incoming_) largest_id = std::max(largest_id, c.key.lo);
     for (std::size_t c = 0; c < contact_history_.size(); ++c)
       if (norm2(contact_history_[c]) > 0.0) {
         ++live;
@@ -275,11 +294,14 @@ public:
     bucket_start_.assign(live ? largest_id + 2 : 1, 0);
     for (std::size_t c = 0; c < contact_history_.size(); ++c)
       if (norm2(contact_history_[c]) > 0.0) ++bucket_start_[contact_key(c).lo + 1];
+    for (const Carried& c : incoming_) ++bucket_start_[c.key.lo + 1];
     for (std::size_t b = 1; b < bucket_start_.size(); ++b) bucket_start_[b] += bucket_start_[b - 1];
     carried_.resize(live);
     fill_buckets_.assign(bucket_start_.begin(), bucket_start_.end());
     for (std::size_t c = 0; c < contact_history_.size(); ++c)
       if (norm2(contact_history_[c]) > 0.0) carried_[fill_buckets_[contact_key(c).lo]++] = {contact_key(c), contact_history_[c]};
+    for (const Carried& c : incoming_) carried_[fill_buckets_[c.key.lo]++] = c;
+    incoming_.clear();
 
     // Counting sort of particles into cells (finding the cells, the costly part, in parallel).
     const std::size_t n = p.size();
@@ -293,7 +315,7 @@ public:
     fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) cell_members_[fill_[particle_cell_[i]]++] = static_cast<std::uint32_t>(i);
 
-    collect_in_order(n, threads, thread_pairs_, pairs_, [&](std::size_t i, std::vector<Pair>& mine) {
+    collect_in_order(std::min(owned, n), threads, thread_pairs_, pairs_, [&](std::size_t i, std::vector<Pair>& mine) {
       int coords[3] = {0, 0, 0};
       int rest = particle_cell_[i];
       for (int k = 0; k < D; ++k) {
@@ -366,11 +388,6 @@ private:
     }
   }
 
-  struct Carried {
-    PairKey key;
-    Vec<D> displacement;
-  };
-
   Vec<D> lower_{};
   int cells_[3] = {1, 1, 1};
   int cell_count_total_ = 1;
@@ -393,7 +410,7 @@ private:
   std::vector<Vec<D>> contact_history_;
   std::vector<Vec<D>> contact_reference_;
   // scratch kept between rebuilds to avoid reallocation
-  std::vector<Carried> carried_;
+  std::vector<Carried> carried_, incoming_;
   std::vector<std::uint32_t> bucket_start_, fill_buckets_;  // carried_ by lower id
   std::vector<int> cell_start_, fill_, particle_cell_;
   std::vector<std::uint32_t> cell_members_, new_index_, new_entry_, previous_entry_;

@@ -53,7 +53,11 @@ template void configure_neighbor_grid(NeighborList<2>&, const Settings&, const C
 template void configure_neighbor_grid(NeighborList<3>&, const Settings&, const Container<3>&);
 
 template <int D>
-Engine<D>::Engine(const Settings& settings) : settings_(settings), container_(build_container<D>(settings)) {
+Engine<D>::Engine(const Settings& settings, const Communicator& comm)
+    : settings_(settings), container_(build_container<D>(settings)),
+      // The ghost layer: the largest cut-off (σ = 1) plus the skin; slabs cut over the container.
+      domain_(comm, 0.0, container_.top(), hopperdem::cutoff_ratio(settings.law) + settings.skin,
+              settings.rebalance_threshold) {
   for (int k = 0; k < D; ++k) gravity_[k] = settings.gravity.size() == D ? settings.gravity[k] : 0.0;
   if (settings.gravity.size() != D) gravity_[D - 1] = -1.0;
   cutoff_ratio_ = hopperdem::cutoff_ratio(settings.law);
@@ -102,6 +106,7 @@ template void Engine<3>::transfer(io::ArchiveReader&);
 template <int D>
 void Engine<D>::add_particle(ParticleId id, const Vec<D>& position, const Vec<D>& velocity,
                              const Spin<D>& angular_velocity, double diameter) {
+  domain_.drop_ghosts(particles_);  // found anew at the rebuild this asks for
   particles_.add(id, position, velocity, angular_velocity, diameter);
   // Inserted away from every contact, so gravity is the whole force of its first half-kick.
   particles_.force.back() = particles_.mass.back() * gravity_;
@@ -110,13 +115,14 @@ void Engine<D>::add_particle(ParticleId id, const Vec<D>& position, const Vec<D>
 
 template <int D>
 void Engine<D>::remove_flagged(const std::vector<char>& remove) {
+  domain_.on_removal(remove);
   neighbors_.remove_particles(remove);
   particles_.remove_flagged(remove);
 }
 
 template <int D>
 void Engine<D>::start() {
-  neighbors_.rebuild(particles_, cutoff_ratio_, threads_);
+  rebuild_neighbors(false);
   compute_forces();
 }
 
@@ -140,7 +146,7 @@ void Engine<D>::step() {
   stage_times_.integration += seconds_since(t0);
 
   time_ = static_cast<double>(++step_count_) * dt;
-  particle_steps_ += particles_.size();
+  particle_steps_ += owned();
 
   t0 = Clock::now();
   check_health();
@@ -149,14 +155,25 @@ void Engine<D>::step() {
 
 template <int D>
 void Engine<D>::update_neighbors() {
-  if (neighbors_.needs_rebuild(particles_, threads_)) {
-    // Now and then re-order the particles along the cell grid, so that neighbours sit close in
-    // memory; histories are keyed by id and survive it.
-    if (settings_.sort_interval > 0 && neighbors_.rebuilds() % settings_.sort_interval == 0) sort_particles();
-    neighbors_.rebuild(particles_, cutoff_ratio_, threads_);
+  // Every rank rebuilds when any must: the ghosts and migration go with the rebuild.
+  const bool rebuild = domain_.comm().any(neighbors_.needs_rebuild(particles_, threads_, owned()));
+  if (rebuild) {
+    rebuild_neighbors(settings_.sort_interval > 0 && neighbors_.rebuilds() % settings_.sort_interval == 0);
   } else {
+    if (domain_.active()) domain_.update_ghosts(particles_);
     neighbors_.update_contacts(particles_, threads_);
   }
+}
+
+// Over MPI ranks: particles to their owners first, then (optionally) the re-ordering, then the
+// ghosts. The re-ordering along the cell grid puts neighbours close in memory; histories are
+// keyed by id and survive it.
+template <int D>
+void Engine<D>::rebuild_neighbors(bool sort) {
+  if (domain_.active()) domain_.redistribute(particles_, neighbors_);
+  if (sort) sort_particles();
+  if (domain_.active()) domain_.build_ghosts(particles_);
+  neighbors_.rebuild(particles_, cutoff_ratio_, threads_, owned());
 }
 
 // Velocity Verlet half-kick for translation and rotation (SPEC §3.4, eqs 7–8).
@@ -164,7 +181,7 @@ template <int D>
 void Engine<D>::half_kick() {
   const double half_dt = 0.5 * settings_.step;
   Particles<D>& p = particles_;
-  const std::size_t n = p.size();
+  const std::size_t n = owned();  // ghosts move with their owners
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     p.velocity[i] += (half_dt * p.inverse_mass[i]) * p.force[i];
@@ -187,7 +204,7 @@ template <int D>
 void Engine<D>::drift() {
   const double dt = settings_.step;
   Particles<D>& p = particles_;
-  const std::size_t n = p.size();
+  const std::size_t n = owned();
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::size_t i = 0; i < n; ++i) p.position[i] += dt * p.velocity[i];
 }
@@ -261,13 +278,17 @@ void Engine<D>::pair_contact(const Law& law, const Tangential& tangential, std::
                                     cutoff,
                                     1.0 / (p.inverse_mass[i] + p.inverse_mass[j]),
                                     velocity_i - velocity_j};
-  const ContactResult<D> f =
-      contact_force(law, tangential, geometry, history, material, settings_.step, counters, conventions);
+  // A pair with a ghost (the other rank's particle) is counted and listed where its lower id
+  // (i) is owned; its force is found on both ranks.
+  const bool counted = i < owned();
+  ContactCounters not_counted;
+  const ContactResult<D> f = contact_force(law, tangential, geometry, history, material, settings_.step,
+                                           counted ? counters : not_counted, conventions);
   force[i] += f.force_on_i;
   force[j] -= f.force_on_i;
   torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
   torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
-  if (recording_ == Recording::all)
+  if (recording_ == Recording::all && counted)
     records.push_back({false, p.id[i], p.id[j], p.position[i] + lever_i * normal, normal, f.force_on_i,
                        f.elastic_normal, f.tangential, history,
                        tangential.displacement_limit(material, cutoff - r, f.total_normal, f.normal_stiffness)});
@@ -292,7 +313,7 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
       return;
     }
     vector_pair_pass(PairPass<D>{particle_rows_.data(), neighbors_.contact_pairs().data(),
-                                 neighbors_.contact_history().data(), begin, end, law, tangential,
+                                 neighbors_.contact_history().data(), begin, end, owned(), law, tangential,
                                  settings_.particle_pair, settings_.conventions, cutoff_ratio_, settings_.step, force,
                                  torque, &counters});
   };
@@ -379,7 +400,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
   const ContactConventions& conventions = settings_.conventions;
   const bool mirror = conventions.wall == WallModel::mirror;
   const double dt = settings_.step;
-  const std::size_t n = p.size();
+  const std::size_t n = owned();  // a ghost's wall contacts are its owner's
   bool overfull = false;
   // The contacts are found particle by particle, computed a batch at a time (by the vector
   // kernel, or by contact_force one by one where it lacks the law or is switched off), then
@@ -524,7 +545,7 @@ template <int D>
 void Engine<D>::find_wall_candidates() {
   Particles<D>& p = particles_;
   const auto& patches = container_.patches;
-  const std::size_t n = p.size();
+  const std::size_t n = owned();
   wall_candidates_.resize(n);
   wall_candidates_revision_ = neighbors_.revision();
   const double skin = neighbors_.skin();
@@ -549,7 +570,7 @@ void Engine<D>::check_health() const {
   const Particles<D>& p = particles_;
   const double limit2 = settings_.max_speed * settings_.max_speed;
   const bool check_walls = step_count_ % 16 == 0;
-  const std::size_t n = p.size();
+  const std::size_t n = owned();
   // Whether all are well, in a loop without branches (it vectorises: this runs every step);
   // then, only if not, the first failing particle (a reduction, so the diagnosis names the
   // same one for any thread count).
@@ -569,46 +590,56 @@ void Engine<D>::check_health() const {
       if (check_walls && !container_.contains(p.position[i], 0.25)) escaped = std::min(escaped, i);
     }
   }
+  std::string failure;
   if (fast < n) {
     const double speed2 = norm2(p.velocity[fast]);
     const bool finite = std::isfinite(speed2) && std::isfinite(norm2(p.position[fast]));
-    throw SimulationError(fmt::format(
+    failure = fmt::format(
         "run stopped at t = {:.4f} (step {}): particle {} {} (speed {:.4g}, limit simulation.max_speed = {}). "
         "The integration has blown up; the usual cause is a time step too large for the contact stiffness "
         "reached (time.step = {}, limit {:.3g}); try a smaller time.step or a softer law.",
         time_, step_count_, p.id[fast], finite ? "moves absurdly fast" : "has a non-finite position or velocity",
-        std::sqrt(speed2), settings_.max_speed, settings_.step, time_step_limit(settings_)));
-  }
-  if (escaped < n)
-    throw SimulationError(fmt::format(
+        std::sqrt(speed2), settings_.max_speed, settings_.step, time_step_limit(settings_));
+  } else if (escaped < n) {
+    failure = fmt::format(
         "run stopped at t = {:.4f} (step {}): particle {} escaped the walls at ({:.3f}). The contact forces were too "
         "weak or the time step too large to hold it (time.step = {}, limit {:.3g}).",
         time_, step_count_, p.id[escaped], fmt::join(p.position[escaped].c, ", "), settings_.step,
-        time_step_limit(settings_)));
+        time_step_limit(settings_));
+  }
+  // A blow-up on one rank stops every rank, each with the messages of all that failed.
+  const Communicator& comm = domain_.comm();
+  if (comm.parallel() && comm.any(!failure.empty())) {
+    if (!failure.empty()) failure = fmt::format("rank {}: {}\n", comm.rank(), failure);
+    Bytes mine(reinterpret_cast<const std::byte*>(failure.data()),
+               reinterpret_cast<const std::byte*>(failure.data() + failure.size()));
+    const Bytes all = comm.all_gather(mine);
+    failure.assign(reinterpret_cast<const char*>(all.data()), all.size() - 1);
+  }
+  if (!failure.empty()) throw SimulationError(failure);
 }
-
 
 // ---------------------------------------------------------------- observers
 template <int D>
 double Engine<D>::translational_kinetic_energy() const {
   double e = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) e += 0.5 * particles_.mass[i] * norm2(particles_.velocity[i]);
-  return e;
+  for (std::size_t i = 0; i < owned(); ++i) e += 0.5 * particles_.mass[i] * norm2(particles_.velocity[i]);
+  return domain_.comm().sum(e);
 }
 
 template <int D>
 double Engine<D>::rotational_kinetic_energy() const {
   double e = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i)
+  for (std::size_t i = 0; i < owned(); ++i)
     e += 0.5 / particles_.inverse_inertia[i] * spin_norm2(particles_.angular_velocity[i]);
-  return e;
+  return domain_.comm().sum(e);
 }
 
 template <int D>
 double Engine<D>::gravitational_potential_energy() const {
   double e = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) e -= particles_.mass[i] * dot(gravity_, particles_.position[i]);
-  return e;
+  for (std::size_t i = 0; i < owned(); ++i) e -= particles_.mass[i] * dot(gravity_, particles_.position[i]);
+  return domain_.comm().sum(e);
 }
 
 template <int D>
@@ -617,14 +648,18 @@ double Engine<D>::elastic_energy() const {
       [&](const auto& law) {
         double e = 0;
         const Particles<D>& p = particles_;
+        const std::size_t own = owned();
         for (const auto& pair : neighbors_.pairs()) {
           const double sigma = 0.5 * (p.diameter[pair.i] + p.diameter[pair.j]);
           const double r = norm(p.position[pair.j] - p.position[pair.i]);
-          if (r < cutoff_ratio_ * sigma) e += law.energy(r, {sigma, 0.25 * p.diameter[pair.i] * p.diameter[pair.j] / sigma});
+          // A pair with a ghost is also its other particle's rank's: half here, half there.
+          const double share = pair.i < own && pair.j < own ? 1.0 : 0.5;
+          if (r < cutoff_ratio_ * sigma)
+            e += share * law.energy(r, {sigma, 0.25 * p.diameter[pair.i] * p.diameter[pair.j] / sigma});
         }
         // A mirror wall moves r = 2h by twice the particle's displacement: half the pair's energy.
         const bool mirror = settings_.conventions.wall == WallModel::mirror;
-        for (std::size_t i = 0; i < p.size(); ++i)
+        for (std::size_t i = 0; i < own; ++i)
           for (const auto& patch : container_.patches) {
             if (!patch.active) continue;
             const double h = norm(patch.nearest(p.position[i]) - p.position[i]);
@@ -633,7 +668,7 @@ double Engine<D>::elastic_energy() const {
             const double r = mirror ? 2.0 * h : h;
             if (r < cutoff_ratio_ * shape.sigma) e += (mirror ? 0.5 : 1.0) * law.energy(r, shape);
           }
-        return e;
+        return domain_.comm().sum(e);
       },
       settings_.law);
 }

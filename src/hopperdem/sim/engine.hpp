@@ -15,6 +15,7 @@
 #include "hopperdem/neighbor/neighbor_list.hpp"
 #include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/particles/particles.hpp"
+#include "hopperdem/sim/domain.hpp"
 #include "hopperdem/sim/settings.hpp"
 
 namespace hopperdem {
@@ -48,7 +49,8 @@ void configure_neighbor_grid(NeighborList<D>& list, const Settings& settings, co
 template <int D>
 class Engine {
 public:
-  explicit Engine(const Settings& settings);
+  // Spread over the ranks of `comm` (one rank: all particles here).
+  explicit Engine(const Settings& settings, const Communicator& comm = Communicator::world());
 
   // Adds a particle at rest from contacts (gravity is its first force) with the id given.
   void add_particle(ParticleId id, const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
@@ -72,6 +74,10 @@ public:
   Container<D>& container() { return container_; }  // the experiment opens the gate
   const NeighborList<D>& neighbors() const { return neighbors_; }
   double cutoff_ratio() const { return cutoff_ratio_; }
+  // Over MPI ranks, this rank's slab; its own particles are the first owned() slots, ghosts
+  // (copies of the neighbouring slabs' particles) after them. One rank: all of them.
+  const Domain<D>& domain() const { return domain_; }
+  std::size_t owned() const { return domain_.owned(particles_); }
   int threads() const { return threads_; }
   double time() const { return time_; }
   std::uint64_t step_count() const { return step_count_; }
@@ -98,6 +104,7 @@ private:
   void half_kick();
   void drift();
   void update_neighbors();
+  void rebuild_neighbors(bool sort);
   void compute_forces();
   template <class Law, class Tangential>
   void pair_contact(const Law& law, const Tangential& tangential, std::size_t k, Vec<D>* force, Spin<D>* torque,
@@ -112,6 +119,7 @@ private:
 
   Settings settings_;
   Container<D> container_;
+  Domain<D> domain_;
   Particles<D> particles_;
   NeighborList<D> neighbors_;
   Vec<D> gravity_{};

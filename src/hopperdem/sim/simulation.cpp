@@ -33,8 +33,8 @@ double seconds_since(Clock::time_point start) {
 }  // namespace
 
 template <int D>
-Simulation<D>::Simulation(const Settings& settings, io::ArchiveReader* state)
-    : settings_(settings), engine_(settings), random_(settings.seed) {
+Simulation<D>::Simulation(const Settings& settings, io::ArchiveReader* state, const Communicator& comm)
+    : settings_(settings), engine_(settings, comm), random_(settings.seed) {
   if (state) {
     transfer(*state);
     return;
@@ -75,9 +75,11 @@ void Simulation<D>::transfer(Archive& archive) {
   archive(bookkeeping_seconds_);
   archive(log_);
   engine_.transfer(archive);
-  if constexpr (Archive::loading)
+  if constexpr (Archive::loading) {
     if (discharged_not_removed_ > engine_.particles().size())
       archive.fail("more particles below the outlet than particles");
+    particles_inside_ = count_particles() - discharged_not_removed_;
+  }
 }
 
 template <int D>
@@ -90,8 +92,10 @@ ParticleId Simulation<D>::add_particle(const Vec<D>& position, const Vec<D>& vel
                                        double diameter, ParticleId id) {
   if (id == kNextId) id = next_id_;
   next_id_ = std::max(next_id_, id + 1);
-  engine_.add_particle(id, position, velocity, angular_velocity, diameter);
+  // Every rank is given every particle; the one whose slab holds it adds it.
+  if (engine_.domain().owns(position)) engine_.add_particle(id, position, velocity, angular_velocity, diameter);
   ++inserted_;
+  ++particles_inside_;
   return id;
 }
 
@@ -101,6 +105,7 @@ void Simulation<D>::step() {
   engine_.step();
   const auto t0 = Clock::now();
   count_and_remove_discharged();
+  particles_inside_ = count_particles() - discharged_not_removed_;
   advance_phase();
   bookkeeping_seconds_ += seconds_since(t0);
 }
@@ -125,31 +130,48 @@ void Simulation<D>::count_and_remove_discharged() {
   Particles<D>& p = engine_.particles();
   // Until the next rebuild every particle stays within half the skin of where the list was
   // built, so within the skin of where it is now: only those now below the skin can cross.
+  // Each rank counts its own particles (not its ghosts).
   if (outlet_candidates_revision_ != engine_.neighbors().revision()) {
     outlet_candidates_.clear();
-    for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t i = 0; i < engine_.owned(); ++i)
       if (p.position[i][D - 1] < engine_.neighbors().skin()) outlet_candidates_.push_back(static_cast<std::uint32_t>(i));
     outlet_candidates_revision_ = engine_.neighbors().revision();
   }
   bool any_removed = false;
+  std::vector<DischargeEvent> crossed;
+  std::uint64_t removed_discharged = 0;
   for (const std::uint32_t i : outlet_candidates_) {
     const double h = p.position[i][D - 1];
     if (!p.discharged[i] && h < 0.0) {  // first crossing of the outlet plane (SPEC §5.3)
       p.discharged[i] = 1;
-      ++discharged_not_removed_;
-      discharged_mass_ += p.mass[i];
-      discharge_events_.push_back({p.id[i], time(), p.mass[i]});
+      crossed.push_back({p.id[i], time(), p.mass[i]});
     }
     if (h < -settings_.removal_depth) {
       if (!any_removed) removal_flags_.assign(p.size(), 0);
       removal_flags_[i] = 1;
       any_removed = true;
-      if (p.discharged[i]) --discharged_not_removed_;
+      removed_discharged += p.discharged[i] ? 1 : 0;
     }
   }
-  if (any_removed) {
-    engine_.remove_flagged(removal_flags_);
+  if (any_removed) engine_.remove_flagged(removal_flags_);
+  // The step's crossings of every rank, by id: the same list for any number of ranks.
+  const Communicator& comm = engine_.domain().comm();
+  if (comm.parallel()) {
+    crossed = all_gather_records(comm, crossed);
+    removed_discharged = comm.sum(removed_discharged);
   }
+  std::sort(crossed.begin(), crossed.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  for (const DischargeEvent& e : crossed) {
+    ++discharged_not_removed_;
+    discharged_mass_ += e.mass;
+    discharge_events_.push_back(e);
+  }
+  discharged_not_removed_ -= removed_discharged;
+}
+
+template <int D>
+std::size_t Simulation<D>::count_particles() const {
+  return engine_.domain().comm().sum(static_cast<std::uint64_t>(engine_.owned()));
 }
 
 template <int D>
@@ -175,7 +197,9 @@ void Simulation<D>::advance_phase() {
     phase_ = Phase::discharge;
     const int gate = engine_.container().gate();
     if (gate >= 0) engine_.container().patches[gate].active = false;
-    for (double m : engine_.particles().mass) inside_mass_at_open_ += m;
+    double mass = 0.0;
+    for (std::size_t i = 0; i < engine_.owned(); ++i) mass += engine_.particles().mass[i];
+    inside_mass_at_open_ += engine_.domain().comm().sum(mass);
     const double per_particle = engine_.particles().empty() ? 0.0 : translational_kinetic_energy() / engine_.particles().size();
     note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3", gate >= 0 ? "gate opened" : "t_open reached",
                      per_particle));
@@ -207,9 +231,9 @@ template <int D>
 double Simulation<D>::bed_top() const {
   const double slow2 = settings_.fill.bed_speed * settings_.fill.bed_speed;
   double top = 0.0;
-  for (std::size_t i = 0; i < engine_.particles().size(); ++i)
+  for (std::size_t i = 0; i < engine_.owned(); ++i)
     if (norm2(engine_.particles().velocity[i]) < slow2) top = std::max(top, engine_.particles().position[i][D - 1]);
-  return top;
+  return engine_.domain().comm().max(top);
 }
 
 template <int D>
@@ -267,12 +291,19 @@ void Simulation<D>::insert_burst() {
                                                           : ceiling;
   const double low = std::max(high - fill.thickness, 0.5 * engine_.cutoff_ratio());
 
-  // Everything the new particles could touch: the slab and one reach around it.
-  std::vector<std::size_t> nearby;
-  for (std::size_t i = 0; i < engine_.particles().size(); ++i) {
-    const double h = engine_.particles().position[i][D - 1];
-    if (h > low - engine_.cutoff_ratio() && h < high + engine_.cutoff_ratio()) nearby.push_back(i);
+  // Everything the new particles could touch: the slab and one reach around it, of every
+  // rank (each draws the same numbers and so places the same particles; the owner adds it).
+  struct Nearby {
+    Vec<D> position;
+    double diameter;
+  };
+  std::vector<Nearby> nearby;
+  const Particles<D>& p = engine_.particles();
+  for (std::size_t i = 0; i < engine_.owned(); ++i) {
+    const double h = p.position[i][D - 1];
+    if (h > low - engine_.cutoff_ratio() && h < high + engine_.cutoff_ratio()) nearby.push_back({p.position[i], p.diameter[i]});
   }
+  nearby = all_gather_records(engine_.domain().comm(), nearby);
   std::vector<std::pair<Vec<D>, double>> placed;
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (std::uint64_t n = 0; n < wanted; ++n) {
@@ -285,8 +316,7 @@ void Simulation<D>::insert_burst() {
         const double reach = 0.5 * engine_.cutoff_ratio() * (diameter + other_diameter);
         return norm2(other - x) >= reach * reach;
       };
-      ok = std::all_of(nearby.begin(), nearby.end(),
-                       [&](std::size_t i) { return clear(engine_.particles().position[i], engine_.particles().diameter[i]); }) &&
+      ok = std::all_of(nearby.begin(), nearby.end(), [&](const Nearby& q) { return clear(q.position, q.diameter); }) &&
            std::all_of(placed.begin(), placed.end(), [&](const auto& q) { return clear(q.first, q.second); });
     }
     if (!ok) {

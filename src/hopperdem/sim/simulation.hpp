@@ -27,9 +27,10 @@ struct DischargeEvent {
 template <int D>
 class Simulation {
 public:
-  explicit Simulation(const Settings& settings) : Simulation(settings, nullptr) {}
+  explicit Simulation(const Settings& settings, const Communicator& comm = Communicator::world())
+      : Simulation(settings, nullptr, comm) {}
   // Restores a run from the state `save` wrote (a checkpoint), instead of starting it.
-  Simulation(const Settings& settings, io::ArchiveReader& state) : Simulation(settings, &state) {}
+  Simulation(const Settings& settings, io::ArchiveReader& state) : Simulation(settings, &state, Communicator::world()) {}
   // Saves the whole state: the experiment's (phase, inserter and random generator, outlet
   // bookkeeping) and the engine's. Restored, the run goes on bit for bit.
   void save(io::ArchiveWriter& archive) { transfer(archive); }
@@ -52,7 +53,8 @@ public:
   std::uint64_t insertion_shortfall() const { return insertion_shortfall_; }
   const std::vector<DischargeEvent>& discharge_events() const { return discharge_events_; }
   double discharged_mass() const { return discharged_mass_; }
-  std::size_t particles_inside() const { return engine_.particles().size() - discharged_not_removed_; }
+  // Of every rank: those not yet below the outlet.
+  std::size_t particles_inside() const { return particles_inside_; }
   double inside_mass_at_open() const { return inside_mass_at_open_; }
   const std::vector<std::string>& log() const { return log_; }
   double fill_end_time() const { return fill_end_time_; }
@@ -82,10 +84,11 @@ public:
   static constexpr ParticleId kNextId = ~ParticleId{0};
 
 private:
-  Simulation(const Settings& settings, io::ArchiveReader* state);
+  Simulation(const Settings& settings, io::ArchiveReader* state, const Communicator& comm);
   template <class Archive>
   void transfer(Archive& archive);
   void count_and_remove_discharged();
+  std::size_t count_particles() const;  // of every rank
   void advance_phase();
   void insert_burst();
   void place_lattice();
@@ -116,6 +119,7 @@ private:
   // slot order, as of pair-list revision outlet_candidates_revision_.
   std::vector<std::uint32_t> outlet_candidates_;
   std::uint64_t outlet_candidates_revision_ = ~std::uint64_t{0};
+  std::size_t particles_inside_ = 0;  // as of the last step or insertion
   double bookkeeping_seconds_ = 0.0;  // outlet counting, phases, insertion
   std::vector<std::string> log_;
 };

@@ -1,0 +1,260 @@
+#pragma once
+// The engine's particles spread over MPI ranks: horizontal slabs stacked along the vertical
+// (the hopper's axis), one per rank, each rank owning the particles whose centre lies in its
+// slab. A rank holds its own particles first and after them ghosts, copies of the particles of
+// the slabs below and above within one reach (the largest cut-off plus the skin) of its
+// boundaries. A pair that straddles a boundary is computed on both ranks, each keeping the
+// force on its own particle ("newton off", as LIGGGHTS insists): both compute it from the
+// same numbers, so both keep the same tangential history and nothing is sent back.
+//
+// Between neighbour-list rebuilds the ghosts are the same particles; each step sends their new
+// positions and velocities. At a rebuild (every rank at once) the slabs may be re-cut to even
+// out the particle counts, particles that left their slab go to the new owner with their wall
+// histories and their pair histories, and the ghosts are found anew. A particle moves less
+// than half the skin between rebuilds, so every pair the list can need is within the reach.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "hopperdem/neighbor/neighbor_list.hpp"
+#include "hopperdem/parallel/communicator.hpp"
+#include "hopperdem/particles/particles.hpp"
+
+namespace hopperdem {
+
+// How the slabs were last cut and how even they are (for timeseries.csv and summary.json).
+struct DomainBalance {
+  double imbalance = 1.0;  // largest particle count of a rank over the mean
+  std::uint64_t recuts = 0;
+};
+
+template <int D>
+class Domain {
+public:
+  // The slabs divide [bottom, top] evenly to begin with (rank 0 also takes everything below,
+  // the last rank everything above); `reach` is the ghost layer's thickness and the thinnest
+  // slab allowed; a re-cut happens at a rebuild once the imbalance exceeds `recut_above`.
+  Domain(const Communicator& comm, double bottom, double top, double reach, double recut_above)
+      : comm_(comm), reach_(reach), recut_above_(recut_above) {
+    const int ranks = comm.size();
+    for (int r = 1; r < ranks; ++r) cuts_.push_back(bottom + (top - bottom) * r / ranks);
+    enforce_thickness();
+  }
+
+  bool active() const { return comm_.parallel(); }
+  const Communicator& comm() const { return comm_; }
+  const std::vector<double>& cuts() const { return cuts_; }
+  const DomainBalance& balance() const { return balance_; }
+  double reach() const { return reach_; }
+  int owner_of(double height) const {
+    return static_cast<int>(std::upper_bound(cuts_.begin(), cuts_.end(), height) - cuts_.begin());
+  }
+  bool owns(const Vec<D>& x) const { return owner_of(x[D - 1]) == comm_.rank(); }
+  // The particles this rank owns: slots [0, owned()); ghosts after them.
+  std::size_t owned(const Particles<D>& p) const { return p.size() - ghosts_; }
+
+  // Drops the ghosts (before particles are added between steps; the next rebuild finds them).
+  void drop_ghosts(Particles<D>& p) {
+    if (ghosts_ == 0) return;
+    std::vector<char> ghost(p.size(), 0);
+    std::fill(ghost.end() - static_cast<std::ptrdiff_t>(ghosts_), ghost.end(), 1);
+    p.remove_flagged(ghost);
+    ghosts_ = 0;
+    send_below_.clear();
+    send_above_.clear();
+  }
+
+  // At a rebuild: the slabs re-cut if uneven, particles moved to their owners with their
+  // histories (handed to `list` for its rebuild), and nothing but owned particles left.
+  // `sort` then orders them; build_ghosts adds the ghosts.
+  void redistribute(Particles<D>& p, NeighborList<D>& list) {
+    drop_ghosts(p);
+    recut_if_uneven(p);
+    const int ranks = comm_.size();
+    std::vector<Bytes> outgoing(ranks);
+    std::vector<char> leaving(p.size(), 0);
+    std::vector<int> destination(p.size(), comm_.rank());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      destination[i] = owner_of(p.position[i][D - 1]);
+      leaving[i] = destination[i] != comm_.rank();
+    }
+    // The particles, then their live pair histories (a pair may travel twice: the copies agree).
+    std::vector<std::vector<Record>> records(ranks);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (leaving[i]) records[destination[i]].push_back(record_of(p, i));
+    std::vector<std::vector<typename NeighborList<D>::Carried>> histories(ranks);
+    const auto& pairs = list.contact_pairs();
+    const auto& history = list.contact_history();
+    for (std::size_t c = 0; c < pairs.size(); ++c) {
+      if (norm2(history[c]) == 0.0) continue;
+      for (const std::uint32_t slot : {pairs[c].i, pairs[c].j})
+        if (slot < leaving.size() && leaving[slot]) histories[destination[slot]].push_back({list.contact_key(c), history[c]});
+    }
+    for (int r = 0; r < ranks; ++r) {
+      const std::uint64_t count = records[r].size();
+      append_records(outgoing[r], &count, 1);
+      append_records(outgoing[r], records[r]);
+      append_records(outgoing[r], histories[r]);
+    }
+    p.remove_flagged(leaving);
+    const std::vector<Bytes> incoming = comm_.all_to_all(outgoing);
+    for (int r = 0; r < ranks; ++r) {
+      const Bytes& in = incoming[r];
+      if (in.empty()) continue;
+      std::uint64_t count = 0;
+      std::memcpy(&count, in.data(), sizeof count);
+      const auto* first = in.data() + sizeof count;
+      const Bytes arriving(first, first + count * sizeof(Record));
+      for (const Record& record : read_records<Record>(arriving)) add_record(p, record);
+      const Bytes brought(first + count * sizeof(Record), in.data() + in.size());
+      list.add_incoming_histories(read_records<typename NeighborList<D>::Carried>(brought));
+    }
+  }
+
+  // The ghosts anew: this rank's particles within the reach of each boundary go to the rank
+  // across it; theirs arrive, those from below first.
+  void build_ghosts(Particles<D>& p) {
+    send_below_.clear();
+    send_above_.clear();
+    const int rank = comm_.rank();
+    const double low = rank > 0 ? cuts_[rank - 1] : -kInfinity, high = rank + 1 < comm_.size() ? cuts_[rank] : kInfinity;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double h = p.position[i][D - 1];
+      if (h < low + reach_) send_below_.push_back(static_cast<std::uint32_t>(i));
+      if (h >= high - reach_) send_above_.push_back(static_cast<std::uint32_t>(i));
+    }
+    Bytes to_below, to_above, from_below, from_above;
+    for (const std::uint32_t i : send_below_) append_record(to_below, record_of(p, i));
+    for (const std::uint32_t i : send_above_) append_record(to_above, record_of(p, i));
+    comm_.exchange(below(), to_below, from_below, above(), to_above, from_above);
+    const std::size_t owned = p.size();
+    for (const Bytes* in : {&from_below, &from_above})
+      for (const Record& record : read_records<Record>(*in)) add_record(p, record);
+    ghosts_ = p.size() - owned;
+  }
+
+  // Every step between rebuilds: the ghosts' positions and velocities as their owners have
+  // them now. A particle its owner removed comes as a tombstone far below everything: it
+  // touches nothing until the next rebuild drops it.
+  void update_ghosts(Particles<D>& p) {
+    Bytes to_below, to_above, from_below, from_above;
+    for (const auto& [list, out] : {std::pair{&send_below_, &to_below}, std::pair{&send_above_, &to_above}})
+      for (const std::uint32_t i : *list) {
+        Motion m{};
+        if (i == kRemoved) {
+          m.position[D - 1] = kTombstoneHeight;
+        } else {
+          m.position = p.position[i];
+          m.velocity = p.velocity[i];
+          m.angular_velocity = p.angular_velocity[i];
+        }
+        append_records(*out, &m, 1);
+      }
+    comm_.exchange(below(), to_below, from_below, above(), to_above, from_above);
+    std::size_t slot = owned(p);
+    for (const Bytes* in : {&from_below, &from_above})
+      for (const Motion& m : read_records<Motion>(*in)) {
+        p.position[slot] = m.position;
+        p.velocity[slot] = m.velocity;
+        p.angular_velocity[slot] = m.angular_velocity;
+        ++slot;
+      }
+  }
+
+  // Before the particles' own removal (`remove[i]` set: slot i goes; ghosts are never removed
+  // here): the ghost lists follow the renumbering, and a removed particle becomes a tombstone.
+  void on_removal(const std::vector<char>& remove) {
+    std::vector<std::uint32_t> new_index(remove.size());
+    std::uint32_t kept = 0;
+    for (std::size_t i = 0; i < remove.size(); ++i) {
+      new_index[i] = remove[i] ? kRemoved : kept;
+      kept += remove[i] ? 0 : 1;
+    }
+    for (auto* list : {&send_below_, &send_above_})
+      for (auto& i : *list)
+        if (i != kRemoved) i = new_index[i];
+  }
+
+private:
+  static constexpr double kInfinity = std::numeric_limits<double>::infinity();
+  static constexpr std::uint32_t kRemoved = ~std::uint32_t{0};
+  static constexpr double kTombstoneHeight = -1e12;
+
+  // A particle as it travels: what Particles<D>::add cannot derive from the diameter.
+  struct Record {
+    ParticleId id;
+    Vec<D> position, velocity;
+    Spin<D> angular_velocity;
+    double diameter;
+    WallHistory<D> walls;
+    char discharged;
+  };
+  struct Motion {
+    Vec<D> position{}, velocity{};
+    Spin<D> angular_velocity{};
+  };
+
+  static Record record_of(const Particles<D>& p, std::size_t i) {
+    return {p.id[i], p.position[i], p.velocity[i], p.angular_velocity[i], p.diameter[i], p.wall_history[i],
+            p.discharged[i]};
+  }
+  static void append_record(Bytes& out, const Record& r) { append_records(out, &r, 1); }
+  static void add_record(Particles<D>& p, const Record& r) {
+    p.add(r.id, r.position, r.velocity, r.angular_velocity, r.diameter);
+    p.wall_history.back() = r.walls;
+    p.discharged.back() = r.discharged;
+  }
+
+  int below() const { return comm_.rank() > 0 ? comm_.rank() - 1 : -1; }
+  int above() const { return comm_.rank() + 1 < comm_.size() ? comm_.rank() + 1 : -1; }
+
+  // No slab thinner than the reach, so that ghosts come only from the slabs beside.
+  void enforce_thickness() {
+    for (std::size_t k = 1; k < cuts_.size(); ++k) cuts_[k] = std::max(cuts_[k], cuts_[k - 1] + reach_);
+  }
+
+  // Even particle counts: the cuts at the quantiles of all particles' heights (a histogram of
+  // bins a quarter of the reach high, summed over the ranks: the same cuts on every rank).
+  void recut_if_uneven(const Particles<D>& p) {
+    const double count = static_cast<double>(p.size());
+    const double total = comm_.sum(count), largest = comm_.max(count);
+    const double mean = total / comm_.size();
+    balance_.imbalance = mean > 0 ? largest / mean : 1.0;
+    if (balance_.imbalance <= recut_above_ || total == 0) return;
+    double low = kInfinity, high = -kInfinity;
+    for (const auto& x : p.position) {
+      low = std::min(low, x[D - 1]);
+      high = std::max(high, x[D - 1]);
+    }
+    low = -comm_.max(-low);
+    high = comm_.max(high);
+    const double bin = 0.25 * reach_;
+    const auto bins = static_cast<std::size_t>(std::min(1e6, std::floor((high - low) / bin) + 1));
+    std::vector<double> histogram(bins, 0.0);
+    for (const auto& x : p.position)
+      histogram[std::min(bins - 1, static_cast<std::size_t>((x[D - 1] - low) / bin))] += 1.0;
+    comm_.sum_in_place(histogram);
+    const int ranks = comm_.size();
+    double below_cut = 0;
+    std::size_t b = 0;
+    for (int r = 1; r < ranks; ++r) {
+      const double wanted = total * r / ranks;
+      while (b < bins && below_cut + histogram[b] <= wanted) below_cut += histogram[b++];
+      cuts_[r - 1] = low + bin * static_cast<double>(b);
+    }
+    enforce_thickness();
+    ++balance_.recuts;
+  }
+
+  const Communicator& comm_;
+  double reach_, recut_above_;
+  std::vector<double> cuts_;
+  std::size_t ghosts_ = 0;
+  std::vector<std::uint32_t> send_below_, send_above_;  // slots of this rank's particles
+  DomainBalance balance_;
+};
+
+}  // namespace hopperdem
