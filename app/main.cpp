@@ -18,6 +18,7 @@
 
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/scenario.hpp"
+#include "hopperdem/parallel/communicator.hpp"
 #include "hopperdem/sim/run.hpp"
 #include "reproduce.hpp"
 
@@ -65,6 +66,10 @@ hopperdem::CheckpointPolicy parse_checkpoint_every(const std::string& text) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Under mpirun every rank runs this; rank 0 alone prints and writes.
+  hopperdem::MpiSession mpi(argc, argv);
+  const hopperdem::Communicator& comm = hopperdem::Communicator::world();
+  if (comm.rank() != 0) std::cout.setstate(std::ios::failbit);
   CLI::App app{"hopperdem: discrete element simulation of filling and discharge of 2D and 3D hoppers"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("hopperdem ") + HOPPERDEM_VERSION);
@@ -136,6 +141,10 @@ int main(int argc, char** argv) {
       std::cerr << "error: " << message << '\n';
       return kOutputFailed;
     }
+    if (comm.parallel() && !app.got_subcommand("run") && !app.got_subcommand("check"))
+      throw hopperdem::InputError(fmt::format("under mpirun ({} ranks) only 'hopperdem run' and 'check' are "
+                                              "available; run the others as one process",
+                                              comm.size()));
     if (app.got_subcommand("reproduce")) {
       if (reproduce_options.study.empty() && reproduce_out == "results/reproduce") reproduce_out = "results/reproduce";
       else if (reproduce_out == "results/reproduce") reproduce_out = "results/" + reproduce_options.study;
@@ -145,6 +154,12 @@ int main(int argc, char** argv) {
     hopperdem::RunOptions options;
     options.progress = !quiet;
     options.checkpoint = parse_checkpoint_every(checkpoint_every);
+    if (comm.parallel()) {
+      if (!checkpoint_every.empty() && checkpoint_every != "off" && checkpoint_every != "0")
+        throw hopperdem::InputError("--checkpoint-every: checkpoints are not written under mpirun yet");
+      options.checkpoint = {0, 0};
+      options.progress = options.progress && comm.rank() == 0;
+    }
     options.interrupted = [] { return received_signal != 0; };
     hopperdem::io::Scenario scenario;
     if (app.got_subcommand("resume")) {
@@ -168,6 +183,13 @@ int main(int argc, char** argv) {
     const auto summary = app.got_subcommand("resume") ? hopperdem::resume_run(options)
                                                       : hopperdem::run_scenario(scenario, options);
     const std::string folder = options.output_directory.string();
+    if (summary["status"] == "interrupted" && comm.parallel()) {
+      if (comm.rank() == 0)
+        std::cerr << fmt::format("\ninterrupted by {} at t = {:.4f}: the outputs so far are written (no checkpoint "
+                                 "under mpirun)\n",
+                                 received_signal == SIGTERM ? "SIGTERM" : "SIGINT", summary["phases"]["end"].get<double>());
+      return 128 + (received_signal ? received_signal : SIGINT);
+    }
     if (summary["status"] == "interrupted") {
       std::cerr << fmt::format("\ninterrupted by {} at t = {:.4f}: checkpoint and outputs so far written; go on with\n"
                                "  hopperdem resume {}\n",
@@ -178,7 +200,7 @@ int main(int argc, char** argv) {
     std::cout << hopperdem::format_report(summary)
               << fmt::format("outputs          {}/ (summary.json, timeseries.csv, discharge.csv, particles.pvd)\n",
                              folder);
-    if (!no_plot) {
+    if (!no_plot && comm.rank() == 0) {
       std::string message;
       if (hopperdem::app::plot_run(project, folder, &message))
         std::cout << fmt::format("pictures         {}/plots/\n", folder);
@@ -186,14 +208,15 @@ int main(int argc, char** argv) {
         std::cerr << "warning: " << message << '\n';
     }
     return 0;
-  } catch (const hopperdem::InputError& e) {
-    std::cerr << "error: " << e.what() << '\n';
+  } catch (const hopperdem::InputError& e) {  // the same on every rank: rank 0 says it
+    if (comm.rank() == 0) std::cerr << "error: " << e.what() << '\n';
     return kBadInput;
-  } catch (const hopperdem::SimulationError& e) {
-    std::cerr << "\nerror: " << e.what() << '\n';
+  } catch (const hopperdem::SimulationError& e) {  // every rank stops with every rank's message
+    if (comm.rank() == 0) std::cerr << "\nerror: " << e.what() << '\n';
     return kRunFailed;
-  } catch (const hopperdem::OutputError& e) {
+  } catch (const hopperdem::OutputError& e) {  // rank 0's alone: the others must not wait for it
     std::cerr << "error: " << e.what() << '\n';
+    comm.abort(kOutputFailed);
     return kOutputFailed;
   }
 }

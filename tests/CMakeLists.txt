@@ -61,4 +61,8 @@ if(MPI_CXX_FOUND)
     # One thread per rank: the ranks already oversubscribe the cores.
     set_tests_properties(Ranks.OnRanks${ranks} PROPERTIES RESOURCE_LOCK cores ENVIRONMENT "OMP_NUM_THREADS=1")
   endforeach()
+  add_test(NAME Ranks.CommandLineUnderMpirun
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mpirun.sh $<TARGET_FILE:hopperdem> ${MPIEXEC_EXECUTABLE}
+                   ${PROJECT_SOURCE_DIR}/examples/paper-2d-ff.toml)
+  set_tests_properties(Ranks.CommandLineUnderMpirun PROPERTIES RESOURCE_LOCK cores)
 endif()

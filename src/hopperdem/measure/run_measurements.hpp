@@ -38,7 +38,9 @@ public:
     return false;
   }
 
-  void after_step(const Simulation<D>& sim) {
+  // `sim`: a Simulation<D> or the state gathered from its ranks (OutputState<D>).
+  template <class Run>
+  void after_step(const Run& sim) {
     for (auto& w : windows_) {
       if (!(sim.time() > w.start && sim.time() <= w.end + 0.5 * settings_.step)) continue;
       w.stress.add(sim.contact_records());
@@ -48,7 +50,8 @@ public:
   }
 
   // The static bed at t_open: free surface, bulk density, packing in the region.
-  void analyse_static_bed(const Simulation<D>& sim) {
+  template <class Run>
+  void analyse_static_bed(const Run& sim) {
     const Particles<D>& p = sim.particles();
     surface_ = free_surface_height(p, container_);
     double mass = 0;
@@ -61,7 +64,8 @@ public:
 
   // Tangential engagement in the region at a labelled snapshot (Fig. 15): the share of pair
   // contacts at gross sliding (δ_t/δ_max = 1) and the mean δ_t/δ_max.
-  void analyse_contacts(const std::string& label, const Simulation<D>& sim) {
+  template <class Run>
+  void analyse_contacts(const std::string& label, const Run& sim) {
     std::size_t contacts = 0, sliding = 0;
     double ratio_sum = 0;
     for (const auto& r : sim.contact_records()) {

@@ -1,5 +1,6 @@
 #include "hopperdem/parallel/communicator.hpp"
 
+#include <cstdlib>
 #include <limits>
 
 #ifdef HOPPERDEM_HAVE_MPI
@@ -28,14 +29,19 @@ std::vector<int> displacements(const std::vector<int>& counts) {
 }  // namespace
 
 MpiSession::MpiSession(int& argc, char**& argv) {
+  // Started by hand, the program is one process: no MPI at all (a singleton MPI_Init would
+  // start a helper daemon and cost a tenth of a second on every command).
+  const bool launched = std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMIX_RANK") || std::getenv("PMI_SIZE");
+  if (!launched) return;
   int provided = 0;
   // Only the main thread calls MPI; OpenMP threads work between the calls.
   MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
 }
 MpiSession::~MpiSession() {
-  int finalized = 0;
+  int initialized = 0, finalized = 0;
+  MPI_Initialized(&initialized);
   MPI_Finalized(&finalized);
-  if (!finalized) MPI_Finalize();
+  if (initialized && !finalized) MPI_Finalize();
 }
 
 Communicator::Communicator(bool world) {
@@ -143,6 +149,10 @@ void Communicator::broadcast(Bytes& bytes) const {
   MPI_Bcast(bytes.data(), count_of(bytes.size()), MPI_BYTE, 0, MPI_COMM_WORLD);
 }
 
+void Communicator::abort(int exit_code) const {
+  if (parallel()) MPI_Abort(MPI_COMM_WORLD, exit_code);
+}
+
 #else  // one process
 
 MpiSession::MpiSession(int&, char**&) {}
@@ -163,6 +173,7 @@ void Communicator::exchange(int, const Bytes&, Bytes& from_below, int, const Byt
   from_above.clear();
 }
 void Communicator::broadcast(Bytes&) const {}
+void Communicator::abort(int) const {}
 
 #endif
 

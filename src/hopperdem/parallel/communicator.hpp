@@ -52,6 +52,8 @@ public:
                 Bytes& from_above) const;
   // Rank 0's bytes on every rank.
   void broadcast(Bytes& bytes) const;
+  // Ends every rank's process (an error one rank alone has met); one rank: returns.
+  void abort(int exit_code) const;
 
 private:
   explicit Communicator(bool world);

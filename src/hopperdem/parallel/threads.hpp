@@ -4,8 +4,11 @@
 #include <omp.h>
 #endif
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
+#include <thread>
 #include <vector>
 
 namespace hopperdem {
@@ -74,10 +77,15 @@ void select_in_order(std::size_t count, int threads, std::vector<std::vector<std
   join_in_order(parts, result);
 }
 
-// The threads a run uses for `requested` (0: every core).
+// The threads a run uses for `requested` (0: every core this process may use, shared with the
+// other MPI ranks on this machine unless mpirun bound each rank to its own cores).
 inline int resolve_threads(int requested) {
 #ifdef _OPENMP
-  return requested > 0 ? requested : omp_get_num_procs();
+  if (requested > 0) return requested;
+  const int usable = omp_get_num_procs();
+  if (usable < static_cast<int>(std::thread::hardware_concurrency())) return usable;  // bound by mpirun
+  const char* local_ranks = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+  return std::max(1, usable / (local_ranks ? std::max(1, std::atoi(local_ranks)) : 1));
 #else
   (void)requested;
   return 1;

@@ -16,6 +16,7 @@
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/vtk.hpp"
 #include "hopperdem/measure/run_measurements.hpp"
+#include "hopperdem/parallel/communicator.hpp"
 #include "hopperdem/sim/simulation.hpp"
 
 namespace hopperdem {
@@ -105,7 +106,7 @@ public:
         directory_(options.output_directory),
         timeseries_(directory_ / "timeseries.csv",
                     "time,phase,particles_inside,discharged_mass,kinetic_energy_translational,"
-                    "kinetic_energy_rotational,contacts,largest_overlap"),
+                    "kinetic_energy_rotational,contacts,largest_overlap,imbalance"),
         discharge_(directory_ / "discharge.csv", "id,time,mass"),
         snapshot_index_csv_(directory_ / "snapshots.csv", "index,time,phase,label,particles,contacts"),
         slices_(directory_ / "slices.csv",
@@ -124,9 +125,11 @@ public:
     for (const auto& [t, label] : labels_) times.insert(t);
     for (double t : times)
       if (t > 0 && t <= s.stop + 1e-9) snapshot_times_.push_back(t);
-    fs::create_directories(directory_ / "snapshots");
-    for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
-    show_progress_ = options.progress && isatty(fileno(stderr));
+    if (writer_) {
+      fs::create_directories(directory_ / "snapshots");
+      for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
+    }
+    show_progress_ = writer_ && options.progress && isatty(fileno(stderr));
     next_row_ = s.timeseries_interval;
     if (state) {
       measurements_.transfer(*state);
@@ -141,6 +144,10 @@ public:
   // The checkpoint's payload: the scenario it runs, then the simulation's, the measurements'
   // and the outputs' state.
   void write_checkpoint() {
+    if (comm_.parallel()) {  // not yet over MPI ranks (run_scenario says so): the outputs only
+      write_outputs();
+      return;
+    }
     io::ArchiveWriter archive;
     std::string version = HOPPERDEM_VERSION, settings = io::resolved_as_toml(scenario_),
                 source = scenario_.source, base = scenario_base_directory(scenario_).string();
@@ -175,7 +182,7 @@ public:
                            : measurements_.wants_contacts(next) ? Recording::walls
                                                                 : Recording::none);
       sim_.step();
-      measurements_.after_step(sim_);
+      if (snapshot_due || measurements_.wants_contacts(next)) measurements_.after_step(sim_.output_state(false, true));
       const double t = sim_.time() + 0.5 * s.step;
       for (; events_written_ < sim_.discharge_events().size(); ++events_written_) {
         const auto& e = sim_.discharge_events()[events_written_];
@@ -190,7 +197,7 @@ public:
         ++next_snapshot_;
       }
       if (sim_.phase() == Phase::done) break;  // the end's outputs follow; nothing left to resume
-      if (options_.interrupted && options_.interrupted()) {
+      if (options_.interrupted && comm_.any(options_.interrupted())) {
         write_checkpoint();
         if (show_progress_) std::fputs("\n", stderr);
         return write_summary("interrupted");
@@ -252,19 +259,22 @@ private:
 
   // Every output so far, each file whole and atomically replaced.
   void write_outputs() {
+    if (!writer_) return;
     for (const CsvTable* table : {&timeseries_, &discharge_, &snapshot_index_csv_, &slices_}) table->write();
     io::write_file_atomically(directory_ / "wall_stress.csv", measurements_.wall_stress_csv());
   }
 
   void write_timeseries_row() {
-    const auto& c = sim_.counters();
-    timeseries_.row(fmt::format("{:.6g},{},{},{:.8g},{:.8g},{:.8g},{},{:.6g}", sim_.time(), phase_name(sim_.phase()),
-                                sim_.particles_inside(), sim_.discharged_mass(), sim_.translational_kinetic_energy(),
-                                sim_.rotational_kinetic_energy(), c.contacts, c.largest_overlap));
+    const auto c = sim_.counters_of_all_ranks();
+    timeseries_.row(fmt::format("{:.6g},{},{},{:.8g},{:.8g},{:.8g},{},{:.6g},{:.4g}", sim_.time(),
+                                phase_name(sim_.phase()), sim_.particles_inside(), sim_.discharged_mass(),
+                                sim_.translational_kinetic_energy(), sim_.rotational_kinetic_energy(), c.contacts,
+                                c.largest_overlap, sim_.engine().domain().balance().imbalance));
   }
 
   void snapshot() {
-    const Particles<D>& p = sim_.particles();
+    const OutputState<D> state = sim_.output_state(true, true);
+    const Particles<D>& p = state.particles();
     const double* spin = nullptr;
     if constexpr (D == 2) spin = p.angular_velocity.data();
     else spin = p.angular_velocity.data()->c.data();
@@ -279,26 +289,26 @@ private:
     last_snapshot_time_ = sim_.time();
     const std::string name = fmt::format("snapshot_{:05}", index);
     const std::string label = label_at(sim_.time());
-    io::write_vtp(directory_ / "snapshots" / (name + ".vtp"), view);
+    if (writer_) io::write_vtp(directory_ / "snapshots" / (name + ".vtp"), view);
     pvd_.add(sim_.time(), "snapshots/" + name + ".vtp");
     std::string csv, contacts;
     if (scenario_.settings.snapshot_csv) {
       csv = "snapshots/" + name + ".csv";
-      io::write_snapshot_csv(directory_ / csv, view);
-      if (scenario_.settings.contact_csv && !sim_.contact_records().empty()) {
+      if (writer_) io::write_snapshot_csv(directory_ / csv, view);
+      if (scenario_.settings.contact_csv && comm_.any(!state.contact_records().empty())) {
         contacts = fmt::format("snapshots/contacts_{:05}.csv", index);
-        io::write_file_atomically(directory_ / contacts, contacts_csv());
+        if (writer_) io::write_file_atomically(directory_ / contacts, contacts_csv(state.contact_records()));
       }
     }
     snapshot_index_csv_.row(
         fmt::format("{},{:.6g},{},{},{},{}", index, sim_.time(), phase_name(sim_.phase()), label, csv, contacts));
     for (const Slice& slice :
-         horizontal_slices(p, sim_.contact_records(), sim_.container(), scenario_.settings.slice_thickness))
+         horizontal_slices(p, state.contact_records(), sim_.container(), scenario_.settings.slice_thickness))
       slices_.row(fmt::format("{},{:.6g},{},{:.6g},{:.6g},{},{:.6g},{},{:.6g},{:.6g},{:.6g}", index, sim_.time(),
                               label, slice.height_low, slice.height_high, slice.particles, slice.solid_fraction,
                               slice.contacts, slice.coordination, slice.mean_normal_load, slice.max_normal_load));
-    if (label == "static") measurements_.analyse_static_bed(sim_);
-    if (!label.empty()) measurements_.analyse_contacts(label, sim_);
+    if (label == "static") measurements_.analyse_static_bed(state);
+    if (!label.empty()) measurements_.analyse_contacts(label, state);
     write_outputs();
   }
 
@@ -309,10 +319,10 @@ private:
   }
 
   // The contacts of the last force pass: point, F_N, |F_t|, δ_t and δ_t/δ_max (Figs 10, 15).
-  std::string contacts_csv() const {
+  std::string contacts_csv(const std::vector<ContactRecord<D>>& records) const {
     std::string out = D == 2 ? "kind,a,b,x,y,normal_force,tangential_force,dt_x,dt_y,dt_ratio\n"
                              : "kind,a,b,x,y,z,normal_force,tangential_force,dt_x,dt_y,dt_z,dt_ratio\n";
-    for (const auto& r : sim_.contact_records()) {
+    for (const auto& r : records) {
       const double ratio = r.displacement_limit > 0 ? norm(r.displacement) / r.displacement_limit : 0.0;
       out += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r.wall ? "wall" : "pair", r.a, r.b,
                          fmt::join(r.point.c, ","), r.elastic_normal, norm(r.tangential),
@@ -368,7 +378,7 @@ private:
                          {"open", s.open},
                          {"stop", s.stop},
                          {"end", sim_.time()}};
-    summary["contacts"] = {{"damping_limited", sim_.damping_limited_total()}};
+    summary["contacts"] = {{"damping_limited", sim_.damping_limited_of_all_ranks()}};
     summary["dimension"] = D;
     summary["hopper"] = {{"diameter", s.hopper.diameter},
                          {"orifice", s.hopper.orifice},
@@ -388,13 +398,23 @@ private:
                                 {"wall_forces", st.wall_forces},
                                 {"integration", st.integration},
                                 {"bookkeeping", st.bookkeeping}}}};
+    const Domain<D>& domain = sim_.engine().domain();
+    summary["parallel"] = {{"ranks", comm_.size()},
+                           {"threads_per_rank", sim_.threads()},
+                           {"imbalance", domain.balance().imbalance},
+                           {"recuts", domain.balance().recuts},
+                           {"note", "stage_seconds are rank 0's; imbalance: the largest particle count of a rank over "
+                                    "the mean, at the last list rebuild"}};
     summary["log"] = sim_.log();
-    io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
+    if (writer_) io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
     return summary;
   }
 
   const io::Scenario& scenario_;
   const RunOptions& options_;
+  // Over MPI ranks every rank runs the same loop; rank 0 writes the files.
+  const Communicator& comm_ = Communicator::world();
+  const bool writer_ = comm_.rank() == 0;
   Simulation<D> sim_;
   fs::path directory_;
   CsvTable timeseries_, discharge_, snapshot_index_csv_, slices_;
@@ -436,9 +456,11 @@ void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
 }  // namespace
 
 json run_scenario(const io::Scenario& scenario, const RunOptions& options) {
-  io::prepare_output_directory(options.output_directory);
-  fs::remove(options.output_directory / "summary.json");  // a stale summary must not pass for this run's
-  write_run_record(scenario, options);
+  if (Communicator::world().rank() == 0) {
+    io::prepare_output_directory(options.output_directory);
+    fs::remove(options.output_directory / "summary.json");  // a stale summary must not pass for this run's
+    write_run_record(scenario, options);
+  }
   if (scenario.settings.dimension == 2) return Runner<2>(scenario, options).run();
   return Runner<3>(scenario, options).run();
 }
@@ -485,6 +507,8 @@ std::string run_status(const fs::path& run_directory) {
 }
 
 json resume_run(const RunOptions& options) {
+  if (Communicator::world().parallel())
+    throw CheckpointError("resume runs on one process: checkpoints are not written under mpirun yet");
   const fs::path file = options.output_directory / kCheckpointFile;
   if (!fs::exists(file)) {
     const std::string status = run_status(options.output_directory);

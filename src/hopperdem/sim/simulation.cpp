@@ -73,6 +73,7 @@ void Simulation<D>::transfer(Archive& archive) {
   archive(discharged_not_removed_);
   archive(inside_mass_at_open_);
   archive(bookkeeping_seconds_);
+  archive(particle_steps_);
   archive(log_);
   engine_.transfer(archive);
   if constexpr (Archive::loading) {
@@ -104,8 +105,10 @@ template <int D>
 void Simulation<D>::step() {
   engine_.step();
   const auto t0 = Clock::now();
-  count_and_remove_discharged();
-  particles_inside_ = count_particles() - discharged_not_removed_;
+  const std::size_t held = count_particles();
+  particle_steps_ += held;
+  const std::size_t removed = count_and_remove_discharged();
+  particles_inside_ = held - removed - discharged_not_removed_;
   advance_phase();
   bookkeeping_seconds_ += seconds_since(t0);
 }
@@ -117,6 +120,55 @@ void Simulation<D>::run_until(double time) {
 }
 
 template <int D>
+OutputState<D> Simulation<D>::output_state(bool particles, bool contacts) {
+  const Communicator& comm = engine_.domain().comm();
+  if (!comm.parallel()) return {time(), engine_.particles(), engine_.contact_records(), engine_.counters()};
+  gathered_particles_ = {};
+  gathered_records_.clear();
+  if (particles) {
+    struct Travelling {
+      ParticleId id;
+      Vec<D> position, velocity;
+      Spin<D> angular_velocity;
+      double diameter;
+      char discharged;
+    };
+    const Particles<D>& p = engine_.particles();
+    std::vector<Travelling> mine;
+    for (std::size_t i = 0; i < engine_.owned(); ++i)
+      mine.push_back({p.id[i], p.position[i], p.velocity[i], p.angular_velocity[i], p.diameter[i], p.discharged[i]});
+    Bytes bytes;
+    append_records(bytes, mine);
+    for (const Travelling& t : read_records<Travelling>(comm.gather(bytes))) {
+      gathered_particles_.add(t.id, t.position, t.velocity, t.angular_velocity, t.diameter);
+      gathered_particles_.discharged.back() = t.discharged;
+    }
+  }
+  if (contacts) {
+    Bytes bytes;
+    append_records(bytes, engine_.contact_records());
+    gathered_records_ = read_records<ContactRecord<D>>(comm.gather(bytes));
+  }
+  return {time(), gathered_particles_, gathered_records_, counters_of_all_ranks()};
+}
+
+template <int D>
+ContactCounters Simulation<D>::counters_of_all_ranks() const {
+  const Communicator& comm = engine_.domain().comm();
+  ContactCounters c = engine_.counters();
+  if (!comm.parallel()) return c;
+  std::vector<std::uint64_t> sums{c.contacts, c.sliding, c.damping_limited};
+  comm.sum_in_place(sums);
+  return {sums[0], sums[1], sums[2], comm.max(c.largest_overlap), comm.max(c.largest_normal_force),
+          comm.max(c.largest_tangential_force2)};
+}
+
+template <int D>
+std::uint64_t Simulation<D>::damping_limited_of_all_ranks() const {
+  return engine_.domain().comm().sum(engine_.damping_limited_total());
+}
+
+template <int D>
 StageTimes Simulation<D>::stage_times() const {
   StageTimes times = engine_.stage_times();
   times.bookkeeping += bookkeeping_seconds_;
@@ -125,8 +177,8 @@ StageTimes Simulation<D>::stage_times() const {
 
 // ---------------------------------------------------------------- the experiment
 template <int D>
-void Simulation<D>::count_and_remove_discharged() {
-  if (!engine_.container().has_outlet() || phase_ != Phase::discharge) return;
+std::size_t Simulation<D>::count_and_remove_discharged() {
+  if (!engine_.container().has_outlet() || phase_ != Phase::discharge) return 0;
   Particles<D>& p = engine_.particles();
   // Until the next rebuild every particle stays within half the skin of where the list was
   // built, so within the skin of where it is now: only those now below the skin can cross.
@@ -167,6 +219,7 @@ void Simulation<D>::count_and_remove_discharged() {
     discharge_events_.push_back(e);
   }
   discharged_not_removed_ -= removed_discharged;
+  return removed_discharged;  // a particle is counted out before (or when) it is removed
 }
 
 template <int D>

@@ -24,6 +24,21 @@ struct DischargeEvent {
   double mass;
 };
 
+// What the outputs read of a run at one moment: on one rank the simulation's own arrays; over
+// MPI ranks every rank's particles (not ghosts) and contacts gathered on rank 0, in rank order
+// (the other ranks get none), and the counters of all ranks.
+template <int D>
+struct OutputState {
+  double time_now;
+  const Particles<D>& all_particles;
+  const std::vector<ContactRecord<D>>& records;
+  ContactCounters all_counters;
+  double time() const { return time_now; }
+  const Particles<D>& particles() const { return all_particles; }
+  const std::vector<ContactRecord<D>>& contact_records() const { return records; }
+  const ContactCounters& counters() const { return all_counters; }
+};
+
 template <int D>
 class Simulation {
 public:
@@ -60,6 +75,14 @@ public:
   double fill_end_time() const { return fill_end_time_; }
   // The engine's profile, with the experiment's bookkeeping added to its own.
   StageTimes stage_times() const;
+  // Particle-steps of every rank.
+  std::uint64_t particle_steps() const { return particle_steps_; }
+
+  // --- for the outputs; collective over MPI ranks (every rank calls them at the same step) ---
+  // The state with the particles and/or the contacts gathered (those not asked for: empty).
+  OutputState<D> output_state(bool particles, bool contacts);
+  ContactCounters counters_of_all_ranks() const;
+  std::uint64_t damping_limited_of_all_ranks() const;
 
   // --- the engine's state, for the measurements and outputs ---
   const Particles<D>& particles() const { return engine_.particles(); }
@@ -75,7 +98,6 @@ public:
   void record_contacts(Recording what) { engine_.record_contacts(what); }
   const std::vector<ContactRecord<D>>& contact_records() const { return engine_.contact_records(); }
   std::uint64_t damping_limited_total() const { return engine_.damping_limited_total(); }
-  std::uint64_t particle_steps() const { return engine_.particle_steps(); }
   double translational_kinetic_energy() const { return engine_.translational_kinetic_energy(); }
   double rotational_kinetic_energy() const { return engine_.rotational_kinetic_energy(); }
   double gravitational_potential_energy() const { return engine_.gravitational_potential_energy(); }
@@ -87,7 +109,7 @@ private:
   Simulation(const Settings& settings, io::ArchiveReader* state, const Communicator& comm);
   template <class Archive>
   void transfer(Archive& archive);
-  void count_and_remove_discharged();
+  std::size_t count_and_remove_discharged();  // returns how many were removed (of every rank)
   std::size_t count_particles() const;  // of every rank
   void advance_phase();
   void insert_burst();
@@ -120,6 +142,9 @@ private:
   std::vector<std::uint32_t> outlet_candidates_;
   std::uint64_t outlet_candidates_revision_ = ~std::uint64_t{0};
   std::size_t particles_inside_ = 0;  // as of the last step or insertion
+  std::uint64_t particle_steps_ = 0;  // of every rank
+  Particles<D> gathered_particles_;     // output_state's, over MPI ranks
+  std::vector<ContactRecord<D>> gathered_records_;
   double bookkeeping_seconds_ = 0.0;  // outlet counting, phases, insertion
   std::vector<std::string> log_;
 };

@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# `mpirun -np P hopperdem run` against the same run as one process: the same files with the
+# same columns, every particle inserted, the discharge rate within 8 % (600 discs: runs that
+# differ by rounding scatter by ~3 %; the paper's 3D hopper is compared in docs/scaling.md), a
+# bad input refused once with the one-process message and code.
+# Usage: test_mpirun.sh HOPPERDEM MPIEXEC SCENARIO
+set -euo pipefail
+binary=$1 mpiexec=$2 scenario=$3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+settings=(--quiet --no-plot --set particles.count=600 --set time.open=30 --set time.stop=45
+          --set output.snapshot_interval=5 --set simulation.threads=1)
+
+"$binary" run "$scenario" --out "$work/one" "${settings[@]}" >/dev/null
+for ranks in 2 3; do
+  "$mpiexec" -np "$ranks" --oversubscribe --allow-run-as-root "$binary" run "$scenario" --out "$work/$ranks" \
+    "${settings[@]}" >"$work/$ranks.log"
+  # one report, from rank 0
+  [ "$(grep -c '^discharge rate' "$work/$ranks.log")" -eq 1 ] || { cat "$work/$ranks.log"; exit 1; }
+  diff <(cd "$work/one" && find . -type f | sort) <(cd "$work/$ranks" && find . -type f | sort)
+  for table in timeseries discharge slices wall_stress snapshots; do
+    diff <(head -1 "$work/one/$table.csv") <(head -1 "$work/$ranks/$table.csv")
+  done
+  /usr/bin/python3 - "$work/one/summary.json" "$work/$ranks/summary.json" "$ranks" <<'PY'
+import json, sys
+one, many = (json.load(open(p)) for p in sys.argv[1:3])
+ranks = int(sys.argv[3])
+assert many["parallel"]["ranks"] == ranks, many["parallel"]
+assert many["particles"]["inserted"] == one["particles"]["inserted"], (many["particles"], one["particles"])
+w1, wp = one["discharge"]["mean_rate"], many["discharge"]["mean_rate"]
+assert abs(wp / w1 - 1) < 0.08, f"W = {wp} on {ranks} ranks, {w1} on one"
+print(f"{ranks} ranks: W = {wp:.4g} against {w1:.4g} on one process ({100 * (wp / w1 - 1):+.2f} %)")
+PY
+done
+
+# A bad value: refused by every rank, reported once, exit code 1 as on one process.
+set +e
+"$mpiexec" -np 2 --oversubscribe --allow-run-as-root "$binary" run "$scenario" --out "$work/bad" \
+  --set hopper.orifice=-1 >"$work/bad.log" 2>&1
+code=$?
+set -e
+[ "$code" -eq 1 ] || { echo "exit code $code, expected 1"; cat "$work/bad.log"; exit 1; }
+[ "$(grep -c '^error:' "$work/bad.log")" -eq 1 ] || { cat "$work/bad.log"; exit 1; }
+echo "bad input refused once with exit code 1"
