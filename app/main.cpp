@@ -141,9 +141,9 @@ int main(int argc, char** argv) {
       std::cerr << "error: " << message << '\n';
       return kOutputFailed;
     }
-    if (comm.parallel() && !app.got_subcommand("run") && !app.got_subcommand("check"))
-      throw hopperdem::InputError(fmt::format("under mpirun ({} ranks) only 'hopperdem run' and 'check' are "
-                                              "available; run the others as one process",
+    if (comm.parallel() && !app.got_subcommand("run") && !app.got_subcommand("resume") && !app.got_subcommand("check"))
+      throw hopperdem::InputError(fmt::format("under mpirun ({} ranks) only 'hopperdem run', 'resume' and 'check' "
+                                              "are available; run the others as one process",
                                               comm.size()));
     if (app.got_subcommand("reproduce")) {
       if (reproduce_options.study.empty() && reproduce_out == "results/reproduce") reproduce_out = "results/reproduce";
@@ -154,12 +154,7 @@ int main(int argc, char** argv) {
     hopperdem::RunOptions options;
     options.progress = !quiet;
     options.checkpoint = parse_checkpoint_every(checkpoint_every);
-    if (comm.parallel()) {
-      if (!checkpoint_every.empty() && checkpoint_every != "off" && checkpoint_every != "0")
-        throw hopperdem::InputError("--checkpoint-every: checkpoints are not written under mpirun yet");
-      options.checkpoint = {0, 0};
-      options.progress = options.progress && comm.rank() == 0;
-    }
+    options.progress = options.progress && comm.rank() == 0;
     options.interrupted = [] { return received_signal != 0; };
     hopperdem::io::Scenario scenario;
     if (app.got_subcommand("resume")) {
@@ -183,15 +178,9 @@ int main(int argc, char** argv) {
     const auto summary = app.got_subcommand("resume") ? hopperdem::resume_run(options)
                                                       : hopperdem::run_scenario(scenario, options);
     const std::string folder = options.output_directory.string();
-    if (summary["status"] == "interrupted" && comm.parallel()) {
-      if (comm.rank() == 0)
-        std::cerr << fmt::format("\ninterrupted by {} at t = {:.4f}: the outputs so far are written (no checkpoint "
-                                 "under mpirun)\n",
-                                 received_signal == SIGTERM ? "SIGTERM" : "SIGINT", summary["phases"]["end"].get<double>());
-      return 128 + (received_signal ? received_signal : SIGINT);
-    }
     if (summary["status"] == "interrupted") {
-      std::cerr << fmt::format("\ninterrupted by {} at t = {:.4f}: checkpoint and outputs so far written; go on with\n"
+      if (comm.rank() == 0)
+        std::cerr << fmt::format("\ninterrupted by {} at t = {:.4f}: checkpoint and outputs so far written; go on with\n"
                                "  hopperdem resume {}\n",
                                received_signal == SIGTERM ? "SIGTERM" : "SIGINT",
                                summary["checkpoint"]["time"].get<double>(), folder);

@@ -87,14 +87,41 @@ void check_agreement() {
   s.open = 3.0;
   s.stop = 4.0;
   Simulation<D> spread(s), serial(s, Communicator::single());
-  spread.run_until(s.stop);
-  serial.run_until(s.stop);
+  // The last step lists every contact: their tangential histories must agree too.
+  for (Simulation<D>* sim : {&spread, &serial}) {
+    sim->run_until(s.stop - s.step);
+    sim->record_contacts(Simulation<D>::Recording::all);
+    sim->step();
+  }
   const auto all = everyone(spread);
   ASSERT_GT(all.size(), 50u);
   if (world().parallel()) {  // the particles really are spread, with ghosts between the slabs
     const auto owned = static_cast<std::uint64_t>(spread.engine().owned());
     EXPECT_LT(world().max(owned), all.size());
     EXPECT_GT(world().sum(static_cast<std::uint64_t>(spread.particles().size()) - owned), 0u);
+  }
+  if (world().parallel()) {
+    EXPECT_GT(world().sum(spread.engine().domain().balance().migrated), 0u) << "no particle changed rank";
+  }
+  // Friction through the migrations: the same contacts with the same δ_t (none reset).
+  const OutputState<D> gathered = spread.output_state(false, true);
+  if (world().rank() == 0) {
+    std::map<std::pair<ParticleId, std::uint64_t>, Vec<D>> serial_history;
+    for (const auto& r : serial.contact_records())
+      if (!r.wall) serial_history[{r.a, r.b}] = r.displacement;
+    std::size_t pairs = 0, loaded = 0;
+    double worst = 0;
+    for (const auto& r : gathered.contact_records()) {
+      if (r.wall) continue;
+      ++pairs;
+      const auto it = serial_history.find({r.a, r.b});
+      ASSERT_NE(it, serial_history.end()) << "a contact one rank does not have: " << r.a << "-" << r.b;
+      worst = std::max(worst, norm(r.displacement - it->second));
+      loaded += norm(r.displacement) > 1e-3 ? 1 : 0;
+    }
+    EXPECT_EQ(pairs, serial_history.size());
+    EXPECT_GT(loaded, pairs / 4);  // most contacts carry a history worth comparing
+    EXPECT_LT(worst, 1e-9);
   }
   const double difference = largest_difference(all, serial);
   EXPECT_LT(difference, 1e-9);  // measured: 1e-13 after 4 time units on 2 and 3 ranks

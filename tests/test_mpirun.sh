@@ -2,7 +2,8 @@
 # `mpirun -np P hopperdem run` against the same run as one process: the same files with the
 # same columns, every particle inserted, the discharge rate within 8 % (600 discs: runs that
 # differ by rounding scatter by ~3 %; the paper's 3D hopper is compared in docs/scaling.md), a
-# bad input refused once with the one-process message and code.
+# bad input refused once with the one-process message and code; a killed rank ends the run and
+# its checkpoint resumes on other rank counts.
 # Usage: test_mpirun.sh HOPPERDEM MPIEXEC SCENARIO
 set -euo pipefail
 binary=$1 mpiexec=$2 scenario=$3
@@ -30,6 +31,37 @@ assert many["particles"]["inserted"] == one["particles"]["inserted"], (many["par
 w1, wp = one["discharge"]["mean_rate"], many["discharge"]["mean_rate"]
 assert abs(wp / w1 - 1) < 0.08, f"W = {wp} on {ranks} ranks, {w1} on one"
 print(f"{ranks} ranks: W = {wp:.4g} against {w1:.4g} on one process ({100 * (wp / w1 - 1):+.2f} %)")
+PY
+done
+
+# A rank killed: the whole run ends with mpirun's message; its last checkpoint (written on 3
+# ranks) resumes on 2 ranks, on 4 and as one process, each to the end of the same run.
+mpi=("$mpiexec" --oversubscribe --allow-run-as-root)
+"${mpi[@]}" -np 3 "$binary" run "$scenario" --out "$work/killed" "${settings[@]}" --checkpoint-every 5 \
+  >"$work/killed.log" 2>&1 &
+launcher=$!
+for _ in $(seq 600); do [ -f "$work/killed/checkpoint.bin" ] && break; sleep 0.1; done
+[ -f "$work/killed/checkpoint.bin" ] || { echo "no checkpoint after 60 s"; exit 1; }
+victim=$(pgrep -f -- "--out $work/killed" | grep -v "^$launcher\$" | tail -1)
+kill -9 "$victim"
+set +e
+wait "$launcher"
+code=$?
+set -e
+[ "$code" -ne 0 ] || { echo "mpirun exited 0 with a rank killed"; exit 1; }
+grep -q "signal 9" "$work/killed.log" || { cat "$work/killed.log"; exit 1; }
+for resumed in 2 4 1; do
+  cp -r "$work/killed" "$work/resumed-$resumed"
+  if [ "$resumed" -eq 1 ]; then "$binary" resume "$work/resumed-$resumed" --quiet --no-plot >/dev/null
+  else "${mpi[@]}" -np "$resumed" "$binary" resume "$work/resumed-$resumed" --quiet --no-plot >/dev/null; fi
+  /usr/bin/python3 - "$work/one/summary.json" "$work/resumed-$resumed/summary.json" "$resumed" <<'PY'
+import json, sys
+one, resumed = (json.load(open(p)) for p in sys.argv[1:3])
+assert resumed["status"] == "finished" and resumed["resumed_at"], resumed.get("status")
+assert resumed["phases"]["end"] == one["phases"]["end"]
+w1, wr = one["discharge"]["mean_rate"], resumed["discharge"]["mean_rate"]
+assert abs(wr / w1 - 1) < 0.08, f"W = {wr} resumed on {sys.argv[3]}, {w1} in one process"
+print(f"killed on 3 ranks, resumed on {sys.argv[3]} at t = {resumed['resumed_at'][0]:.3g}: W = {wr:.4g} ({100 * (wr / w1 - 1):+.2f} %)")
 PY
 done
 

@@ -25,10 +25,14 @@
 
 namespace hopperdem {
 
-// How the slabs were last cut and how even they are (for timeseries.csv and summary.json).
+// How the slabs were last cut, how even they are and what travels between them (for
+// timeseries.csv, summary.json and docs/scaling.md). Counts are this rank's.
 struct DomainBalance {
-  double imbalance = 1.0;  // largest particle count of a rank over the mean
+  double imbalance = 1.0;  // largest particle count of a rank over the mean, at the last rebuild
   std::uint64_t recuts = 0;
+  std::uint64_t migrated = 0;        // particles sent to another rank at rebuilds, in all
+  std::uint64_t bytes_sent = 0;      // ghosts, their updates and migrating particles, in all
+  std::size_t ghosts = 0;            // held now
 };
 
 template <int D>
@@ -62,7 +66,7 @@ public:
     std::vector<char> ghost(p.size(), 0);
     std::fill(ghost.end() - static_cast<std::ptrdiff_t>(ghosts_), ghost.end(), 1);
     p.remove_flagged(ghost);
-    ghosts_ = 0;
+    ghosts_ = balance_.ghosts = 0;
     send_below_.clear();
     send_above_.clear();
   }
@@ -98,6 +102,10 @@ public:
       append_records(outgoing[r], &count, 1);
       append_records(outgoing[r], records[r]);
       append_records(outgoing[r], histories[r]);
+      if (r != comm_.rank()) {
+        balance_.migrated += count;
+        balance_.bytes_sent += outgoing[r].size();
+      }
     }
     p.remove_flagged(leaving);
     const std::vector<Bytes> incoming = comm_.all_to_all(outgoing);
@@ -130,10 +138,11 @@ public:
     for (const std::uint32_t i : send_below_) append_record(to_below, record_of(p, i));
     for (const std::uint32_t i : send_above_) append_record(to_above, record_of(p, i));
     comm_.exchange(below(), to_below, from_below, above(), to_above, from_above);
+    balance_.bytes_sent += to_below.size() + to_above.size();
     const std::size_t owned = p.size();
     for (const Bytes* in : {&from_below, &from_above})
       for (const Record& record : read_records<Record>(*in)) add_record(p, record);
-    ghosts_ = p.size() - owned;
+    ghosts_ = balance_.ghosts = p.size() - owned;
   }
 
   // Every step between rebuilds: the ghosts' positions and velocities as their owners have
@@ -154,6 +163,7 @@ public:
         append_records(*out, &m, 1);
       }
     comm_.exchange(below(), to_below, from_below, above(), to_above, from_above);
+    balance_.bytes_sent += to_below.size() + to_above.size();
     std::size_t slot = owned(p);
     for (const Bytes* in : {&from_below, &from_above})
       for (const Motion& m : read_records<Motion>(*in)) {

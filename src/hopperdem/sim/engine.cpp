@@ -73,15 +73,43 @@ Engine<D>::Engine(const Settings& settings, const Communicator& comm)
 
 // Every member that carries the run from one step to the next, once, for save and restore;
 // the rest (thread buffers, contact records) is scratch rebuilt by the next step.
+//
+// One rank saves its particles as they lie and the pair list itself: the resumed run sums its
+// forces in the same order and goes on bit for bit. Over MPI ranks the state is saved "spread":
+// every rank's particles and live pair histories gathered on rank 0 (the file's writer), the
+// counters summed; a load on any number of ranks (one included) keeps the particles of its
+// slabs and rebuilds its list around the histories, which changes the sums by rounding only.
+// A one-rank checkpoint loaded over ranks is spread the same way.
 template <int D>
 template <class Archive>
 void Engine<D>::transfer(Archive& archive) {
+  const Communicator& comm = domain_.comm();
+  std::uint32_t spread = domain_.active() ? 1 : 0;
+  archive.bounded(spread, 2);
   archive(time_);
   archive(step_count_);
-  archive(counters_);
-  archive(damping_limited_total_);
-  archive(particle_steps_);
-  archive(stage_times_);
+  if constexpr (Archive::loading) {
+    archive(counters_);
+    archive(damping_limited_total_);
+    archive(particle_steps_);
+    if (comm.rank() != 0) {  // the sums of every rank: rank 0 holds them
+      counters_ = {};
+      damping_limited_total_ = particle_steps_ = 0;
+    }
+  } else {
+    ContactCounters counters = counters_;
+    std::vector<std::uint64_t> sums{counters.contacts, counters.sliding, counters.damping_limited,
+                                    damping_limited_total_, particle_steps_};
+    if (spread) {
+      comm.sum_in_place(sums);
+      counters = {sums[0], sums[1], sums[2], comm.max(counters.largest_overlap),
+                  comm.max(counters.largest_normal_force), comm.max(counters.largest_tangential_force2)};
+    }
+    archive(counters);
+    archive(sums[3]);
+    archive(sums[4]);
+  }
+  archive(stage_times_);  // rank 0's
   std::vector<char> active;  // the gate's state
   for (const auto& patch : container_.patches) active.push_back(patch.active);
   archive(active);
@@ -89,14 +117,78 @@ void Engine<D>::transfer(Archive& archive) {
     if (active.size() != container_.patches.size()) archive.fail("wall patches of another container");
     for (std::size_t w = 0; w < active.size(); ++w) container_.patches[w].active = active[w] != 0;
   }
-  particles_.transfer(archive);
-  neighbors_.transfer(archive, particles_);
+  if (!spread) {
+    particles_.transfer(archive);
+    neighbors_.transfer(archive, particles_);
+    if constexpr (Archive::loading)
+      if (domain_.active()) restart_spread(live_histories());
+  } else if constexpr (Archive::loading) {
+    particles_.transfer(archive);
+    std::vector<typename NeighborList<D>::Carried> histories;
+    archive(histories);
+    restart_spread(histories);
+  } else {
+    Particles<D> all = gather_particles();
+    all.transfer(archive);
+    Bytes mine;
+    append_records(mine, live_histories());
+    archive(read_records<typename NeighborList<D>::Carried>(comm.gather(mine)));
+  }
   if constexpr (Archive::loading) {
     const auto patches = static_cast<int>(container_.patches.size());
     for (const auto& history : particles_.wall_history)
       for (auto patch : history.patch)
         if (patch < -1 || patch >= patches) archive.fail("a wall history on a patch that does not exist");
   }
+}
+
+// The contact list's histories that are not zero, by their id keys.
+template <int D>
+std::vector<typename NeighborList<D>::Carried> Engine<D>::live_histories() const {
+  std::vector<typename NeighborList<D>::Carried> live;
+  for (std::size_t c = 0; c < neighbors_.contact_history().size(); ++c)
+    if (norm2(neighbors_.contact_history()[c]) > 0.0) live.push_back({neighbors_.contact_key(c), neighbors_.contact_history()[c]});
+  return live;
+}
+
+// After loading every particle: this rank keeps those of its slab, and its next step rebuilds
+// the list with the histories handed over (every rank has all of them; each takes its pairs').
+template <int D>
+void Engine<D>::restart_spread(const std::vector<typename NeighborList<D>::Carried>& histories) {
+  std::vector<char> elsewhere(particles_.size());
+  for (std::size_t i = 0; i < particles_.size(); ++i) elsewhere[i] = !domain_.owns(particles_.position[i]);
+  particles_.remove_flagged(elsewhere);
+  neighbors_ = NeighborList<D>{};
+  configure_neighbor_grid(neighbors_, settings_, container_);
+  neighbors_.add_incoming_histories(histories);
+}
+
+template <int D>
+Particles<D> Engine<D>::gather_particles() const {
+  struct Travelling {
+    ParticleId id;
+    Vec<D> position, velocity, force;
+    Spin<D> angular_velocity, torque;
+    double diameter;
+    WallHistory<D> walls;
+    char discharged;
+  };
+  const Particles<D>& p = particles_;
+  std::vector<Travelling> mine;
+  for (std::size_t i = 0; i < owned(); ++i)
+    mine.push_back({p.id[i], p.position[i], p.velocity[i], p.force[i], p.angular_velocity[i], p.torque[i],
+                    p.diameter[i], p.wall_history[i], p.discharged[i]});
+  Bytes bytes;
+  append_records(bytes, mine);
+  Particles<D> all;
+  for (const Travelling& t : read_records<Travelling>(domain_.comm().gather(bytes))) {
+    all.add(t.id, t.position, t.velocity, t.angular_velocity, t.diameter);
+    all.force.back() = t.force;
+    all.torque.back() = t.torque;
+    all.wall_history.back() = t.walls;
+    all.discharged.back() = t.discharged;
+  }
+  return all;
 }
 template void Engine<2>::transfer(io::ArchiveWriter&);
 template void Engine<3>::transfer(io::ArchiveWriter&);

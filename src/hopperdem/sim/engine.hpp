@@ -78,6 +78,9 @@ public:
   // (copies of the neighbouring slabs' particles) after them. One rank: all of them.
   const Domain<D>& domain() const { return domain_; }
   std::size_t owned() const { return domain_.owned(particles_); }
+  // Every rank's own particles, all their fields, in rank order on rank 0 (the others get
+  // none); collective.
+  Particles<D> gather_particles() const;
   int threads() const { return threads_; }
   double time() const { return time_; }
   std::uint64_t step_count() const { return step_count_; }
@@ -116,6 +119,8 @@ private:
   void wall_forces(const Law& law, const Tangential& tangential);
   void find_wall_candidates();
   void check_health() const;
+  std::vector<typename NeighborList<D>::Carried> live_histories() const;
+  void restart_spread(const std::vector<typename NeighborList<D>::Carried>& histories);
 
   Settings settings_;
   Container<D> container_;

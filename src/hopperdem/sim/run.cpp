@@ -144,11 +144,7 @@ public:
   // The checkpoint's payload: the scenario it runs, then the simulation's, the measurements'
   // and the outputs' state.
   void write_checkpoint() {
-    if (comm_.parallel()) {  // not yet over MPI ranks (run_scenario says so): the outputs only
-      write_outputs();
-      return;
-    }
-    io::ArchiveWriter archive;
+    io::ArchiveWriter archive;  // over MPI ranks built on every rank (it gathers), written by rank 0
     std::string version = HOPPERDEM_VERSION, settings = io::resolved_as_toml(scenario_),
                 source = scenario_.source, base = scenario_base_directory(scenario_).string();
     int threads = sim_.threads();
@@ -160,7 +156,7 @@ public:
     sim_.save(archive);
     measurements_.transfer(archive);
     transfer(archive);
-    io::write_checkpoint(directory_ / kCheckpointFile, D, archive.bytes());
+    if (writer_) io::write_checkpoint(directory_ / kCheckpointFile, D, archive.bytes());
     write_outputs();
     last_checkpoint_ = Clock::now();
   }
@@ -202,7 +198,7 @@ public:
         if (show_progress_) std::fputs("\n", stderr);
         return write_summary("interrupted");
       }
-      if (checkpoint_due(t)) write_checkpoint();
+      if (comm_.any(checkpoint_due(t))) write_checkpoint();  // wall-clock time differs between ranks
       if (show_progress_ && std::chrono::duration<double>(Clock::now() - last_progress).count() >= s.progress_interval) {
         print_progress();
         last_progress = Clock::now();
@@ -398,13 +394,19 @@ private:
                                 {"wall_forces", st.wall_forces},
                                 {"integration", st.integration},
                                 {"bookkeeping", st.bookkeeping}}}};
-    const Domain<D>& domain = sim_.engine().domain();
+    const DomainBalance& balance = sim_.engine().domain().balance();
+    const double held = std::max(1.0, static_cast<double>(comm_.sum(static_cast<std::uint64_t>(sim_.engine().owned()))));
     summary["parallel"] = {{"ranks", comm_.size()},
                            {"threads_per_rank", sim_.threads()},
-                           {"imbalance", domain.balance().imbalance},
-                           {"recuts", domain.balance().recuts},
+                           {"imbalance", balance.imbalance},
+                           {"recuts", balance.recuts},
+                           {"migrated", comm_.sum(balance.migrated)},
+                           {"ghost_fraction", comm_.sum(static_cast<std::uint64_t>(balance.ghosts)) / held},
+                           {"bytes_sent_per_step", static_cast<double>(comm_.sum(balance.bytes_sent)) /
+                                                       std::max<std::uint64_t>(1, sim_.step_count())},
                            {"note", "stage_seconds are rank 0's; imbalance: the largest particle count of a rank over "
-                                    "the mean, at the last list rebuild"}};
+                                    "the mean, at the last list rebuild; ghost_fraction: ghosts over particles held, "
+                                    "at the end; bytes_sent_per_step: all ranks, ghosts and migration"}};
     summary["log"] = sim_.log();
     if (writer_) io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
     return summary;
@@ -507,8 +509,6 @@ std::string run_status(const fs::path& run_directory) {
 }
 
 json resume_run(const RunOptions& options) {
-  if (Communicator::world().parallel())
-    throw CheckpointError("resume runs on one process: checkpoints are not written under mpirun yet");
   const fs::path file = options.output_directory / kCheckpointFile;
   if (!fs::exists(file)) {
     const std::string status = run_status(options.output_directory);

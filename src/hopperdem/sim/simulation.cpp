@@ -77,9 +77,9 @@ void Simulation<D>::transfer(Archive& archive) {
   archive(log_);
   engine_.transfer(archive);
   if constexpr (Archive::loading) {
-    if (discharged_not_removed_ > engine_.particles().size())
-      archive.fail("more particles below the outlet than particles");
-    particles_inside_ = count_particles() - discharged_not_removed_;
+    const std::size_t held = count_particles();
+    if (discharged_not_removed_ > held) archive.fail("more particles below the outlet than particles");
+    particles_inside_ = held - discharged_not_removed_;
   }
 }
 
@@ -125,25 +125,7 @@ OutputState<D> Simulation<D>::output_state(bool particles, bool contacts) {
   if (!comm.parallel()) return {time(), engine_.particles(), engine_.contact_records(), engine_.counters()};
   gathered_particles_ = {};
   gathered_records_.clear();
-  if (particles) {
-    struct Travelling {
-      ParticleId id;
-      Vec<D> position, velocity;
-      Spin<D> angular_velocity;
-      double diameter;
-      char discharged;
-    };
-    const Particles<D>& p = engine_.particles();
-    std::vector<Travelling> mine;
-    for (std::size_t i = 0; i < engine_.owned(); ++i)
-      mine.push_back({p.id[i], p.position[i], p.velocity[i], p.angular_velocity[i], p.diameter[i], p.discharged[i]});
-    Bytes bytes;
-    append_records(bytes, mine);
-    for (const Travelling& t : read_records<Travelling>(comm.gather(bytes))) {
-      gathered_particles_.add(t.id, t.position, t.velocity, t.angular_velocity, t.diameter);
-      gathered_particles_.discharged.back() = t.discharged;
-    }
-  }
+  if (particles) gathered_particles_ = engine_.gather_particles();
   if (contacts) {
     Bytes bytes;
     append_records(bytes, engine_.contact_records());
