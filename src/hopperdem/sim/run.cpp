@@ -395,6 +395,10 @@ private:
                                 {"integration", st.integration},
                                 {"bookkeeping", st.bookkeeping}}}};
     const DomainBalance& balance = sim_.engine().domain().balance();
+    // Each rank's time in the engine's stages (the neighbours' include the ghost exchange).
+    const StageTimes& own = sim_.engine().stage_times();
+    const std::vector<double> busy = all_gather_records(
+        comm_, std::vector<double>{own.neighbors + own.pair_forces + own.wall_forces + own.integration});
     const double held = std::max(1.0, static_cast<double>(comm_.sum(static_cast<std::uint64_t>(sim_.engine().owned()))));
     summary["parallel"] = {{"ranks", comm_.size()},
                            {"threads_per_rank", sim_.threads()},
@@ -404,9 +408,11 @@ private:
                            {"ghost_fraction", comm_.sum(static_cast<std::uint64_t>(balance.ghosts)) / held},
                            {"bytes_sent_per_step", static_cast<double>(comm_.sum(balance.bytes_sent)) /
                                                        std::max<std::uint64_t>(1, sim_.step_count())},
+                           {"busy_seconds_per_rank", busy},
                            {"note", "stage_seconds are rank 0's; imbalance: the largest particle count of a rank over "
                                     "the mean, at the last list rebuild; ghost_fraction: ghosts over particles held, "
-                                    "at the end; bytes_sent_per_step: all ranks, ghosts and migration"}};
+                                    "at the end; bytes_sent_per_step: all ranks, ghosts and migration; "
+                                    "busy_seconds_per_rank: each rank's neighbours (with the ghost exchange), forces and integration"}};
     summary["log"] = sim_.log();
     if (writer_) io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
     return summary;
