@@ -623,7 +623,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
     flush();
     thread_counters_[t].merge(counters);
   }
-  if (overfull)
+  if (domain_.comm().any(overfull))  // every rank stops, not only the one that found it
     throw SimulationError(fmt::format("t = {:.4f}: a particle touches more than {} wall patches at once", time_,
                                       WallHistory<D>::kCapacity));
 }
