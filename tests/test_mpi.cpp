@@ -134,6 +134,62 @@ void check_agreement() {
 TEST(Ranks, ShortRunAgreesWithOneRank2D) { check_agreement<2>(); }
 TEST(Ranks, ShortRunAgreesWithOneRank3D) { check_agreement<3>(); }
 
+// A loaded, sliding contact carried across a rank boundary. Gravity tilted towards a side wall
+// presses sphere A against the wall and sphere B against A; both slide down past the boundary
+// between the two lowest slabs (fixed: no re-cut), A held back by its wall friction, so B slides
+// along A under load the whole way. The pair's friction force, step by step, is the one-rank
+// run's to rounding: no reset of δ_t when the particles change rank (nor of A's wall history).
+TEST(Ranks, LoadedContactSlidesAcrossABoundaryWithoutAJump) {
+  Settings s = scenes::quiet_box(3);
+  s.gravity = {-1.0, 0.0, -1.0};
+  // μ_w a little above μ: A's wall friction holds it back by slightly more than B's friction
+  // on A, so B creeps down along A (0.1 g relative); damped, the pair stays closed.
+  s.particle_pair = {0.3, 0.73, 0.5, 0.5};
+  s.wall_pair = {0.35, 0.73, 0.5, 0.5};
+  s.rebalance_threshold = 1e9;
+  Simulation<3> spread(s), serial(s, Communicator::single());
+  // Just above the lowest boundary between slabs (one rank: at the same height).
+  const std::vector<double>& cuts = spread.engine().domain().cuts();
+  const double boundary = cuts.empty() ? 20.0 : cuts.front();
+  // Placed pressed together, at about their loads' overlaps (the mirror wall's 2h: 0.002 for
+  // A's 2 mg, the pair 0.002 for B's 1 mg), so that nothing bounces; B 0.2 higher than A.
+  const Vec3 a{{-19.502, 0.0, boundary + 0.3}};
+  const double rise = 0.2, apart = 0.998;
+  const Vec3 b = a + Vec3{{std::sqrt(apart * apart - rise * rise), 0.0, rise}};
+  for (Simulation<3>* sim : {&spread, &serial}) {
+    sim->add_particle(a, {}, {}, 1.0);  // A, against the wall at x = -20
+    sim->add_particle(b, {}, {}, 1.0);  // B, on A's side
+    sim->record_contacts(Simulation<3>::Recording::all);
+  }
+  auto pair = [](const std::vector<ContactRecord<3>>& records) {
+    for (const auto& r : records)
+      if (!r.wall) return r;
+    return ContactRecord<3>{};
+  };
+  double worst = 0, least_load = INFINITY, largest_friction = 0;
+  bool crossed = false;
+  for (int step = 0; step < 1500; ++step) {  // both cross near step 1000
+    spread.step();
+    serial.step();
+    const OutputState<3> state = spread.output_state(false, true);
+    if (world().rank() != 0) continue;
+    const ContactRecord<3> mine = pair(state.contact_records()), reference = pair(serial.contact_records());
+    worst = std::max(worst, norm(mine.tangential - reference.tangential));
+    if (step > 0) least_load = std::min(least_load, reference.elastic_normal);
+    largest_friction = std::max(largest_friction, norm(reference.tangential));
+    for (const Vec3& x : serial.particles().position) crossed |= x[2] < boundary - 0.2;
+  }
+  if (world().parallel()) {
+    EXPECT_GE(world().sum(spread.engine().domain().balance().migrated), 2u) << "they did not change rank";
+  }
+  if (world().rank() == 0) {
+    EXPECT_TRUE(crossed) << "the spheres never went below the boundary";
+    EXPECT_GT(least_load, 0.1) << "the contact opened";  // its load: about B's weight, 1
+    EXPECT_GT(largest_friction, 0.1) << "no friction to carry";
+    EXPECT_LT(worst, 1e-9);
+  }
+}
+
 }  // namespace
 }  // namespace hopperdem
 
