@@ -30,7 +30,7 @@ run() {  # ranks threads timed(yes/no: oversubscribed runs measure only what tra
 import json, sys
 s = json.load(open(sys.argv[1])); p, q = s["performance"], s["parallel"]
 stepping = sum(p["stage_seconds"].values())
-busy = q["busy_seconds_per_rank"]
+busy = p["busy_seconds_per_rank"]
 print(f"{sys.argv[2]},{sys.argv[3]},{s['particles']['inserted']},{p['particle_steps'] / stepping:.4g},{stepping:.2f},"
       f"{p['wall_seconds']:.2f},{q['imbalance']:.3f},{max(busy) * len(busy) / sum(busy):.3f},{q['ghost_fraction']:.4f},"
       f"{q['bytes_sent_per_step']:.4g},{sys.argv[4]}")

@@ -18,7 +18,16 @@ for ranks in 2 3; do
     "${settings[@]}" >"$work/$ranks.log"
   # one report, from rank 0
   [ "$(grep -c '^discharge rate' "$work/$ranks.log")" -eq 1 ] || { cat "$work/$ranks.log"; exit 1; }
-  diff <(cd "$work/one" && find . -type f | sort) <(cd "$work/$ranks" && find . -type f | sort)
+  # the same files, but each snapshot's .vtp as a .pvtp with one piece per rank
+  diff <(cd "$work/one" && find . -type f | sort) \
+       <(cd "$work/$ranks" && find . -type f | grep -Ev '_[0-9]+\.vtp$' | sed 's/\.pvtp$/.vtp/' | sort)
+  for index in "$work/$ranks"/snapshots/*.pvtp; do
+    [ "$(grep -c '<Piece Source=' "$index")" -eq "$ranks" ] || { cat "$index"; exit 1; }
+    for piece in $(grep -o 'Source="[^"]*"' "$index" | cut -d'"' -f2); do
+      [ -s "$work/$ranks/snapshots/$piece" ] || { echo "missing piece $piece"; exit 1; }
+    done
+  done
+  grep -q 'snapshots/snapshot_00001.pvtp' "$work/$ranks/particles.pvd"
   for table in timeseries discharge slices wall_stress snapshots; do
     diff <(head -1 "$work/one/$table.csv") <(head -1 "$work/$ranks/$table.csv")
   done

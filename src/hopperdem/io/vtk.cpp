@@ -136,6 +136,27 @@ void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) 
   write_file_atomically(path, xml);
 }
 
+void write_pvtp(const std::filesystem::path& path, const std::vector<std::string>& pieces) {
+  // The arrays of write_vtp, declared once for every piece.
+  std::string xml =
+      "<?xml version=\"1.0\"?>\n"
+      "<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+      "  <PPolyData GhostLevel=\"0\">\n"
+      "    <PPointData>\n"
+      "      <PDataArray type=\"UInt64\" Name=\"id\" NumberOfComponents=\"1\"/>\n"
+      "      <PDataArray type=\"Float64\" Name=\"diameter\" NumberOfComponents=\"1\"/>\n"
+      "      <PDataArray type=\"Float64\" Name=\"radius\" NumberOfComponents=\"1\"/>\n"
+      "      <PDataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\"/>\n"
+      "      <PDataArray type=\"Float64\" Name=\"angular_velocity\" NumberOfComponents=\"3\"/>\n"
+      "    </PPointData>\n"
+      "    <PPoints>\n"
+      "      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n"
+      "    </PPoints>\n";
+  for (const std::string& piece : pieces) fmt::format_to(std::back_inserter(xml), "    <Piece Source=\"{}\"/>\n", piece);
+  xml += "  </PPolyData>\n</VTKFile>\n";
+  write_file_atomically(path, xml);
+}
+
 void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& snapshot) {
   check_view(snapshot);
   // "{}" prints the shortest text that parses back to the same double, so a snapshot can be
@@ -164,8 +185,9 @@ void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& s
   write_file_atomically(path, csv);
 }
 
-void PvdIndex::add(double time, const std::string& relative_file) {
+void PvdIndex::add(double time, const std::string& relative_file, bool write) {
   entries_.emplace_back(time, relative_file);
+  if (!write) return;
   std::string xml =
       "<?xml version=\"1.0\"?>\n"
       "<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n"

@@ -23,6 +23,9 @@ struct SnapshotView {
 };
 
 void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot);
+// The index of a snapshot written in pieces (one .vtp per MPI rank, paths relative to the
+// .pvtp's folder): ParaView opens it as one data set.
+void write_pvtp(const std::filesystem::path& path, const std::vector<std::string>& pieces);
 void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& snapshot);
 
 // Collects (time, file) pairs and rewrites the .pvd after each addition, so a crashed run
@@ -30,7 +33,8 @@ void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& s
 class PvdIndex {
 public:
   explicit PvdIndex(std::filesystem::path path) : path_(std::move(path)) {}
-  void add(double time, const std::string& relative_file);
+  // `write` false: the entry only (another process writes the file).
+  void add(double time, const std::string& relative_file, bool write = true);
   // Saves or loads the entries (a resumed run goes on adding to them).
   template <class Archive>
   void transfer(Archive& archive) {

@@ -271,22 +271,24 @@ private:
   void snapshot() {
     const OutputState<D> state = sim_.output_state(true, true);
     const Particles<D>& p = state.particles();
-    const double* spin = nullptr;
-    if constexpr (D == 2) spin = p.angular_velocity.data();
-    else spin = p.angular_velocity.data()->c.data();
-    const io::SnapshotView view{D,
-                                p.size(),
-                                p.id,
-                                {p.position.empty() ? nullptr : p.position.data()->c.data(), p.size() * D},
-                                {p.velocity.empty() ? nullptr : p.velocity.data()->c.data(), p.size() * D},
-                                {p.empty() ? nullptr : spin, p.size() * (D == 2 ? 1 : 3)},
-                                p.diameter};
+    const io::SnapshotView view = view_of(p, p.size());
     const int index = snapshot_index_++;
     last_snapshot_time_ = sim_.time();
     const std::string name = fmt::format("snapshot_{:05}", index);
     const std::string label = label_at(sim_.time());
-    if (writer_) io::write_vtp(directory_ / "snapshots" / (name + ".vtp"), view);
-    pvd_.add(sim_.time(), "snapshots/" + name + ".vtp");
+    if (comm_.parallel()) {
+      // VTK in pieces: each rank writes its own particles, rank 0 the .pvtp that lists them.
+      const std::string piece = fmt::format("{}_{}.vtp", name, comm_.rank());
+      io::write_vtp(directory_ / "snapshots" / piece,
+                    view_of(sim_.particles(), sim_.engine().owned()));
+      std::vector<std::string> pieces;
+      for (int r = 0; r < comm_.size(); ++r) pieces.push_back(fmt::format("{}_{}.vtp", name, r));
+      if (writer_) io::write_pvtp(directory_ / "snapshots" / (name + ".pvtp"), pieces);
+      pvd_.add(sim_.time(), "snapshots/" + name + ".pvtp", writer_);
+    } else {
+      io::write_vtp(directory_ / "snapshots" / (name + ".vtp"), view);
+      pvd_.add(sim_.time(), "snapshots/" + name + ".vtp");
+    }
     std::string csv, contacts;
     if (scenario_.settings.snapshot_csv) {
       csv = "snapshots/" + name + ".csv";
@@ -306,6 +308,20 @@ private:
     if (label == "static") measurements_.analyse_static_bed(state);
     if (!label.empty()) measurements_.analyse_contacts(label, state);
     write_outputs();
+  }
+
+  // The first `count` particles as a snapshot writer sees them.
+  static io::SnapshotView view_of(const Particles<D>& p, std::size_t count) {
+    const double* spin = nullptr;
+    if constexpr (D == 2) spin = p.angular_velocity.data();
+    else spin = p.angular_velocity.data()->c.data();
+    return {D,
+            count,
+            {p.id.data(), count},
+            {p.position.empty() ? nullptr : p.position.data()->c.data(), count * D},
+            {p.velocity.empty() ? nullptr : p.velocity.data()->c.data(), count * D},
+            {p.empty() ? nullptr : spin, count * (D == 2 ? 1 : 3)},
+            {p.diameter.data(), count}};
   }
 
   std::string label_at(double t) const {
@@ -408,11 +424,13 @@ private:
                            {"ghost_fraction", comm_.sum(static_cast<std::uint64_t>(balance.ghosts)) / held},
                            {"bytes_sent_per_step", static_cast<double>(comm_.sum(balance.bytes_sent)) /
                                                        std::max<std::uint64_t>(1, sim_.step_count())},
-                           {"busy_seconds_per_rank", busy},
                            {"note", "stage_seconds are rank 0's; imbalance: the largest particle count of a rank over "
                                     "the mean, at the last list rebuild; ghost_fraction: ghosts over particles held, "
-                                    "at the end; bytes_sent_per_step: all ranks, ghosts and migration; "
-                                    "busy_seconds_per_rank: each rank's neighbours (with the ghost exchange), forces and integration"}};
+                                    "at the end; bytes_sent_per_step: all ranks, ghosts and migration"}};
+    // wall-clock times belong with the performance (a resumed run's differ)
+    summary["performance"]["busy_seconds_per_rank"] = busy;
+    summary["performance"]["busy_note"] =
+        "each rank's seconds in the engine's stages: neighbours (with the ghost exchange), forces, integration";
     summary["log"] = sim_.log();
     if (writer_) io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
     return summary;
