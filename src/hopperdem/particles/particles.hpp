@@ -96,6 +96,28 @@ struct Particles {
     }
   }
 
+  // One particle as it travels between processes (migration, ghosts, a gathered checkpoint):
+  // the fields that add() cannot derive from the diameter.
+  struct Record {
+    ParticleId id;
+    Vec<D> position, velocity, force;
+    Spin<D> angular_velocity, torque;
+    double diameter;
+    WallHistory<D> walls;
+    char discharged;
+  };
+  Record record(std::size_t i) const {
+    return {id[i], position[i], velocity[i], force[i], angular_velocity[i], torque[i], diameter[i], wall_history[i],
+            discharged[i]};
+  }
+  void add(const Record& r) {
+    add(r.id, r.position, r.velocity, r.angular_velocity, r.diameter);
+    force.back() = r.force;
+    torque.back() = r.torque;
+    wall_history.back() = r.walls;
+    discharged.back() = r.discharged;
+  }
+
 private:
   // Every per-particle field, once: what moves, is removed or re-ordered with a particle.
   template <class Visit>

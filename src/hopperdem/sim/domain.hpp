@@ -88,7 +88,7 @@ public:
     // The particles, then their live pair histories (a pair may travel twice: the copies agree).
     std::vector<std::vector<Record>> records(ranks);
     for (std::size_t i = 0; i < p.size(); ++i)
-      if (leaving[i]) records[destination[i]].push_back(record_of(p, i));
+      if (leaving[i]) records[destination[i]].push_back(p.record(i));
     std::vector<std::vector<typename NeighborList<D>::Carried>> histories(ranks);
     const auto& pairs = list.contact_pairs();
     const auto& history = list.contact_history();
@@ -116,7 +116,7 @@ public:
       std::memcpy(&count, in.data(), sizeof count);
       const auto* first = in.data() + sizeof count;
       const Bytes arriving(first, first + count * sizeof(Record));
-      for (const Record& record : read_records<Record>(arriving)) add_record(p, record);
+      for (const Record& record : read_records<Record>(arriving)) p.add(record);
       const Bytes brought(first + count * sizeof(Record), in.data() + in.size());
       list.add_incoming_histories(read_records<typename NeighborList<D>::Carried>(brought));
     }
@@ -135,13 +135,16 @@ public:
       if (h >= high - reach_) send_above_.push_back(static_cast<std::uint32_t>(i));
     }
     Bytes to_below, to_above, from_below, from_above;
-    for (const std::uint32_t i : send_below_) append_record(to_below, record_of(p, i));
-    for (const std::uint32_t i : send_above_) append_record(to_above, record_of(p, i));
+    for (const auto& [list, out] : {std::pair{&send_below_, &to_below}, std::pair{&send_above_, &to_above}})
+      for (const std::uint32_t i : *list) {
+        const Record record = p.record(i);
+        append_records(*out, &record, 1);
+      }
     comm_.exchange(below(), to_below, from_below, above(), to_above, from_above);
     balance_.bytes_sent += to_below.size() + to_above.size();
     const std::size_t owned = p.size();
     for (const Bytes* in : {&from_below, &from_above})
-      for (const Record& record : read_records<Record>(*in)) add_record(p, record);
+      for (const Record& record : read_records<Record>(*in)) p.add(record);
     ghosts_ = balance_.ghosts = p.size() - owned;
   }
 
@@ -193,30 +196,11 @@ private:
   static constexpr std::uint32_t kRemoved = ~std::uint32_t{0};
   static constexpr double kTombstoneHeight = -1e12;
 
-  // A particle as it travels: what Particles<D>::add cannot derive from the diameter.
-  struct Record {
-    ParticleId id;
-    Vec<D> position, velocity;
-    Spin<D> angular_velocity;
-    double diameter;
-    WallHistory<D> walls;
-    char discharged;
-  };
+  using Record = typename Particles<D>::Record;
   struct Motion {
     Vec<D> position{}, velocity{};
     Spin<D> angular_velocity{};
   };
-
-  static Record record_of(const Particles<D>& p, std::size_t i) {
-    return {p.id[i], p.position[i], p.velocity[i], p.angular_velocity[i], p.diameter[i], p.wall_history[i],
-            p.discharged[i]};
-  }
-  static void append_record(Bytes& out, const Record& r) { append_records(out, &r, 1); }
-  static void add_record(Particles<D>& p, const Record& r) {
-    p.add(r.id, r.position, r.velocity, r.angular_velocity, r.diameter);
-    p.wall_history.back() = r.walls;
-    p.discharged.back() = r.discharged;
-  }
 
   int below() const { return comm_.rank() > 0 ? comm_.rank() - 1 : -1; }
   int above() const { return comm_.rank() + 1 < comm_.size() ? comm_.rank() + 1 : -1; }

@@ -165,29 +165,12 @@ void Engine<D>::restart_spread(const std::vector<typename NeighborList<D>::Carri
 
 template <int D>
 Particles<D> Engine<D>::gather_particles() const {
-  struct Travelling {
-    ParticleId id;
-    Vec<D> position, velocity, force;
-    Spin<D> angular_velocity, torque;
-    double diameter;
-    WallHistory<D> walls;
-    char discharged;
-  };
-  const Particles<D>& p = particles_;
-  std::vector<Travelling> mine;
-  for (std::size_t i = 0; i < owned(); ++i)
-    mine.push_back({p.id[i], p.position[i], p.velocity[i], p.force[i], p.angular_velocity[i], p.torque[i],
-                    p.diameter[i], p.wall_history[i], p.discharged[i]});
+  std::vector<typename Particles<D>::Record> mine;
+  for (std::size_t i = 0; i < owned(); ++i) mine.push_back(particles_.record(i));
   Bytes bytes;
   append_records(bytes, mine);
   Particles<D> all;
-  for (const Travelling& t : read_records<Travelling>(domain_.comm().gather(bytes))) {
-    all.add(t.id, t.position, t.velocity, t.angular_velocity, t.diameter);
-    all.force.back() = t.force;
-    all.torque.back() = t.torque;
-    all.wall_history.back() = t.walls;
-    all.discharged.back() = t.discharged;
-  }
+  for (const auto& record : read_records<typename Particles<D>::Record>(domain_.comm().gather(bytes))) all.add(record);
   return all;
 }
 template void Engine<2>::transfer(io::ArchiveWriter&);
