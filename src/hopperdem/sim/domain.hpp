@@ -86,6 +86,9 @@ public:
       leaving[i] = destination[i] != comm_.rank();
     }
     // The particles, then their live pair histories (a pair may travel twice: the copies agree).
+    // The list still names the slots from before the ghosts were dropped: a ghost's is past the
+    // end, or since taken by a particle inserted between steps. Either way the history goes
+    // with its own id key, so at worst a receiver is handed one it has no pair for.
     std::vector<std::vector<Record>> records(ranks);
     for (std::size_t i = 0; i < p.size(); ++i)
       if (leaving[i]) records[destination[i]].push_back(p.record(i));
