@@ -141,14 +141,6 @@ void Communicator::exchange(int below, const Bytes& to_below, Bytes& from_below,
   MPI_Waitall(4, requests, MPI_STATUSES_IGNORE);
 }
 
-void Communicator::broadcast(Bytes& bytes) const {
-  if (!parallel()) return;
-  std::uint64_t size = bytes.size();
-  MPI_Bcast(&size, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
-  bytes.resize(size);
-  MPI_Bcast(bytes.data(), count_of(bytes.size()), MPI_BYTE, 0, MPI_COMM_WORLD);
-}
-
 void Communicator::abort(int exit_code) const {
   if (parallel()) MPI_Abort(MPI_COMM_WORLD, exit_code);
 }
@@ -172,7 +164,6 @@ void Communicator::exchange(int, const Bytes&, Bytes& from_below, int, const Byt
   from_below.clear();
   from_above.clear();
 }
-void Communicator::broadcast(Bytes&) const {}
 void Communicator::abort(int) const {}
 
 #endif

@@ -50,8 +50,6 @@ public:
   // Sends to and receives from up to two neighbours at once (a rank < 0: none).
   void exchange(int below, const Bytes& to_below, Bytes& from_below, int above, const Bytes& to_above,
                 Bytes& from_above) const;
-  // Rank 0's bytes on every rank.
-  void broadcast(Bytes& bytes) const;
   // Ends every rank's process (an error one rank alone has met); one rank: returns.
   void abort(int exit_code) const;
 

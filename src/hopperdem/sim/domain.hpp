@@ -52,21 +52,20 @@ public:
   const Communicator& comm() const { return comm_; }
   const std::vector<double>& cuts() const { return cuts_; }
   const DomainBalance& balance() const { return balance_; }
-  double reach() const { return reach_; }
   int owner_of(double height) const {
     return static_cast<int>(std::upper_bound(cuts_.begin(), cuts_.end(), height) - cuts_.begin());
   }
   bool owns(const Vec<D>& x) const { return owner_of(x[D - 1]) == comm_.rank(); }
   // The particles this rank owns: slots [0, owned()); ghosts after them.
-  std::size_t owned(const Particles<D>& p) const { return p.size() - ghosts_; }
+  std::size_t owned(const Particles<D>& p) const { return p.size() - balance_.ghosts; }
 
   // Drops the ghosts (before particles are added between steps; the next rebuild finds them).
   void drop_ghosts(Particles<D>& p) {
-    if (ghosts_ == 0) return;
+    if (balance_.ghosts == 0) return;
     std::vector<char> ghost(p.size(), 0);
-    std::fill(ghost.end() - static_cast<std::ptrdiff_t>(ghosts_), ghost.end(), 1);
+    std::fill(ghost.end() - static_cast<std::ptrdiff_t>(balance_.ghosts), ghost.end(), 1);
     p.remove_flagged(ghost);
-    ghosts_ = balance_.ghosts = 0;
+    balance_.ghosts = 0;
     send_below_.clear();
     send_above_.clear();
   }
@@ -148,7 +147,7 @@ public:
     const std::size_t owned = p.size();
     for (const Bytes* in : {&from_below, &from_above})
       for (const Record& record : read_records<Record>(*in)) p.add(record);
-    ghosts_ = balance_.ghosts = p.size() - owned;
+    balance_.ghosts = p.size() - owned;
   }
 
   // Every step between rebuilds: the ghosts' positions and velocities as their owners have
@@ -249,7 +248,6 @@ private:
   const Communicator& comm_;
   double reach_, recut_above_;
   std::vector<double> cuts_;
-  std::size_t ghosts_ = 0;
   std::vector<std::uint32_t> send_below_, send_above_;  // slots of this rank's particles
   DomainBalance balance_;
 };

@@ -91,15 +91,14 @@ void Engine<D>::transfer(Archive& archive) {
   if constexpr (Archive::loading) {
     archive(counters_);
     archive(damping_limited_total_);
-    archive(particle_steps_);
     if (comm.rank() != 0) {  // the sums of every rank: rank 0 holds them
       counters_ = {};
-      damping_limited_total_ = particle_steps_ = 0;
+      damping_limited_total_ = 0;
     }
   } else {
     ContactCounters counters = counters_;
     std::vector<std::uint64_t> sums{counters.contacts, counters.sliding, counters.damping_limited,
-                                    damping_limited_total_, particle_steps_};
+                                    damping_limited_total_};
     if (spread) {
       comm.sum_in_place(sums);
       counters = {sums[0], sums[1], sums[2], comm.max(counters.largest_overlap),
@@ -107,7 +106,6 @@ void Engine<D>::transfer(Archive& archive) {
     }
     archive(counters);
     archive(sums[3]);
-    archive(sums[4]);
   }
   archive(stage_times_);  // rank 0's
   std::vector<char> active;  // the gate's state
@@ -221,7 +219,6 @@ void Engine<D>::step() {
   stage_times_.integration += seconds_since(t0);
 
   time_ = static_cast<double>(++step_count_) * dt;
-  particle_steps_ += owned();
 
   t0 = Clock::now();
   check_health();

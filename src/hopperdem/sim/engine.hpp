@@ -94,7 +94,6 @@ public:
   void record_contacts(Recording what) { recording_ = what; }
   const std::vector<ContactRecord<D>>& contact_records() const { return records_; }
   std::uint64_t damping_limited_total() const { return damping_limited_total_; }
-  std::uint64_t particle_steps() const { return particle_steps_; }
   const StageTimes& stage_times() const { return stage_times_; }
 
   // --- observers (read-only) ---
@@ -159,7 +158,6 @@ private:
   std::vector<ContactCounters> thread_counters_;
   std::vector<std::vector<ContactRecord<D>>> thread_records_;
   std::uint64_t damping_limited_total_ = 0;
-  std::uint64_t particle_steps_ = 0;
   StageTimes stage_times_;
 };
 
