@@ -134,6 +134,30 @@ void check_agreement() {
 TEST(Ranks, ShortRunAgreesWithOneRank2D) { check_agreement<2>(); }
 TEST(Ranks, ShortRunAgreesWithOneRank3D) { check_agreement<3>(); }
 
+// The slabs are cut by work, not by particle count: a dense bed (every sphere touching its
+// lattice neighbours: 1 + 6 · 0.25 units) below sparse spheres that touch nothing (1 unit).
+// All drift sideways together, so that the lists are rebuilt and the slabs re-cut from the
+// contact lists; then each rank's work is within a bed layer of the mean while its particle
+// counts are not even.
+TEST(Ranks, SlabsAreCutByWorkNotByCount) {
+  Settings s = scenes::quiet_box(3);
+  Simulation<3> sim(s);
+  const Vec3 drift{{1.0, 0.0, 0.0}};
+  for (int x = -5; x < 5; ++x)
+    for (int y = -5; y < 5; ++y)
+      for (int z = 0; z < 24; ++z) sim.add_particle(Vec3{{x + 0.5, y + 0.5, z + 0.5}}, drift, {}, 1.0);
+  for (int x = -6; x < 6; ++x)
+    for (int y = -6; y < 6; ++y)
+      for (int z = 0; z < 6; ++z) sim.add_particle(Vec3{{2.0 * x, 2.0 * y, 27.0 + 2.0 * z}}, drift, {}, 1.0);
+  while (sim.neighbors().rebuilds() < 5) sim.step();
+  if (!world().parallel()) return;
+  const double owned = static_cast<double>(sim.engine().owned());
+  const double count_imbalance = world().max(owned) / (world().sum(owned) / world().size());
+  EXPECT_GE(sim.engine().domain().balance().recuts, 2u) << "never re-cut from the contact lists";
+  EXPECT_LT(sim.engine().domain().balance().imbalance, 1.15);
+  EXPECT_GT(count_imbalance, 1.15) << "the particle counts are even: the cut ignored the work";
+}
+
 // A loaded, sliding contact carried across a rank boundary. Gravity tilted towards a side wall
 // presses sphere A against the wall and sphere B against A; both slide down past the boundary
 // between the two lowest slabs (fixed: no re-cut), A held back by its wall friction, so B slides

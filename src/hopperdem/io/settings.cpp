@@ -209,8 +209,8 @@ std::vector<SettingSpec> make_registry() {
       positive("neighbor.skin", 0.3, 0.3, "sigma",
                "Verlet-list skin; lists are rebuilt when a particle moves skin/2"),
       real("parallel.rebalance_threshold", 1.1, 1.1, 1.0, true, 1e9, true, "",
-           "under mpirun: the ranks' slabs are re-cut at a list rebuild once the largest particle count of a "
-           "rank exceeds the mean by this factor"),
+           "under mpirun: the ranks' slabs are re-cut at a list rebuild once the largest work of a rank (its "
+           "particles and their contact-list entries) exceeds the mean by this factor"),
 
       positive("output.timeseries_interval", 0.1, 0.1, "sqrt(sigma/g)",
                "time between rows of timeseries.csv"),

@@ -12,6 +12,11 @@
 // out the particle counts, particles that left their slab go to the new owner with their wall
 // histories and their pair histories, and the ghosts are found anew. A particle moves less
 // than half the skin between rebuilds, so every pair the list can need is within the reach.
+//
+// The slabs are balanced by work counted, not timed: a particle's own cost plus a share for
+// each contact-list entry it is in. Timing would balance better on a busy machine, but the
+// cuts decide which pairs a rank computes from ghosts, and so the rounding: counted work keeps a
+// run on given ranks and threads bit-identical from one invocation to the next.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -28,7 +33,7 @@ namespace hopperdem {
 // How the slabs were last cut, how even they are and what travels between them (for
 // timeseries.csv, summary.json and docs/scaling.md). Counts are this rank's.
 struct DomainBalance {
-  double imbalance = 1.0;  // largest particle count of a rank over the mean, at the last rebuild
+  double imbalance = 1.0;  // largest work of a rank over the mean, at the last rebuild
   std::uint64_t recuts = 0;
   std::uint64_t migrated = 0;        // particles sent to another rank at rebuilds, in all
   std::uint64_t bytes_sent = 0;      // ghosts, their updates and migrating particles, in all
@@ -74,8 +79,9 @@ public:
   // histories (handed to `list` for its rebuild), and nothing but owned particles left.
   // `sort` then orders them; build_ghosts adds the ghosts.
   void redistribute(Particles<D>& p, NeighborList<D>& list) {
+    const std::vector<double> work = work_of_owned(p, list);
     drop_ghosts(p);
-    recut_if_uneven(p);
+    recut_if_uneven(p, work);
     const int ranks = comm_.size();
     std::vector<Bytes> outgoing(ranks);
     std::vector<char> leaving(p.size(), 0);
@@ -197,6 +203,7 @@ private:
   static constexpr double kInfinity = std::numeric_limits<double>::infinity();
   static constexpr std::uint32_t kRemoved = ~std::uint32_t{0};
   static constexpr double kTombstoneHeight = -1e12;
+  static constexpr double kEntryWork = 0.25;
 
   using Record = typename Particles<D>::Record;
   struct Motion {
@@ -212,11 +219,27 @@ private:
     for (std::size_t k = 1; k < cuts_.size(); ++k) cuts_[k] = std::max(cuts_[k], cuts_[k - 1] + reach_);
   }
 
-  // Even particle counts: the cuts at the quantiles of all particles' heights (a histogram of
-  // bins a quarter of the reach high, summed over the ranks: the same cuts on every rank).
-  void recut_if_uneven(const Particles<D>& p) {
-    const double count = static_cast<double>(p.size());
-    const double total = comm_.sum(count), largest = comm_.max(count);
+  // The work of each particle this rank owns, in units of a particle's own cost (its walls,
+  // integration and share of the list rebuild): 1, plus kEntryWork for each contact-list entry
+  // it is in. On the paper's 3D hopper the pair pass takes 60 % of the step and a particle in
+  // the bed is in about 8 entries (1 + 8 kEntryWork = 3 units, 2 of them pairs); one falling
+  // onto the bed is in none. The list's slots are those of the last step: if particles were
+  // inserted since, a few counts are another particle's, which evens out at the next re-cut.
+  std::vector<double> work_of_owned(const Particles<D>& p, const NeighborList<D>& list) const {
+    std::vector<double> work(owned(p), 1.0);
+    for (const auto& pair : list.contact_pairs())
+      for (const std::uint32_t slot : {pair.i, pair.j})
+        if (slot < work.size()) work[slot] += kEntryWork;
+    return work;
+  }
+
+  // Even work: the cuts at the quantiles of all particles' heights weighted by their work (a
+  // histogram of bins a quarter of the reach high, summed over the ranks: the same cuts on
+  // every rank).
+  void recut_if_uneven(const Particles<D>& p, const std::vector<double>& work) {
+    double mine = 0;
+    for (const double w : work) mine += w;
+    const double total = comm_.sum(mine), largest = comm_.max(mine);
     const double mean = total / comm_.size();
     balance_.imbalance = mean > 0 ? largest / mean : 1.0;
     if (balance_.imbalance <= recut_above_ || total == 0) return;
@@ -230,8 +253,8 @@ private:
     const double bin = 0.25 * reach_;
     const auto bins = static_cast<std::size_t>(std::min(1e6, std::floor((high - low) / bin) + 1));
     std::vector<double> histogram(bins, 0.0);
-    for (const auto& x : p.position)
-      histogram[std::min(bins - 1, static_cast<std::size_t>((x[D - 1] - low) / bin))] += 1.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      histogram[std::min(bins - 1, static_cast<std::size_t>((p.position[i][D - 1] - low) / bin))] += work[i];
     comm_.sum_in_place(histogram);
     const int ranks = comm_.size();
     double below_cut = 0;

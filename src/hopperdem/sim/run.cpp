@@ -424,7 +424,7 @@ private:
                            {"ghost_fraction", comm_.sum(static_cast<std::uint64_t>(balance.ghosts)) / held},
                            {"bytes_sent_per_step", static_cast<double>(comm_.sum(balance.bytes_sent)) /
                                                        std::max<std::uint64_t>(1, sim_.step_count())},
-                           {"note", "stage_seconds are rank 0's; imbalance: the largest particle count of a rank over "
+                           {"note", "stage_seconds are rank 0's; imbalance: the largest work of a rank (particles and contact-list entries) over "
                                     "the mean, at the last list rebuild; ghost_fraction: ghosts over particles held, "
                                     "at the end; bytes_sent_per_step: all ranks, ghosts and migration"}};
     // wall-clock times belong with the performance (a resumed run's differ)

@@ -73,8 +73,8 @@ struct Settings {
   // neighbour search
   double skin = 0.3;
   int sort_interval = 20;  // re-order particles along the cell grid every this many list rebuilds
-  // over MPI ranks: the slabs are re-cut at a rebuild once the largest particle count of a rank
-  // exceeds the mean by this factor
+  // over MPI ranks: the slabs are re-cut at a rebuild once the largest work of a rank (its
+  // particles and their contact-list entries) exceeds the mean by this factor
   double rebalance_threshold = 1.1;
 
   // run control
