@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "hopperdem/io/archive.hpp"
 #include "hopperdem/io/checkpoint.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/scenario.hpp"
@@ -228,6 +229,47 @@ TEST_F(DamagedCheckpoint, MissingOrFinished) {
   expect_message("the interrupted run's checkpoint has been removed");
   fs::remove(dir_ / "summary.json");
   expect_message("it holds no resumable run");
+}
+
+// The file is written as its payload is made: in pieces of at most ArchiveWriter::kPiece bytes
+// (a field larger than that goes through alone), and the file is the one the whole payload in
+// memory would make. A writer that never finishes leaves nothing behind.
+TEST(CheckpointWriter, StreamsThePayloadInPiecesIntoTheSameFile) {
+  const fs::path dir = own_test_directory();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::vector<double> large(3 * io::ArchiveWriter::kPiece / sizeof(double) + 7, 0.5);
+  auto save = [&](io::ArchiveWriter& archive) {
+    archive(std::string("a string first"));
+    for (std::uint64_t k = 0; k < 200000; ++k) archive(k);  // 1.6 MB of small values
+    archive(large);
+    archive(std::int32_t{-3});
+  };
+  io::ArchiveWriter in_memory;
+  save(in_memory);
+  std::vector<std::size_t> pieces;
+  {
+    io::CheckpointWriter file(dir / "checkpoint.bin", 3);
+    io::ArchiveWriter streamed([&](std::string_view piece) {
+      pieces.push_back(piece.size());
+      file.append(piece);
+    });
+    save(streamed);
+    streamed.flush();
+    EXPECT_EQ(streamed.bytes_saved(), in_memory.bytes().size());
+    EXPECT_TRUE(streamed.bytes().empty());
+    file.finish();
+  }
+  EXPECT_EQ(read_file(dir / "checkpoint.bin"), io::encode_checkpoint(3, in_memory.bytes()));
+  EXPECT_EQ(io::read_checkpoint(dir / "checkpoint.bin").payload(), in_memory.bytes());
+  ASSERT_GE(pieces.size(), 3u);
+  for (const std::size_t piece : pieces)
+    EXPECT_TRUE(piece <= io::ArchiveWriter::kPiece || piece == large.size() * sizeof(double)) << piece;
+
+  { io::CheckpointWriter unfinished(dir / "unfinished.bin", 3); unfinished.append("some bytes"); }
+  EXPECT_FALSE(fs::exists(dir / "unfinished.bin"));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1) << "a temporary was left";
+  fs::remove_all(dir);
 }
 
 }  // namespace

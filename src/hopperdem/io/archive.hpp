@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -17,26 +18,34 @@
 
 namespace hopperdem::io {
 
+// Saves into memory (bytes(): tests, the fuzzer), or hands its bytes to a sink as they come,
+// in pieces of about kPiece bytes (a checkpoint file): then the payload is never held whole,
+// however large the run.
 class ArchiveWriter {
 public:
   static constexpr bool loading = false;
+  using Sink = std::function<void(std::string_view)>;
+  static constexpr std::size_t kPiece = std::size_t{1} << 20;
+
+  ArchiveWriter() = default;
+  explicit ArchiveWriter(Sink sink) : sink_(std::move(sink)) {}
 
   template <class T>
   void operator()(const T& value) {
     if constexpr (std::is_same_v<T, std::string>) {
-      size(value.size());
-      bytes_.append(value);
+      length(value.size());
+      put(value.data(), value.size());
     } else if constexpr (requires { value.size(); value.data(); typename T::value_type; } &&
                          !std::is_trivially_copyable_v<T>) {  // std::vector
-      size(value.size());
+      length(value.size());
       if constexpr (std::is_trivially_copyable_v<typename T::value_type> &&
                     !std::is_same_v<typename T::value_type, bool>)
-        bytes_.append(reinterpret_cast<const char*>(value.data()), value.size() * sizeof(typename T::value_type));
+        put(value.data(), value.size() * sizeof(typename T::value_type));
       else
         for (const auto& element : value) (*this)(element);
     } else {
       static_assert(std::is_trivially_copyable_v<T>, "a type without transfer() must be plain bytes");
-      bytes_.append(reinterpret_cast<const char*>(&value), sizeof value);
+      put(&value, sizeof value);
     }
   }
   // A value that must lie in [0, count) when read back (flags, enumerations).
@@ -44,11 +53,33 @@ public:
   void bounded(const T& value, std::uint32_t) {
     (*this)(static_cast<std::uint32_t>(value));
   }
-  const std::string& bytes() const { return bytes_; }
+  // With a sink: hands it what is still held (call once the last value is in).
+  void flush() {
+    if (sink_ && !held_.empty()) sink_(held_);
+    held_.clear();
+  }
+  // Without a sink: everything saved.
+  const std::string& bytes() const { return held_; }
+  std::uint64_t bytes_saved() const { return saved_; }
 
 private:
-  void size(std::size_t n) { (*this)(static_cast<std::uint64_t>(n)); }
-  std::string bytes_;
+  void length(std::size_t n) { (*this)(static_cast<std::uint64_t>(n)); }
+  void put(const void* data, std::size_t n) {
+    saved_ += n;
+    const auto* bytes = static_cast<const char*>(data);
+    if (!sink_) {
+      held_.append(bytes, n);
+      return;
+    }
+    if (held_.size() + n > kPiece) flush();
+    if (n >= kPiece)
+      sink_(std::string_view(bytes, n));  // a large field goes straight through
+    else
+      held_.append(bytes, n);
+  }
+  Sink sink_;
+  std::string held_;
+  std::uint64_t saved_ = 0;
 };
 
 class ArchiveReader {

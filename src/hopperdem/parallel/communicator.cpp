@@ -105,6 +105,25 @@ Bytes Communicator::gather(const Bytes& mine) const {
   return all;
 }
 
+void Communicator::gather_in_turn(const Bytes& mine, const std::function<void(const Bytes&)>& take) const {
+  constexpr int kTag = 4;  // apart from exchange()'s
+  if (rank_ != 0) {
+    MPI_Send(mine.data(), count_of(mine.size()), MPI_BYTE, 0, kTag, MPI_COMM_WORLD);
+    return;
+  }
+  take(mine);
+  Bytes part;
+  for (int r = 1; r < size_; ++r) {
+    MPI_Status status;
+    MPI_Probe(r, kTag, MPI_COMM_WORLD, &status);
+    int count = 0;
+    MPI_Get_count(&status, MPI_BYTE, &count);
+    part.resize(static_cast<std::size_t>(count));
+    MPI_Recv(part.data(), count, MPI_BYTE, r, kTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    take(part);
+  }
+}
+
 std::vector<Bytes> Communicator::all_to_all(const std::vector<Bytes>& send) const {
   if (!parallel()) return send;
   std::vector<int> send_counts(size_), receive_counts(size_);
@@ -159,6 +178,9 @@ void Communicator::sum_in_place(std::vector<double>&) const {}
 void Communicator::sum_in_place(std::vector<std::uint64_t>&) const {}
 Bytes Communicator::all_gather(const Bytes& mine) const { return mine; }
 Bytes Communicator::gather(const Bytes& mine) const { return mine; }
+void Communicator::gather_in_turn(const Bytes& mine, const std::function<void(const Bytes&)>& take) const {
+  take(mine);
+}
 std::vector<Bytes> Communicator::all_to_all(const std::vector<Bytes>& send) const { return send; }
 void Communicator::exchange(int, const Bytes&, Bytes& from_below, int, const Bytes&, Bytes& from_above) const {
   from_below.clear();

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <type_traits>
 #include <vector>
 
@@ -45,6 +46,9 @@ public:
   // (gather: the others get nothing).
   Bytes all_gather(const Bytes& mine) const;
   Bytes gather(const Bytes& mine) const;
+  // Every rank's bytes handed to `take` on rank 0, one rank's at a time in rank order (the
+  // others' `take` is not called): rank 0 never holds more than its own and one other's.
+  void gather_in_turn(const Bytes& mine, const std::function<void(const Bytes&)>& take) const;
   // send[r] goes to rank r; returns what each rank sent this one, by rank.
   std::vector<Bytes> all_to_all(const std::vector<Bytes>& send) const;
   // Sends to and receives from up to two neighbours at once (a rank < 0: none).

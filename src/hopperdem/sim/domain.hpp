@@ -199,6 +199,21 @@ public:
         if (i != kRemoved) i = new_index[i];
   }
 
+  // For checkpoints: the balance's counters, summed over the ranks and restored on rank 0 (the
+  // summary sums them again). Collective.
+  template <class Archive>
+  void transfer_counters(Archive& archive) {
+    std::uint64_t migrated = comm_.sum(balance_.migrated), bytes_sent = comm_.sum(balance_.bytes_sent);
+    archive(balance_.imbalance);
+    archive(balance_.recuts);
+    archive(migrated);
+    archive(bytes_sent);
+    if constexpr (Archive::loading) {
+      balance_.migrated = comm_.rank() == 0 ? migrated : 0;
+      balance_.bytes_sent = comm_.rank() == 0 ? bytes_sent : 0;
+    }
+  }
+
 private:
   static constexpr double kInfinity = std::numeric_limits<double>::infinity();
   static constexpr std::uint32_t kRemoved = ~std::uint32_t{0};

@@ -26,6 +26,15 @@ double lattice_top_height(const Settings& s) {
   return s.fill.lattice_bottom + s.fill.lattice_spacing * (s.count / per_layer + 2);
 }
 
+// One rank's part of a spread checkpoint: records of one kind, as their bytes.
+template <class T>
+std::vector<T> records_of(io::ArchiveReader& archive) {
+  Bytes part;
+  archive(part);
+  if (part.size() % sizeof(T) != 0) archive.fail("a rank's part of the particles or histories cut short");
+  return read_records<T>(part);
+}
+
 }  // namespace
 
 template <int D>
@@ -108,6 +117,7 @@ void Engine<D>::transfer(Archive& archive) {
     archive(sums[3]);
   }
   archive(stage_times_);  // rank 0's
+  domain_.transfer_counters(archive);
   std::vector<char> active;  // the gate's state
   for (const auto& patch : container_.patches) active.push_back(patch.active);
   archive(active);
@@ -121,16 +131,38 @@ void Engine<D>::transfer(Archive& archive) {
     if constexpr (Archive::loading)
       if (domain_.active()) restart_spread(live_histories());
   } else if constexpr (Archive::loading) {
-    particles_.transfer(archive);
-    std::vector<typename NeighborList<D>::Carried> histories;
-    archive(histories);
+    // Part by part, this rank keeps what is its own: the particles of its slab and the
+    // histories of their pairs.
+    using Record = typename Particles<D>::Record;
+    using Carried = typename NeighborList<D>::Carried;
+    std::uint64_t parts = 0;
+    archive(parts);
+    for (std::uint64_t k = 0; k < parts; ++k)
+      for (const Record& record : records_of<Record>(archive))
+        if (domain_.owns(record.position)) particles_.add(record);
+    std::vector<ParticleId> mine = particles_.id;
+    std::sort(mine.begin(), mine.end());
+    auto is_mine = [&](ParticleId id) { return std::binary_search(mine.begin(), mine.end(), id); };
+    std::vector<Carried> histories;
+    for (std::uint64_t k = 0; k < parts; ++k)
+      for (const Carried& carried : records_of<Carried>(archive))
+        if (is_mine(carried.key.lo) || is_mine(carried.key.hi)) histories.push_back(carried);
     restart_spread(histories);
   } else {
-    Particles<D> all = gather_particles();
-    all.transfer(archive);
+    // Rank by rank, each rank's particles, then each rank's live histories: rank 0 streams
+    // them into the file and never holds more than its own and one other rank's.
+    const std::uint64_t parts = static_cast<std::uint64_t>(comm.size());
+    archive(parts);
+    auto save = [&](const Bytes& part) { archive(part); };
     Bytes mine;
+    for (std::size_t i = 0; i < owned(); ++i) {
+      const typename Particles<D>::Record record = particles_.record(i);
+      append_records(mine, &record, 1);
+    }
+    comm.gather_in_turn(mine, save);
+    mine.clear();
     append_records(mine, live_histories());
-    archive(read_records<typename NeighborList<D>::Carried>(comm.gather(mine)));
+    comm.gather_in_turn(mine, save);
   }
   if constexpr (Archive::loading) {
     const auto patches = static_cast<int>(container_.patches.size());

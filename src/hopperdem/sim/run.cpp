@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -143,8 +144,14 @@ public:
 
   // The checkpoint's payload: the scenario it runs, then the simulation's, the measurements'
   // and the outputs' state.
+  // Streamed into the file as it is made, by rank 0; over MPI ranks every rank takes part (the
+  // engine's state comes rank by rank) and the others' bytes go nowhere.
   void write_checkpoint() {
-    io::ArchiveWriter archive;  // over MPI ranks built on every rank (it gathers), written by rank 0
+    std::optional<io::CheckpointWriter> file;
+    if (writer_) file.emplace(directory_ / kCheckpointFile, D);
+    io::ArchiveWriter archive([&](std::string_view piece) {
+      if (file) file->append(piece);
+    });
     std::string version = HOPPERDEM_VERSION, settings = io::resolved_as_toml(scenario_),
                 source = scenario_.source, base = scenario_base_directory(scenario_).string();
     int threads = sim_.threads();
@@ -156,7 +163,8 @@ public:
     sim_.save(archive);
     measurements_.transfer(archive);
     transfer(archive);
-    if (writer_) io::write_checkpoint(directory_ / kCheckpointFile, D, archive.bytes());
+    archive.flush();
+    if (file) file->finish();
     write_outputs();
     last_checkpoint_ = Clock::now();
   }
