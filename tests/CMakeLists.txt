@@ -65,4 +65,9 @@ if(MPI_CXX_FOUND)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mpirun.sh $<TARGET_FILE:hopperdem> ${MPIEXEC_EXECUTABLE}
                    ${PROJECT_SOURCE_DIR}/examples/paper-2d-ff.toml)
   set_tests_properties(Ranks.CommandLineUnderMpirun PROPERTIES RESOURCE_LOCK cores)
+  add_test(NAME Ranks.PaperDischargeOn2And4Ranks
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi_discharge.sh $<TARGET_FILE:hopperdem> ${MPIEXEC_EXECUTABLE}
+                   ${PROJECT_SOURCE_DIR}/examples)
+  # Alone: ranks that oversubscribe the cores slow down tenfold beside other work.
+  set_tests_properties(Ranks.PaperDischargeOn2And4Ranks PROPERTIES RUN_SERIAL TRUE TIMEOUT 1800)
 endif()
