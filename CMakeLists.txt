@@ -21,6 +21,7 @@ find_package(fmt REQUIRED)
 find_package(ZLIB REQUIRED)  # CRC-32 of checkpoints
 find_package(OpenMP)
 find_package(hwy REQUIRED)  # Google Highway: the vector pair pass, dispatched at run time
+find_package(assimp REQUIRED)  # STL files of mesh walls
 if(HOPPERDEM_MPI)
   find_package(MPI COMPONENTS CXX)  # optional: without it there is one rank
 endif()
@@ -47,12 +48,14 @@ add_library(hopperdem_core
   src/hopperdem/contact/pair_kernel.cpp
   src/hopperdem/io/atomic_file.cpp
   src/hopperdem/io/checkpoint.cpp
+  src/hopperdem/io/stl.cpp
   src/hopperdem/io/particle_csv.cpp
   src/hopperdem/io/vtk.cpp
   src/hopperdem/io/settings.cpp
   src/hopperdem/io/scenario.cpp
   src/hopperdem/parallel/communicator.cpp
   src/hopperdem/geometry/hopper.cpp
+  src/hopperdem/geometry/mesh.cpp
   src/hopperdem/sim/engine.cpp
   src/hopperdem/sim/simulation.cpp
   src/hopperdem/sim/memory.cpp
@@ -62,7 +65,7 @@ target_include_directories(hopperdem_core PUBLIC src)
 target_compile_definitions(hopperdem_core PUBLIC
   HOPPERDEM_VERSION="${PROJECT_VERSION}" HOPPERDEM_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB
-                      hwy::hwy)
+                      hwy::hwy assimp::assimp)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(hopperdem_core PUBLIC OpenMP::OpenMP_CXX)
 endif()

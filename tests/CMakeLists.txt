@@ -9,6 +9,7 @@ add_executable(hopperdem_tests
   test_memory.cpp
   test_vector_pass.cpp
   test_dynamics.cpp
+  test_mesh.cpp
   test_neighbors_geometry.cpp
   test_theory.cpp
   test_measure.cpp

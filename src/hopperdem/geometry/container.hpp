@@ -24,7 +24,9 @@ struct BoxShape {
   double height = 10.0;
 };
 
-enum class ContainerKind { hopper, box };
+// mesh: triangulated surfaces (geometry/mesh.hpp); so far for the engine alone (3D), the
+// experiment's insertion and measurements know the hopper and the box only.
+enum class ContainerKind { hopper, box, mesh };
 
 template <int D>
 struct Container {
@@ -33,9 +35,14 @@ struct Container {
   BoxShape box;
   std::vector<WallPatch<D>> patches;
   Vec<D> lower{}, upper{};  // bounding box of the walls
+  // Mesh: contacts with one smooth region whose normals are closer than the feature angle
+  // (this is its cosine) are one contact.
+  double feature_cosine = 1.0;
 
   bool has_outlet() const { return kind == ContainerKind::hopper; }
-  double top() const { return kind == ContainerKind::hopper ? hopper.height : box.height; }
+  double top() const {
+    return kind == ContainerKind::hopper ? hopper.height : kind == ContainerKind::box ? box.height : upper[D - 1];
+  }
   // Height of the top of the converging section (0 for a flat bottom).
   double transition_height() const {
     if (kind != ContainerKind::hopper || hopper.half_angle >= 90.0) return 0.0;
@@ -50,7 +57,7 @@ struct Container {
   }
   // False if the centre x lies outside the walls by more than `tolerance` (an escape).
   bool contains(const Vec<D>& x, double tolerance) const;
-  // Index of the gate patch, or -1.
+  // Index of the (first) gate patch, or -1; a mesh's gate is all of its surface's triangles.
   int gate() const {
     for (std::size_t k = 0; k < patches.size(); ++k)
       if (patches[k].is_gate) return static_cast<int>(k);

@@ -90,6 +90,11 @@ Container<3> build_box<3>(const BoxShape& s) {
 template <int D>
 bool Container<D>::contains(const Vec<D>& x, double tolerance) const {
   const double h = x[D - 1];
+  if (kind == ContainerKind::mesh) {  // across, the walls' bounding box; open above and below
+    for (int k = 0; k < D - 1; ++k)
+      if (x[k] < lower[k] - tolerance || x[k] > upper[k] + tolerance) return false;
+    return true;
+  }
   if (kind == ContainerKind::box) {
     if (h < -tolerance) return false;
     for (int k = 0; k < D - 1; ++k)

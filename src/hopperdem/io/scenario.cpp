@@ -7,11 +7,13 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <toml++/toml.h>
 
 #include "hopperdem/io/errors.hpp"
+#include "hopperdem/io/stl.hpp"
 #include "hopperdem/sim/simulation.hpp"
 
 namespace hopperdem::io {
@@ -84,12 +86,15 @@ std::string where(const std::string& source, const toml::node& node) {
   return at.line ? fmt::format("{}:{}:{}", source, at.line, at.column) : source;
 }
 
-// Collects every leaf key path of the table, rejecting unknown keys.
+constexpr const char* kMeshSurfaces = "mesh.surfaces";  // an array of tables, outside the registry
+
+// Collects every leaf key path of the table, rejecting unknown keys (the array of tables
+// mesh.surfaces is collected whole).
 void collect(const toml::table& table, const std::string& prefix, const std::string& source,
              std::map<std::string, const toml::node*>& leaves) {
   for (const auto& [name, node] : table) {
     const std::string key = prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
-    if (find_spec(key)) {
+    if (find_spec(key) || key == kMeshSurfaces) {
       leaves[key] = &node;
     } else if (node.is_table() && is_table_prefix(key)) {
       collect(*node.as_table(), key, source, leaves);
@@ -192,8 +197,90 @@ void fail(const std::string& source, const std::string& message) {
   throw InputError(fmt::format("{}: {}", source, message));
 }
 
+// [[mesh.surfaces]]: each entry's keys checked as the registry's are.
+std::vector<MeshSurfaceSpec> mesh_surfaces(const toml::node* node, const std::string& source,
+                                           const std::filesystem::path& base_directory) {
+  std::vector<MeshSurfaceSpec> surfaces;
+  if (!node) return surfaces;
+  const toml::array* entries = node->as_array();
+  if (!entries || !entries->is_array_of_tables())
+    throw InputError(fmt::format("{}: mesh.surfaces must be an array of tables: [[mesh.surfaces]] with file = "
+                                 "\"walls.stl\" and optionally name, scale, rotation, offset, gate",
+                                 where(source, *node)));
+  const std::string allowed = "name, file, scale, rotation, offset, gate";
+  for (const auto& entry : *entries) {
+    const toml::table& table = *entry.as_table();
+    MeshSurfaceSpec surface;
+    surface.name = fmt::format("surface_{}", surfaces.size());
+    auto wrong = [&](const toml::node& at, const std::string& key, const std::string& why) {
+      return InputError(fmt::format("{}: mesh.surfaces[{}].{} = {} is not allowed: {}", where(source, at),
+                                    surfaces.size(), key, describe(at), why));
+    };
+    auto three = [&](const toml::node& at, const std::string& key) {
+      std::vector<double> values;
+      if (const toml::array* array = at.as_array())
+        for (const auto& element : *array)
+          if (auto f = element.value<double>(); f && std::isfinite(*f)) values.push_back(*f);
+      if (values.size() != 3 || at.as_array()->size() != 3) throw wrong(at, key, "expected three numbers [x, y, z]");
+      return values;
+    };
+    bool has_file = false;
+    for (const auto& [name, value] : table) {
+      const std::string key(name.str());
+      if (key == "name") {
+        auto text = value.value_exact<std::string>();
+        if (!text || text->empty()) throw wrong(value, key, "expected a non-empty string");
+        surface.name = *text;
+      } else if (key == "file") {
+        auto text = value.value_exact<std::string>();
+        if (!text || text->empty()) throw wrong(value, key, "expected the path of an STL file");
+        const std::filesystem::path path(*text);
+        surface.file = (path.is_absolute() ? path : std::filesystem::absolute(base_directory / path)).string();
+        has_file = true;
+      } else if (key == "scale") {
+        auto f = value.value<double>();
+        if (!f || !std::isfinite(*f) || *f <= 0) throw wrong(value, key, "expected a number > 0");
+        surface.scale = *f;
+      } else if (key == "rotation") {
+        surface.rotation = three(value, key);
+      } else if (key == "offset") {
+        surface.offset = three(value, key);
+      } else if (key == "gate") {
+        auto b = value.value_exact<bool>();
+        if (!b) throw wrong(value, key, "expected true or false");
+        surface.gate = *b;
+      } else {
+        throw InputError(fmt::format("{}: unknown key '{}' in [[mesh.surfaces]] (allowed: {})", where(source, value),
+                                     key, allowed));
+      }
+    }
+    if (!has_file) throw InputError(fmt::format("{}: a [[mesh.surfaces]] entry without file = \"...\" (its STL file)",
+                                                where(source, entry)));
+    surfaces.push_back(std::move(surface));
+  }
+  return surfaces;
+}
+
+// A surface's STL file, placed: scaled, rotated about x, then y, then z, then offset.
+MeshSurface placed_surface(const MeshSurfaceSpec& spec) {
+  MeshSurface surface{spec.name, read_stl(spec.file), spec.gate};
+  const double degree = std::numbers::pi / 180.0;
+  for (Vec3& x : surface.mesh.vertices) {
+    x = spec.scale * x;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double c = std::cos(spec.rotation[axis] * degree), s = std::sin(spec.rotation[axis] * degree);
+      const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+      const double xa = x[a], xb = x[b];
+      x[a] = c * xa - s * xb;
+      x[b] = s * xa + c * xb;
+    }
+    for (int k = 0; k < 3; ++k) x[k] += spec.offset[k];
+  }
+  return surface;
+}
+
 Settings build_settings(const std::map<std::string, SettingValue>& v, const std::string& source,
-                        const std::filesystem::path& base_directory) {
+                        const std::filesystem::path& base_directory, const std::vector<MeshSurfaceSpec>& meshes) {
   auto real = [&](const char* key) { return get<double>(v, key); };
   auto text = [&](const char* key) { return get<std::string>(v, key); };
   Settings s;
@@ -209,7 +296,19 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.count = static_cast<int>(get<std::int64_t>(v, "particles.count"));
   s.polydispersity = real("particles.polydispersity");
 
-  s.container = text("container.kind") == "box" ? ContainerKind::box : ContainerKind::hopper;
+  const std::string kind = text("container.kind");
+  s.container = kind == "box" ? ContainerKind::box : kind == "mesh" ? ContainerKind::mesh : ContainerKind::hopper;
+  if (s.container == ContainerKind::mesh) {
+    if (s.dimension != 3) fail(source, "container.kind = \"mesh\" is for spheres: it needs simulation.dimension = 3");
+    if (meshes.empty())
+      fail(source, "container.kind = \"mesh\" needs its surfaces: one [[mesh.surfaces]] entry per STL file");
+    if (std::count_if(meshes.begin(), meshes.end(), [](const MeshSurfaceSpec& m) { return m.gate; }) > 1)
+      fail(source, "only one of the [[mesh.surfaces]] may be the gate");
+    for (const MeshSurfaceSpec& spec : meshes) s.mesh_surfaces.push_back(placed_surface(spec));
+    s.feature_angle = real("mesh.feature_angle");
+  } else if (!meshes.empty()) {
+    fail(source, fmt::format("[[mesh.surfaces]] are only read with container.kind = \"mesh\" (here \"{}\")", kind));
+  }
   s.hopper = {real("hopper.diameter"), real("hopper.orifice"), real("hopper.half_angle"), real("hopper.height")};
   s.box = {real("box.width"), real("box.depth"), real("box.height")};
   if (s.container == ContainerKind::hopper) {
@@ -289,6 +388,9 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   } else if (!file.empty()) {
     fail(source, fmt::format("particles.file = \"{}\" is only read with fill.method = \"file\"", file));
   }
+  if (s.container == ContainerKind::mesh && s.fill.method != FillMethod::file)
+    fail(source, "container.kind = \"mesh\" takes its particles from a file for now: fill.method = \"file\" and "
+                 "particles.file (gradual and lattice filling know the hopper and the box only)");
 
   s.removal_depth = real("discharge.removal_depth");
   s.rate_skip = real("discharge.rate_skip");
@@ -348,6 +450,17 @@ toml::table as_toml(const Scenario& scenario) {
         },
         value);
   }
+  if (!scenario.mesh_surfaces.empty()) {
+    toml::array surfaces;
+    for (const MeshSurfaceSpec& m : scenario.mesh_surfaces) {
+      toml::array rotation, offset;
+      for (int k = 0; k < 3; ++k) rotation.push_back(m.rotation[k]), offset.push_back(m.offset[k]);
+      surfaces.push_back(toml::table{{"name", m.name}, {"file", m.file}, {"scale", m.scale},
+                                     {"rotation", std::move(rotation)}, {"offset", std::move(offset)}, {"gate", m.gate}});
+    }
+    if (!root.contains("mesh")) root.insert("mesh", toml::table{});
+    root["mesh"].as_table()->insert("surfaces", std::move(surfaces));
+  }
   return root;
 }
 
@@ -366,13 +479,18 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
 
   std::map<std::string, const toml::node*> leaves;
   collect(root, "", source, leaves);
+  const auto surfaces = leaves.find(kMeshSurfaces);
+  Scenario scenario;
+  if (surfaces != leaves.end()) {
+    scenario.mesh_surfaces = mesh_surfaces(surfaces->second, source, base_directory);
+    leaves.erase(surfaces);
+  }
 
   // The dimension picks the defaults of everything else, so it is read first.
   int dimension = 3;
   if (auto it = leaves.find("simulation.dimension"); it != leaves.end())
     dimension = static_cast<int>(std::get<std::int64_t>(convert(*find_spec(it->first), *it->second, source)));
 
-  Scenario scenario;
   scenario.source = source;
   std::map<std::string, SettingValue> values;
   for (const auto& spec : setting_registry()) {
@@ -382,7 +500,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
     values[spec.key] = value;
     scenario.resolved.emplace_back(spec.key, std::move(value));
   }
-  scenario.settings = build_settings(values, source, base_directory);
+  scenario.settings = build_settings(values, source, base_directory, scenario.mesh_surfaces);
 
   scenario.time_step_limit = time_step_limit(scenario.settings, &scenario.time_step_detail);
   if (scenario.settings.step > scenario.time_step_limit)
@@ -418,6 +536,10 @@ std::string resolved_as_toml(const Scenario& scenario) {
     }
     out += fmt::format("{} = {}\n", key.substr(key.rfind('.') + 1), format_value(value));
   }
+  for (const MeshSurfaceSpec& m : scenario.mesh_surfaces)
+    out += fmt::format("\n[[mesh.surfaces]]\nname = {}\nfile = {}\nscale = {}\nrotation = {}\noffset = {}\ngate = {}\n",
+                       format_value(m.name), format_value(m.file), format_value(m.scale), format_value(m.rotation),
+                       format_value(m.offset), format_value(m.gate));
   return out;
 }
 
@@ -457,7 +579,22 @@ std::string settings_reference_markdown() {
     out += fmt::format("| `{}` | {} | {} | {} | {} |\n", spec.key, spec.unit, d2 == d3 ? d2 : d2 + " / " + d3,
                        spec.allowed(), spec.meaning);
   }
-  return out;
+  return out + R"(
+## Mesh surfaces
+
+`container.kind = "mesh"` takes its walls from STL files, one `[[mesh.surfaces]]` table each
+(ASCII or binary, read by assimp; relative paths from the scenario's folder):
+
+```toml
+[[mesh.surfaces]]
+name = "hopper"          # in messages and outputs (default surface_0, surface_1, ...)
+file = "hopper.stl"
+scale = 1.0              # coordinates times this (e.g. 1/d for a drawing in millimetres)
+rotation = [0, 0, 0]     # degrees about x, then y, then z, after scaling
+offset = [0, 0, 0]       # added last; the outlet plane is z = 0
+gate = false             # removed at time.open (at most one surface)
+```
+)";
 }
 
 }  // namespace hopperdem::io

@@ -32,9 +32,19 @@ struct SettingSpec {
 
 const std::vector<SettingSpec>& setting_registry();
 
+// One [[mesh.surfaces]] entry of a mesh container: an STL file (its path made absolute),
+// placed by scale, then rotation (degrees about x, then y, then z), then offset.
+struct MeshSurfaceSpec {
+  std::string name, file;
+  double scale = 1.0;
+  std::vector<double> rotation{0, 0, 0}, offset{0, 0, 0};
+  bool gate = false;
+};
+
 struct Scenario {
   Settings settings;
   std::vector<std::pair<std::string, SettingValue>> resolved;  // every key, in registry order
+  std::vector<MeshSurfaceSpec> mesh_surfaces;                  // container.kind = "mesh"
   std::string source;                                          // file name, for messages
   double time_step_limit = 0;
   std::string time_step_detail;

@@ -69,8 +69,12 @@ std::vector<SettingSpec> make_registry() {
            "(id,x,y[,z],vx,vy[,vz],omega|wx,wy,wz,diameter); "
            "relative to the scenario file"),
 
-      choice("container.kind", "hopper", {"hopper", "box"},
-             "a hopper (SPEC section 5) or a plain rectangular box"),
+      choice("container.kind", "hopper", {"hopper", "box", "mesh"},
+             "a hopper (SPEC section 5), a plain rectangular box, or triangulated surfaces from STL files "
+             "([[mesh.surfaces]], 3D; particles from particles.file for now)"),
+      real("mesh.feature_angle", 15, 15, 0.0, true, 90.0, false, "degrees",
+           "mesh edges folded by less than this are smooth: a sphere touching both faces there (with normals "
+           "closer than this) touches once"),
       positive("hopper.diameter", 17, 14, "sigma",
                "D, width (2D) or diameter (3D) of the vertical section"),
       positive("hopper.orifice", 10, 9, "sigma",

@@ -22,11 +22,11 @@ using ParticleId = std::uint64_t;
 template <int D>
 struct WallHistory {
   static constexpr int kCapacity = 4;
-  std::array<std::int16_t, kCapacity> patch{-1, -1, -1, -1};  // -1: free slot
+  std::array<std::int32_t, kCapacity> patch{-1, -1, -1, -1};  // -1: free slot
   std::array<Vec<D>, kCapacity> displacement{};
 
   bool empty() const {
-    return std::all_of(patch.begin(), patch.end(), [](std::int16_t w) { return w < 0; });
+    return std::all_of(patch.begin(), patch.end(), [](std::int32_t w) { return w < 0; });
   }
 };
 

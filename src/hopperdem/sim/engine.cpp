@@ -39,6 +39,10 @@ std::vector<T> records_of(io::ArchiveReader& archive) {
 
 template <int D>
 Container<D> build_container(const Settings& s) {
+  if (s.container == ContainerKind::mesh) {
+    if constexpr (D == 3) return build_mesh_container(s.mesh_surfaces, s.feature_angle);
+    else throw InputError("container.kind = \"mesh\" is for spheres only (simulation.dimension = 3)");
+  }
   return s.container == ContainerKind::hopper ? build_hopper<D>(s.hopper) : build_box<D>(s.box);
 }
 template Container<2> build_container(const Settings&);
@@ -70,7 +74,8 @@ Engine<D>::Engine(const Settings& settings, const Communicator& comm)
   for (int k = 0; k < D; ++k) gravity_[k] = settings.gravity.size() == D ? settings.gravity[k] : 0.0;
   if (settings.gravity.size() != D) gravity_[D - 1] = -1.0;
   cutoff_ratio_ = hopperdem::cutoff_ratio(settings.law);
-  if (container_.patches.size() > 32767) throw InputError("too many wall patches");  // int16 in WallHistory
+  if (container_.patches.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+    throw InputError("too many wall patches");  // int32 in WallHistory
   threads_ = resolve_threads(settings.threads);
   thread_force_.resize(threads_);
   thread_torque_.resize(threads_);
@@ -504,15 +509,13 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
   const ContactConventions& conventions = settings_.conventions;
   const bool mirror = conventions.wall == WallModel::mirror;
   const double dt = settings_.step;
-  const std::size_t n = owned();  // a ghost's wall contacts are its owner's
   bool overfull = false;
   // The contacts are found particle by particle, computed a batch at a time (by the vector
   // kernel, or by contact_force one by one where it lacks the law or is switched off), then
   // added to their particles in order.
   const bool vector = settings_.vector_pass && vector_pass_covers(settings_.law);
-  const bool every_patch = patches.size() > 64;
-  if (!every_patch && wall_candidates_revision_ != neighbors_.revision())
-    find_wall_candidates();
+  if (wall_candidates_revision_ != neighbors_.revision()) find_wall_candidates();
+  const bool listed = patches.size() > 64;  // candidates in lists, else in a bit mask
 
 #pragma omp parallel num_threads(threads_) reduction(|| : overfull)
   {
@@ -557,32 +560,44 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
       }
       batch.count = 0;
     };
-    // Beyond 64 patches every particle is looked at; else only those near a wall (the others
-    // have no wall history: find_wall_candidates ended it).
-    const std::size_t looked_at = every_patch ? n : near_wall_.size();
+    // Only this rank's particles near a wall (a ghost's wall contacts are its owner's; the
+    // others have no wall history: find_wall_candidates ended it).
 #pragma omp for schedule(static)
-    for (std::size_t q = 0; q < looked_at; ++q) {
-      const std::size_t i = every_patch ? q : near_wall_[q];
+    for (std::size_t q = 0; q < near_wall_.size(); ++q) {
+      const std::size_t i = near_wall_[q];
       const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
       int found = 0;
-      // may_touch is only a pre-filter: the candidates have passed a stricter one.
-      auto consider = [&](std::size_t w, bool prefilter) {
-        if (!patches[w].active || (prefilter && !patches[w].may_touch(p.position[i], reach))) return;
-        const Vec<D> point = patches[w].nearest(p.position[i]);
-        const double distance2 = norm2(point - p.position[i]);
+      // One contact per point of a surface: two patches of a surface with the same nearest
+      // point (their shared edge or corner) are one contact, and so are two triangles of one
+      // smooth region whose normals differ by less than the feature angle (a sphere in a
+      // shallow fold of a mesh, or over a seam of a faceted cylinder): the nearer one stands.
+      const Vec<D>& x = p.position[i];
+      auto consider = [&](std::size_t w) {
+        if (!patches[w].active) return;
+        const Vec<D> point = patches[w].nearest(x);
+        const double distance2 = norm2(point - x);
         if (distance2 >= reach * reach) return;
-        bool shared_edge = false;  // same point as an earlier patch of the same surface
-        for (int c = 0; c < found; ++c)
-          shared_edge |= patches[candidates[c].patch].surface == patches[w].surface &&
-                         norm2(candidates[c].point - point) < 1e-20;
-        if (!shared_edge) candidates[found++] = {static_cast<int>(w), point, distance2};
+        const int region = patches[w].smooth_region;
+        for (int c = 0; c < found; ++c) {
+          const WallPatch<D>& earlier = patches[candidates[c].patch];
+          if (earlier.surface != patches[w].surface) continue;
+          const bool same = norm2(candidates[c].point - point) < 1e-20 ||
+                            (region >= 0 && earlier.smooth_region == region &&
+                             dot(candidates[c].point - x, point - x) >
+                                 container_.feature_cosine * std::sqrt(candidates[c].distance2 * distance2));
+          if (!same) continue;
+          if (distance2 < candidates[c].distance2) candidates[c] = {static_cast<int>(w), point, distance2};
+          return;
+        }
+        candidates[found++] = {static_cast<int>(w), point, distance2};
       };
-      // The patches it may touch, in order (most particles: none); beyond 64 patches, all.
-      if (every_patch)
-        for (std::size_t w = 0; w < patches.size() && found <= WallHistory<D>::kCapacity; ++w) consider(w, true);
+      // The patches it may touch, in order (most particles: none).
+      if (listed)
+        for (std::uint32_t k = candidate_start_[q]; k < candidate_start_[q + 1] && found <= WallHistory<D>::kCapacity; ++k)
+          consider(candidate_patches_[k]);
       else
         for (std::uint64_t near = wall_candidates_[i]; near && found <= WallHistory<D>::kCapacity; near &= near - 1)
-          consider(static_cast<std::size_t>(std::countr_zero(near)), false);
+          consider(static_cast<std::size_t>(std::countr_zero(near)));
       if (found > WallHistory<D>::kCapacity) {
         overfull = true;
         found = WallHistory<D>::kCapacity;
@@ -625,7 +640,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
                                           cutoff_ratio_ * shape.sigma,
                                           p.mass[i],  // m_eff = m_i (SPEC §4)
                                           p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
-        fresh.patch[c] = static_cast<std::int16_t>(contact.patch);  // its δ_t comes with the batch
+        fresh.patch[c] = static_cast<std::int32_t>(contact.patch);  // its δ_t comes with the batch
         owners[batch.count] = {static_cast<std::uint32_t>(i), c, contact.patch, contact.point, lever};
         batch.add(geometry, displacement);
       }
@@ -650,9 +665,13 @@ void Engine<D>::find_wall_candidates() {
   Particles<D>& p = particles_;
   const auto& patches = container_.patches;
   const std::size_t n = owned();
-  wall_candidates_.resize(n);
   wall_candidates_revision_ = neighbors_.revision();
   const double skin = neighbors_.skin();
+  if (patches.size() > 64) {
+    find_listed_wall_candidates();
+    return;
+  }
+  wall_candidates_.resize(n);
 #pragma omp parallel for num_threads(threads_) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double reach = 0.5 * cutoff_ratio_ * p.diameter[i] + skin;
@@ -666,6 +685,35 @@ void Engine<D>::find_wall_candidates() {
   near_wall_.clear();
   for (std::size_t i = 0; i < n; ++i)
     if (wall_candidates_[i]) near_wall_.push_back(static_cast<std::uint32_t>(i));
+}
+
+// Beyond 64 patches (a mesh's triangles): each particle's candidates listed, from the patches
+// of its cell in a grid over the walls (made again when a larger particle needs a wider reach).
+template <int D>
+void Engine<D>::find_listed_wall_candidates() {
+  Particles<D>& p = particles_;
+  const auto& patches = container_.patches;
+  const std::size_t n = owned();
+  const double skin = neighbors_.skin();
+  double widest = 0.0;
+  for (std::size_t i = 0; i < n; ++i) widest = std::max(widest, 0.5 * cutoff_ratio_ * p.diameter[i] + skin);
+  if (patch_grid_.empty() || widest > patch_grid_.reach()) patch_grid_ = PatchGrid<D>(patches, std::max(widest, 0.5 * cutoff_ratio_ + skin));
+  near_wall_.clear();
+  candidate_start_.assign(1, 0);
+  candidate_patches_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double reach = 0.5 * cutoff_ratio_ * p.diameter[i] + skin;
+    const std::size_t before = candidate_patches_.size();
+    for (const std::uint32_t w : patch_grid_.near(p.position[i]))
+      if (patches[w].may_touch(p.position[i], reach) && norm2(patches[w].nearest(p.position[i]) - p.position[i]) < reach * reach)
+        candidate_patches_.push_back(w);
+    if (candidate_patches_.size() == before) {
+      if (!p.wall_history[i].empty()) p.wall_history[i] = {};
+      continue;
+    }
+    near_wall_.push_back(static_cast<std::uint32_t>(i));
+    candidate_start_.push_back(static_cast<std::uint32_t>(candidate_patches_.size()));
+  }
 }
 
 // ---------------------------------------------------------------- run health
@@ -795,7 +843,15 @@ double time_step_limit(const Settings& s, std::string* detail) {
       break;
     case FillMethod::lattice: drop = lattice_top_height(s); break;
     case FillMethod::file:
-    case FillMethod::none: drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height; break;
+    case FillMethod::none:
+      drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height;
+      if (s.container == ContainerKind::mesh) {  // from the lowest corner to the highest
+        double low = INFINITY, high = -INFINITY;
+        for (const MeshSurface& surface : s.mesh_surfaces)
+          for (const Vec3& x : surface.mesh.vertices) low = std::min(low, x[2]), high = std::max(high, x[2]);
+        drop = high > low ? high - low : 0.0;
+      }
+      break;
   }
   const double impact_speed = std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed;
   const PairShape shape{smallest, 0.25 * smallest};

@@ -11,6 +11,7 @@
 #include "hopperdem/contact/contact_force.hpp"
 #include "hopperdem/contact/pair_kernel.hpp"
 #include "hopperdem/geometry/container.hpp"
+#include "hopperdem/geometry/patch_grid.hpp"
 #include "hopperdem/io/archive.hpp"
 #include "hopperdem/neighbor/neighbor_list.hpp"
 #include "hopperdem/parallel/threads.hpp"
@@ -117,6 +118,7 @@ private:
   template <class Law, class Tangential>
   void wall_forces(const Law& law, const Tangential& tangential);
   void find_wall_candidates();
+  void find_listed_wall_candidates();
   void check_health() const;
   std::vector<typename NeighborList<D>::Carried> live_histories() const;
   void restart_spread(const std::vector<typename NeighborList<D>::Carried>& histories);
@@ -135,6 +137,10 @@ private:
   // wall_candidates_revision_ (a rebuild or a removal)
   std::vector<std::uint64_t> wall_candidates_;
   std::vector<std::uint32_t> near_wall_;  // the particles with any, in order
+  // beyond 64 patches: near_wall_[q]'s candidates are candidate_patches_[candidate_start_[q] ...
+  // candidate_start_[q + 1]), found through the grid
+  PatchGrid<D> patch_grid_;
+  std::vector<std::uint32_t> candidate_start_, candidate_patches_;
   std::uint64_t wall_candidates_revision_ = ~std::uint64_t{0};
 
   ContactCounters counters_;

@@ -9,6 +9,7 @@
 #include "hopperdem/contact/contact_force.hpp"
 #include "hopperdem/contact/normal_laws.hpp"
 #include "hopperdem/geometry/container.hpp"
+#include "hopperdem/geometry/mesh.hpp"
 
 namespace hopperdem {
 
@@ -50,6 +51,8 @@ struct Settings {
   ContainerKind container = ContainerKind::hopper;
   HopperShape hopper;
   BoxShape box;
+  std::vector<MeshSurface> mesh_surfaces;  // container mesh (3D)
+  double feature_angle = 15.0;             // degrees: a mesh's edges folded less are smooth
 
   // contact
   NormalLaw law = ContinuousLaw{};

@@ -230,13 +230,14 @@ void Simulation<D>::advance_phase() {
   }
   if (phase_ == Phase::settle && time() + 0.5 * settings_.step >= settings_.open) {
     phase_ = Phase::discharge;
-    const int gate = engine_.container().gate();
-    if (gate >= 0) engine_.container().patches[gate].active = false;
+    bool gate = false;
+    for (auto& patch : engine_.container().patches)  // a mesh's gate is many triangles
+      if (patch.is_gate) patch.active = false, gate = true;
     double mass = 0.0;
     for (std::size_t i = 0; i < engine_.owned(); ++i) mass += engine_.particles().mass[i];
     inside_mass_at_open_ += engine_.domain().comm().sum(mass);
     const double per_particle = engine_.particles().empty() ? 0.0 : translational_kinetic_energy() / engine_.particles().size();
-    note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3", gate >= 0 ? "gate opened" : "t_open reached",
+    note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3", gate ? "gate opened" : "t_open reached",
                      per_particle));
     if (per_particle > 0.01)
       note("warning: the bed is not near-static at t_open (kinetic energy per particle > 0.01 mg\u03c3); "

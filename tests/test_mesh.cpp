@@ -1,0 +1,356 @@
+// Mesh walls: the nearest point of a triangle, smooth regions, and spheres on triangulated
+// walls against the same walls made analytic — one contact where a sphere touches several
+// triangles at one point or in a shallow fold, and rolling across edges and corners as on a
+// plane (5/7 g sin θ, no jump).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <numbers>
+#include <random>
+
+#include "hopperdem/geometry/mesh.hpp"
+#include "hopperdem/geometry/patch_grid.hpp"
+#include "hopperdem/io/errors.hpp"
+#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/io/stl.hpp"
+#include "hopperdem/sim/simulation.hpp"
+#include "scenes.hpp"
+#include "test_files.hpp"
+
+namespace hopperdem {
+namespace {
+
+Vec3 at(double x, double y, double z) { return {{x, y, z}}; }
+
+// The square [-half, half]² at height 0 as n × n cells of two triangles each; `jitter` moves
+// each inner corner at random within the plane (an irregular triangulation of the same plane).
+TriangleMesh floor_mesh(double half, int n, double jitter = 0.0) {
+  TriangleMesh mesh;
+  std::mt19937_64 random(3);
+  std::uniform_real_distribution<double> offset(-jitter, jitter);
+  const double step = 2 * half / n;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const bool inner = i > 0 && i < n && j > 0 && j < n;
+      mesh.vertices.push_back(at(-half + i * step + (inner ? offset(random) * step : 0.0),
+                                 -half + j * step + (inner ? offset(random) * step : 0.0), 0.0));
+    }
+  auto index = [&](int i, int j) { return static_cast<std::uint32_t>(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      mesh.triangles.push_back({index(i, j), index(i + 1, j), index(i + 1, j + 1)});
+      mesh.triangles.push_back({index(i, j), index(i + 1, j + 1), index(i, j + 1)});
+    }
+  return mesh;
+}
+
+TEST(Triangle, NearestPointIsTheClosestPointOfTheTriangle) {
+  const Triangle t{at(0, 0, 0), at(2, 0, 0), at(0, 1, 0.5)};
+  std::mt19937_64 random(1);
+  std::uniform_real_distribution<double> u(-2.0, 3.0), w(0.0, 1.0);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Vec3 x = at(u(random), u(random), u(random));
+    const Vec3 q = t.nearest(x);
+    // On the triangle: its barycentric coordinates are in [0, 1] and it lies in the plane.
+    const Vec3 n = cross(t.b - t.a, t.c - t.a);
+    EXPECT_NEAR(dot(q - t.a, n), 0.0, 1e-12);
+    // No sampled point of the triangle is nearer.
+    for (int k = 0; k < 50; ++k) {
+      double s = w(random), r = w(random);
+      if (s + r > 1) s = 1 - s, r = 1 - r;
+      const Vec3 sample = t.a + s * (t.b - t.a) + r * (t.c - t.a);
+      EXPECT_LE(norm(q - x), norm(sample - x) + 1e-12);
+    }
+  }
+  EXPECT_LT(norm(t.nearest(at(-1, -1, 0)) - t.a), 1e-15);                             // a corner's region
+  EXPECT_LT(norm(t.nearest(at(1, -3, 0)) - at(1, 0, 0)), 1e-15);                      // an edge's
+  EXPECT_LT(norm(t.nearest(at(0.5, -1.75, 4.125)) - at(0.5, 0.25, 0.125)), 1e-12);    // the face's
+}
+
+TEST(Mesh, SmoothRegionsJoinTrianglesFoldedLessThanTheFeatureAngle) {
+  // Two triangles on the edge (0,0,0)–(0,1,0), the second folded up by `fold` degrees; the
+  // second wound the other way round (STL files do that).
+  auto pair = [](double fold) {
+    const double f = fold * std::numbers::pi / 180;
+    TriangleMesh m;
+    m.vertices = {at(0, 0, 0), at(0, 1, 0), at(-1, 0.5, 0), at(std::cos(f), 0.5, std::sin(f))};
+    m.triangles = {{0, 1, 2}, {0, 1, 3}};
+    return m;
+  };
+  EXPECT_EQ(smooth_regions(pair(0), 15), (std::vector<int>{0, 0}));
+  EXPECT_EQ(smooth_regions(pair(10), 15), (std::vector<int>{0, 0}));
+  EXPECT_EQ(smooth_regions(pair(30), 15), (std::vector<int>{0, 1}));
+  EXPECT_EQ(smooth_regions(floor_mesh(2, 4, 0.2), 15), std::vector<int>(32, 0));
+}
+
+TEST(Mesh, GridListsEveryTriangleASphereCanTouch) {
+  const Container<3> c = build_mesh_container({{"floor", floor_mesh(5, 10, 0.3)}}, 15);
+  const PatchGrid<3> grid(c.patches, 0.8);
+  std::mt19937_64 random(2);
+  std::uniform_real_distribution<double> u(-6, 6);
+  for (int trial = 0; trial < 5000; ++trial) {
+    const Vec3 x = at(u(random), u(random), 0.2 * u(random));
+    const auto listed = grid.near(x);
+    for (std::size_t w = 0; w < c.patches.size(); ++w)
+      if (norm(c.patches[w].nearest(x) - x) < 0.8)
+        EXPECT_NE(std::find(listed.begin(), listed.end(), w), listed.end()) << "triangle " << w << " missed";
+  }
+}
+
+// A sphere pressed into walls, one step from rest without gravity: the force the walls put on
+// it and how many contacts.
+struct Touch {
+  Vec3 force;
+  std::size_t contacts;
+};
+Touch touch(const Settings& s, const Vec3& centre) {
+  Simulation<3> sim(s);
+  sim.add_particle(centre, Vec3{}, Vec3{}, 1.0);
+  sim.record_contacts(Simulation<3>::Recording::all);
+  sim.step();
+  return {sim.particles().force[0], sim.contact_records().size()};
+}
+
+Settings mesh_box(std::vector<MeshSurface> surfaces) {
+  Settings s = scenes::quiet_box(3);
+  s.container = ContainerKind::mesh;
+  s.mesh_surfaces = std::move(surfaces);
+  return s;
+}
+
+// A sphere on the shared edge of two triangles: one contact with the force of a flat wall at
+// the same distance, whether the triangles are coplanar or folded (ridge or valley) by less
+// than the feature angle; a valley folded more is a corner, two contacts.
+TEST(Mesh, SphereOnASharedEdgeFeelsOneContactWithTheForceOfAFlatWall) {
+  const double h = 0.495;  // its centre's distance to the nearest wall point
+  Settings flat = scenes::quiet_box(3);
+  flat.box = {40, 40, 40};
+  const Touch reference = touch(flat, at(0.3, 0.2, h));
+  ASSERT_EQ(reference.contacts, 1u);
+  ASSERT_GT(reference.force[2], 0.0);
+  for (const double fold : {0.0, 5.0, -5.0, -40.0}) {  // > 0: ridge, < 0: valley
+    const double f = fold * std::numbers::pi / 180;
+    // Two rectangles of two triangles each, meeting along the y axis; the right one turned
+    // about it by `fold` (down for a ridge, up for a valley).
+    TriangleMesh m;
+    m.vertices = {at(-3, -3, 0), at(0, -3, 0), at(0, 3, 0), at(-3, 3, 0),
+                  at(3 * std::cos(f), -3, -3 * std::sin(f)), at(3 * std::cos(f), 3, -3 * std::sin(f))};
+    m.triangles = {{0, 1, 2}, {0, 2, 3}, {1, 4, 5}, {1, 5, 2}};
+    const Settings s = mesh_box({{"walls", m}});
+    // Above the edge (a ridge: the edge is nearest on both faces), or on the valley's
+    // bisector, h from both faces.
+    const Vec3 centre = fold >= 0 ? at(0, 0.2, h) : at(-h * std::tan(0.5 * std::abs(f)), 0.2, h);
+    const Touch t = touch(s, centre);
+    if (fold > -15.0) {
+      EXPECT_EQ(t.contacts, 1u) << "fold " << fold;
+      EXPECT_NEAR(norm(t.force), norm(reference.force), 1e-12 * norm(reference.force)) << "fold " << fold;
+    } else {
+      EXPECT_EQ(t.contacts, 2u) << "fold " << fold;  // a real corner: one contact on each face
+    }
+  }
+}
+
+// Rolling and sliding down a triangulated incline (tilted gravity on a triangulated floor,
+// regular and irregular): step by step the same velocity and spin as on the analytic floor,
+// so no jump where the sphere crosses an edge or a corner, and 5/7 g sin θ when rolling.
+struct Track {
+  std::vector<Vec3> velocity, spin;
+};
+Track roll(Settings s, double degrees) {
+  const double theta = degrees * std::numbers::pi / 180.0;
+  s.law = HookeLaw{2000.0};
+  s.gravity = {std::sin(theta), 0.0, -std::cos(theta)};
+  s.wall_pair = {0.3, 0.37, 0.5, 0.5};
+  Simulation<3> sim(s);
+  sim.add_particle(at(-30.0, 0.0, 0.5 - 0.5 * std::cos(theta) / 2000.0), Vec3{}, Vec3{}, 1.0);
+  Track track;
+  while (sim.time() < 8.0) {
+    sim.step();
+    track.velocity.push_back(sim.particles().velocity[0]);
+    track.spin.push_back(sim.particles().angular_velocity[0]);
+  }
+  return track;
+}
+
+TEST(Mesh, SphereRollsAndSlidesAcrossTrianglesAsOnAPlane) {
+  Settings flat = scenes::quiet_box(3);
+  flat.box = {80, 80, 10};
+  for (const double degrees : {30.0, 50.0}) {  // rolling (tan θ < 3.5 μ_w), sliding
+    const Track reference = roll(flat, degrees);
+    for (const double jitter : {0.0, 0.3}) {
+      const Track track = roll(mesh_box({{"floor", floor_mesh(40, 40, jitter)}}), degrees);
+      ASSERT_EQ(track.velocity.size(), reference.velocity.size());
+      double worst = 0;
+      for (std::size_t k = 0; k < track.velocity.size(); ++k)
+        worst = std::max({worst, norm(track.velocity[k] - reference.velocity[k]), norm(track.spin[k] - reference.spin[k])});
+      EXPECT_LT(worst, 1e-9) << degrees << "°, jitter " << jitter;
+    }
+    if (degrees == 30.0) {
+      const double theta = degrees * std::numbers::pi / 180.0;
+      const std::size_t from = reference.velocity.size() / 4, to = reference.velocity.size() - 1;
+      const double dt = 8.0 / static_cast<double>(reference.velocity.size());
+      const double a = (reference.velocity[to][0] - reference.velocity[from][0]) / (dt * static_cast<double>(to - from));
+      EXPECT_NEAR(a, 5.0 / 7.0 * std::sin(theta), 0.005 * 5.0 / 7.0 * std::sin(theta));
+    }
+  }
+}
+
+// --- STL files ---
+
+namespace fs = std::filesystem;
+
+// The unit square at height 0 as two triangles (a shared edge), written as STL.
+const std::vector<std::array<Vec3, 3>> kSquare = {{at(0, 0, 0), at(1, 0, 0), at(1, 1, 0)},
+                                                  {at(0, 0, 0), at(1, 1, 0), at(0, 1, 0)}};
+
+std::string ascii_stl(const std::vector<std::array<Vec3, 3>>& triangles) {
+  std::string text = "solid square\n";
+  for (const auto& t : triangles) {
+    text += "  facet normal 0 0 1\n    outer loop\n";
+    for (const Vec3& x : t) text += "      vertex " + std::to_string(x[0]) + " " + std::to_string(x[1]) + " " + std::to_string(x[2]) + "\n";
+    text += "    endloop\n  endfacet\n";
+  }
+  return text + "endsolid square\n";
+}
+
+std::string binary_stl(const std::vector<std::array<Vec3, 3>>& triangles, const std::string& header) {
+  std::string bytes(80, '\0');
+  std::memcpy(bytes.data(), header.data(), std::min<std::size_t>(header.size(), 80));
+  const auto count = static_cast<std::uint32_t>(triangles.size());
+  bytes.append(reinterpret_cast<const char*>(&count), 4);
+  for (const auto& t : triangles) {
+    const float normal[3] = {0, 0, 1};
+    bytes.append(reinterpret_cast<const char*>(normal), 12);
+    for (const Vec3& x : t) {
+      const float corner[3] = {static_cast<float>(x[0]), static_cast<float>(x[1]), static_cast<float>(x[2])};
+      bytes.append(reinterpret_cast<const char*>(corner), 12);
+    }
+    bytes.append(2, '\0');
+  }
+  return bytes;
+}
+
+class StlFile : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir_ = test_support::own_test_directory();
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path write(const std::string& name, const std::string& bytes) {
+    std::ofstream(dir_ / name, std::ios::binary) << bytes;
+    return dir_ / name;
+  }
+  void expect_refused(const fs::path& file, const std::string& fragment) {
+    try {
+      io::read_stl(file);
+      ADD_FAILURE() << "read " << file << " (expected: " << fragment << ")";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << e.what();
+    }
+  }
+  fs::path dir_;
+};
+
+TEST_F(StlFile, AsciiAndBinaryGiveTheSameWeldedSquare) {
+  // The binary file's header begins with "solid", as many exporters write it: still binary.
+  for (const fs::path& file : {write("a.stl", ascii_stl(kSquare)), write("b.stl", binary_stl(kSquare, "solid x")),
+                               write("c.stl", binary_stl(kSquare, "exported"))}) {
+    io::StlReport report;
+    const TriangleMesh mesh = io::read_stl(file, &report);
+    EXPECT_EQ(report.binary, file.filename() != "a.stl");
+    EXPECT_EQ(mesh.triangles.size(), 2u);
+    EXPECT_EQ(mesh.vertices.size(), 4u) << "corners not welded";
+    EXPECT_EQ(smooth_regions(mesh, 15), (std::vector<int>{0, 0})) << "no shared edge";
+    EXPECT_NEAR(triangle_area(mesh, 0) + triangle_area(mesh, 1), 1.0, 1e-12);
+  }
+}
+
+TEST_F(StlFile, DegenerateTrianglesAreDroppedAndCounted) {
+  auto triangles = kSquare;
+  triangles.push_back({at(0, 0, 0), at(1, 0, 0), at(2, 0, 0)});  // on a line: no area
+  io::StlReport report;
+  const TriangleMesh mesh = io::read_stl(write("d.stl", binary_stl(triangles, "x")), &report);
+  EXPECT_EQ(mesh.triangles.size(), 2u);
+  EXPECT_EQ(report.degenerate, 1u);
+}
+
+TEST_F(StlFile, BadFilesAreRefusedSayingWhy) {
+  expect_refused(dir_ / "missing.stl", "no such file");
+  const std::string binary = binary_stl(kSquare, "solid but binary");
+  expect_refused(write("short.stl", binary.substr(0, binary.size() - 7)), "truncated or damaged binary STL");
+  expect_refused(write("header.stl", binary_stl(kSquare, "x").substr(0, binary.size() - 50)), "declares 2 triangles");
+  const std::string ascii = ascii_stl(kSquare);
+  expect_refused(write("cut.stl", ascii.substr(0, ascii.size() / 2)), "does not end with 'endsolid'");
+  expect_refused(write("tiny.stl", "hello"), "not an STL file");
+  auto nan = kSquare;
+  nan[1][2][0] = std::nan("");
+  expect_refused(write("nan.stl", binary_stl(nan, "x")), "not a number");
+  expect_refused(write("empty.stl", binary_stl({}, "x")), "no triangles");
+}
+
+// A scenario with [[mesh.surfaces]]: the STL file placed by scale, rotation and offset, the
+// resolved settings (what a checkpoint keeps) read back to the same walls, and its faults
+// named.
+TEST_F(StlFile, ScenarioPlacesItsSurfacesAndRoundTrips) {
+  write("square.stl", binary_stl(kSquare, "square"));
+  write("bed.csv", "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter\n1,1.0,2.0,0.6,0,0,0,0,0,0,1\n");
+  const std::string text = R"(
+[container]
+kind = "mesh"
+[[mesh.surfaces]]
+name = "floor"
+file = "square.stl"
+scale = 4.0
+rotation = [0, 0, 90]
+offset = [2, 0, 0]
+[fill]
+method = "file"
+[particles]
+file = "bed.csv"
+count = 1
+[time]
+open = 1
+stop = 2
+)";
+  const io::Scenario scenario = io::parse_scenario(text, "mesh.toml", {}, dir_);
+  ASSERT_EQ(scenario.settings.container, ContainerKind::mesh);
+  ASSERT_EQ(scenario.settings.mesh_surfaces.size(), 1u);
+  const TriangleMesh& mesh = scenario.settings.mesh_surfaces[0].mesh;
+  // (1, 1, 0) scaled to (4, 4, 0), turned a quarter about z to (-4, 4, 0), moved to (-2, 4, 0).
+  const bool found = std::any_of(mesh.vertices.begin(), mesh.vertices.end(),
+                                 [](const Vec3& x) { return norm(x - at(-2, 4, 0)) < 1e-12; });
+  EXPECT_TRUE(found);
+  const io::Scenario again = io::parse_scenario(io::resolved_as_toml(scenario), "resolved.toml");
+  ASSERT_EQ(again.settings.mesh_surfaces.size(), 1u);
+  EXPECT_EQ(again.settings.mesh_surfaces[0].name, "floor");
+  EXPECT_EQ(again.settings.mesh_surfaces[0].mesh.vertices, mesh.vertices);
+  // The sphere settles on the placed floor.
+  Simulation<3> sim(scenario.settings);
+  sim.run_until(2.0);
+  EXPECT_NEAR(sim.particles().position[0][2], 0.5, 0.01);
+
+  auto expect_refused = [&](const std::string& bad, const std::string& fragment) {
+    try {
+      io::parse_scenario(bad, "bad.toml", {}, dir_);
+      ADD_FAILURE() << "accepted (expected: " << fragment << ")";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  const std::string surface = "[[mesh.surfaces]]\nfile = \"square.stl\"\n";
+  const std::string rest = "[fill]\nmethod = \"file\"\n[particles]\nfile = \"bed.csv\"\n";
+  expect_refused("[container]\nkind = \"mesh\"\n" + rest, "needs its surfaces");
+  expect_refused("[container]\nkind = \"mesh\"\n" + surface + "colour = 1\n" + rest, "unknown key 'colour'");
+  expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nname = \"x\"\n" + rest, "without file");
+  expect_refused("[container]\nkind = \"mesh\"\n" + surface + "scale = -1\n" + rest, "expected a number > 0");
+  expect_refused("[container]\nkind = \"mesh\"\n" + surface, "fill.method = \"file\"");
+  expect_refused("[simulation]\ndimension = 2\n[container]\nkind = \"mesh\"\n" + surface + rest, "dimension = 3");
+  expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nfile = \"none.stl\"\n" + rest, "no such file");
+  expect_refused(surface + rest, "only read with container.kind = \"mesh\"");
+}
+
+}  // namespace
+}  // namespace hopperdem
