@@ -16,8 +16,10 @@
 #include <iostream>
 #include <regex>
 
+#include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/scenario.hpp"
+#include "hopperdem/io/stl.hpp"
 #include "hopperdem/parallel/communicator.hpp"
 #include "hopperdem/sim/run.hpp"
 #include "reproduce.hpp"
@@ -102,6 +104,14 @@ int main(int argc, char** argv) {
   check->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
   check->add_option("--set", overrides, "override a setting: key.path=value (repeatable)");
 
+  int segments = 128;
+  std::string shape_out = "mesh";
+  CLI::App* shape = app.add_subcommand("shape", "write the scenario's 3D hopper as STL files (walls.stl, gate.stl)");
+  shape->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
+  shape->add_option("--set", overrides, "override a setting: key.path=value (repeatable)");
+  shape->add_option("--segments", segments, "corners of each circle")->check(CLI::Range(8, 100000))->capture_default_str();
+  shape->add_option("--out,-o", shape_out, "output folder")->capture_default_str();
+
   app.add_subcommand("settings", "print the reference of every setting (Markdown)");
 
   std::string run_directory;
@@ -161,6 +171,21 @@ int main(int argc, char** argv) {
       options.output_directory = resume_directory;
     } else {
       scenario = hopperdem::io::load_scenario(scenario_file, overrides);
+      if (app.got_subcommand("shape")) {
+        if (scenario.settings.dimension != 3 || scenario.settings.container != hopperdem::ContainerKind::hopper)
+          throw hopperdem::InputError(fmt::format("{}: 'hopperdem shape' writes a 3D hopper (container.kind = "
+                                                  "\"hopper\", simulation.dimension = 3)",
+                                                  scenario_file));
+        hopperdem::io::prepare_output_directory(shape_out);
+        std::cout << "# the hopper of " << scenario_file << " as meshes; in a scenario:\n[container]\nkind = \"mesh\"\n";
+        for (const auto& surface : hopperdem::hopper_mesh(scenario.settings.hopper, segments)) {
+          const std::filesystem::path file = std::filesystem::absolute(std::filesystem::path(shape_out) / (surface.name + ".stl"));
+          hopperdem::io::write_stl(file, surface.mesh, surface.name);
+          std::cout << fmt::format("\n[[mesh.surfaces]]\nname = \"{}\"\nfile = \"{}\"{}\n", surface.name, file.string(),
+                                   surface.gate ? "\ngate = true" : "");
+        }
+        return 0;
+      }
       if (app.got_subcommand("check")) {
         std::cout << "# " << scenario_file << ": valid. Resolved settings (defaults included):\n\n"
                   << hopperdem::io::resolved_as_toml(scenario)

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <set>
 
 #include "hopperdem/geometry/mesh.hpp"
 #include "hopperdem/geometry/patch_grid.hpp"
@@ -148,6 +149,22 @@ TEST(Mesh, SphereOnASharedEdgeFeelsOneContactWithTheForceOfAFlatWall) {
     } else {
       EXPECT_EQ(t.contacts, 2u) << "fold " << fold;  // a real corner: one contact on each face
     }
+  }
+}
+
+// Over a fine, irregular triangulation, with the CI law's long reach (many triangles within
+// it, their nearest points all around the foot of the sphere): one contact, a flat wall's force.
+TEST(Mesh, SphereOverAFineTriangulationFeelsOneContact) {
+  Settings flat = scenes::quiet_box(3, ContinuousLaw{});
+  flat.box = {40, 40, 40};
+  Settings meshed = flat;
+  meshed.container = ContainerKind::mesh;
+  meshed.mesh_surfaces = {{"floor", floor_mesh(3, 30, 0.3)}};
+  for (const double h : {0.45, 0.5, 0.55}) {
+    const Touch reference = touch(flat, at(0.31, -0.17, h)), t = touch(meshed, at(0.31, -0.17, h));
+    ASSERT_EQ(reference.contacts, 1u);
+    EXPECT_EQ(t.contacts, 1u) << "h = " << h;
+    EXPECT_NEAR(norm(t.force - reference.force), 0.0, 1e-12 * norm(reference.force)) << "h = " << h;
   }
 }
 
@@ -350,6 +367,40 @@ stop = 2
   expect_refused("[simulation]\ndimension = 2\n[container]\nkind = \"mesh\"\n" + surface + rest, "dimension = 3");
   expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nfile = \"none.stl\"\n" + rest, "no such file");
   expect_refused(surface + rest, "only read with container.kind = \"mesh\"");
+}
+
+// The paper's hopper as meshes: the cylinder and the 19° cone each one smooth region (the
+// facets' folds, 360°/128, are below the feature angle; the cone's turn into the cylinder is
+// not), within the polygon's sag of the analytic walls, and the same after a round trip
+// through an STL file.
+TEST_F(StlFile, HopperAsMeshFollowsTheAnalyticWalls) {
+  const HopperShape shape{14.0, 9.0, 19.0, 50.0};
+  const std::vector<MeshSurface> surfaces = hopper_mesh(shape, 128);
+  ASSERT_EQ(surfaces.size(), 2u);
+  EXPECT_TRUE(surfaces[1].gate);
+  const TriangleMesh& walls = surfaces[0].mesh;
+  EXPECT_EQ(walls.triangles.size(), 4u * 128);
+  const std::vector<int> region = smooth_regions(walls, 15);
+  EXPECT_EQ(std::set<int>(region.begin(), region.end()).size(), 2u);  // cone, cylinder
+  const Container<3> analytic = build_hopper<3>(shape), meshed = build_mesh_container(surfaces, 15);
+  const double sag = 7.0 * (1 - std::cos(std::numbers::pi / 128));
+  std::mt19937_64 random(4);
+  std::uniform_real_distribution<double> u(-6.5, 6.5), h(0.5, 49.5);
+  for (int trial = 0; trial < 300; ++trial) {
+    const Vec3 x = at(u(random), u(random), h(random));
+    if (!analytic.contains(x, -0.5)) continue;
+    auto nearest = [&](const Container<3>& c) {
+      double best = INFINITY;
+      for (const auto& patch : c.patches)
+        if (!patch.is_gate) best = std::min(best, norm(patch.nearest(x) - x));
+      return best;
+    };
+    EXPECT_NEAR(nearest(meshed), nearest(analytic), sag + 1e-9) << x[0] << " " << x[1] << " " << x[2];
+  }
+  io::write_stl(dir_ / "walls.stl", walls, "walls");
+  const TriangleMesh back = io::read_stl(dir_ / "walls.stl");
+  EXPECT_EQ(back.triangles.size(), walls.triangles.size());
+  EXPECT_EQ(back.vertices.size(), walls.vertices.size()) << "corners not welded";
 }
 
 }  // namespace

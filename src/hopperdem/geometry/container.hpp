@@ -24,8 +24,8 @@ struct BoxShape {
   double height = 10.0;
 };
 
-// mesh: triangulated surfaces (geometry/mesh.hpp); so far for the engine alone (3D), the
-// experiment's insertion and measurements know the hopper and the box only.
+// mesh: triangulated surfaces (geometry/mesh.hpp), 3D, their outlet plane at height 0; the
+// experiment's filling and measurements know the hopper and the box only, so far.
 enum class ContainerKind { hopper, box, mesh };
 
 template <int D>
@@ -39,7 +39,8 @@ struct Container {
   // (this is its cosine) are one contact.
   double feature_cosine = 1.0;
 
-  bool has_outlet() const { return kind == ContainerKind::hopper; }
+  // The outlet plane is height 0 (a mesh's surfaces leave it open where the orifice is).
+  bool has_outlet() const { return kind != ContainerKind::box; }
   double top() const {
     return kind == ContainerKind::hopper ? hopper.height : kind == ContainerKind::box ? box.height : upper[D - 1];
   }

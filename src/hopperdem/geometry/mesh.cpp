@@ -66,6 +66,37 @@ std::vector<int> smooth_regions(const TriangleMesh& mesh, double feature_angle_d
   return region;
 }
 
+std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments) {
+  const double radius = 0.5 * shape.diameter, orifice = 0.5 * shape.orifice;
+  Container<3> analytic = build_hopper<3>(shape);
+  const double transition = analytic.transition_height();
+  // Rings of corners: (radius, height) of each, bottom to top; quads between neighbours.
+  const std::vector<std::pair<double, double>> rings = {{orifice, 0.0}, {radius, transition}, {radius, shape.height}};
+  MeshSurface walls{"walls", {}, false}, gate{"gate", {}, true};
+  auto ring = [&](TriangleMesh& mesh, double r, double z) {
+    const auto first = static_cast<std::uint32_t>(mesh.vertices.size());
+    for (int k = 0; k < segments; ++k) {
+      const double phi = 2.0 * std::numbers::pi * k / segments;
+      mesh.vertices.push_back({{r * std::cos(phi), r * std::sin(phi), z}});
+    }
+    return first;
+  };
+  std::vector<std::uint32_t> starts;
+  for (const auto& [r, z] : rings) starts.push_back(ring(walls.mesh, r, z));
+  for (std::size_t band = 0; band + 1 < starts.size(); ++band)
+    for (int k = 0; k < segments; ++k) {
+      const std::uint32_t a = starts[band] + k, b = starts[band] + (k + 1) % segments;
+      const std::uint32_t c = starts[band + 1] + (k + 1) % segments, d = starts[band + 1] + k;
+      walls.mesh.triangles.push_back({a, b, c});
+      walls.mesh.triangles.push_back({a, c, d});
+    }
+  const std::uint32_t rim = ring(gate.mesh, orifice, 0.0);
+  gate.mesh.vertices.push_back({{0.0, 0.0, 0.0}});
+  const auto centre = static_cast<std::uint32_t>(gate.mesh.vertices.size() - 1);
+  for (int k = 0; k < segments; ++k) gate.mesh.triangles.push_back({centre, rim + k, rim + (k + 1) % segments});
+  return {walls, gate};
+}
+
 Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, double feature_angle_degrees) {
   Container<3> c;
   c.kind = ContainerKind::mesh;
@@ -82,6 +113,7 @@ Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, doub
       WallPatch<3> patch{surfaces[s].name, Triangle{corner(mesh, t, 0), corner(mesh, t, 1), corner(mesh, t, 2)},
                          static_cast<int>(s), true, surfaces[s].gate};
       patch.smooth_region = regions_before + region[t];
+      patch.plane_normal = unit_normal(mesh, t);
       const Bounds<3> box = patch.bounds();
       if (first) c.lower = box.lower, c.upper = box.upper, first = false;
       for (int k = 0; k < 3; ++k) {

@@ -35,6 +35,11 @@ double triangle_area(const TriangleMesh& mesh, std::size_t t);
 // oriented normals.
 std::vector<int> smooth_regions(const TriangleMesh& mesh, double feature_angle_degrees);
 
+// The paper's 3D hopper (SPEC §5) as triangles: "walls" (the cylinder and the cone or flat
+// base, sharing their corners where they meet) and "gate" (the disc over the orifice), each
+// circle a polygon of `segments` corners on it.
+std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments);
+
 // The container of these surfaces: one patch per triangle (degenerate triangles left out),
 // the bounding box of all of them.
 Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, double feature_angle_degrees);

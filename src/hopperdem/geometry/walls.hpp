@@ -144,8 +144,9 @@ struct WallPatch {
   bool is_gate = false;
   // A mesh's triangles joined across edges folded by less than the feature angle share a
   // smooth region (-1: none, the analytic patches): a particle touching several triangles of
-  // one region with nearly the same normal touches the region once (see Engine::wall_forces).
+  // one region that face nearly the same way touches the region once (Engine::wall_forces).
   int smooth_region = -1;
+  Vec<D> plane_normal{};  // a mesh triangle's unit normal (either way round: windings vary)
 
   Vec<D> nearest(const Vec<D>& x) const {
     return visit([&](const auto& s) { return s.nearest(x); });

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <string>
 
+#include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/errors.hpp"
 
 namespace hopperdem::io {
@@ -129,6 +130,25 @@ TriangleMesh read_stl(const std::filesystem::path& file, StlReport* report) {
   mesh.triangles = std::move(kept);
   if (report) *report = counts;
   return mesh;
+}
+
+void write_stl(const std::filesystem::path& file, const TriangleMesh& mesh, const std::string& name) {
+  std::string bytes(80, ' ');
+  bytes.replace(0, std::min<std::size_t>(name.size() + 10, 80), ("hopperdem " + name).substr(0, 80));
+  const auto count = static_cast<std::uint32_t>(mesh.triangles.size());
+  bytes.append(reinterpret_cast<const char*>(&count), sizeof count);
+  for (const auto& t : mesh.triangles) {
+    const Vec3 a = mesh.vertices[t[0]], b = mesh.vertices[t[1]], c = mesh.vertices[t[2]];
+    const Vec3 n = cross(b - a, c - a);
+    const double length = norm(n);
+    for (const Vec3& x : {length > 0 ? (1.0 / length) * n : Vec3{}, a, b, c})
+      for (int k = 0; k < 3; ++k) {
+        const auto value = static_cast<float>(x[k]);
+        bytes.append(reinterpret_cast<const char*>(&value), sizeof value);
+      }
+    bytes.append(2, '\0');  // attribute byte count
+  }
+  write_file_atomically(file, bytes);
 }
 
 }  // namespace hopperdem::io

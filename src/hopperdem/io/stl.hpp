@@ -20,4 +20,7 @@ struct StlReport {
 // so the triangles' edges are known. Throws InputError naming the file.
 TriangleMesh read_stl(const std::filesystem::path& file, StlReport* report = nullptr);
 
+// Writes the mesh as a binary STL (atomically); throws OutputError.
+void write_stl(const std::filesystem::path& file, const TriangleMesh& mesh, const std::string& name);
+
 }  // namespace hopperdem::io

@@ -86,6 +86,17 @@ std::string xml_escape(std::string_view text) {
   return escaped;
 }
 
+// The opening of a PolyData file, up to its piece's first child.
+std::string polydata_opening(std::size_t points, std::size_t verts, std::size_t polys) {
+  return fmt::format(
+      "<?xml version=\"1.0\"?>\n"
+      "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+      "  <PolyData>\n"
+      "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
+      "NumberOfPolys=\"{}\">\n",
+      points, verts, polys);
+}
+
 }  // namespace
 
 void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) {
@@ -111,16 +122,7 @@ void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) 
     offsets[particle] = particle + 1;
   }
 
-  std::string xml;
-  fmt::format_to(std::back_inserter(xml),
-                 "<?xml version=\"1.0\"?>\n"
-                 "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
-                 "header_type=\"UInt64\">\n"
-                 "  <PolyData>\n"
-                 "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
-                 "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
-                 "      <PointData>\n",
-                 count);
+  std::string xml = polydata_opening(count, count, 0) + "      <PointData>\n";
   append_data_array(xml, "UInt64", "id", 1, Words(snapshot.id.begin(), snapshot.id.end()));
   append_data_array(xml, "Float64", "diameter", 1, doubles(snapshot.diameter, 1.0));
   // The radius is redundant but lets the Glyph filter scale spheres without a Calculator.
@@ -133,6 +135,22 @@ void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) 
   append_data_array(xml, "Int64", "connectivity", 1, connectivity);
   append_data_array(xml, "Int64", "offsets", 1, offsets);
   xml += "      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  write_file_atomically(path, xml);
+}
+
+void write_triangles_vtp(const std::filesystem::path& path, std::span<const double> points,
+                         std::span<const std::uint64_t> corners, std::span<const std::uint64_t> surface) {
+  const std::size_t triangles = surface.size();
+  Words offsets(triangles);
+  for (std::size_t t = 0; t < triangles; ++t) offsets[t] = 3 * (t + 1);
+  std::string xml = polydata_opening(points.size() / 3, 0, triangles) + "      <CellData>\n";
+  append_data_array(xml, "UInt64", "surface", 1, Words(surface.begin(), surface.end()));
+  xml += "      </CellData>\n      <Points>\n";
+  append_data_array(xml, "Float64", "Points", 3, doubles(points, 1.0));
+  xml += "      </Points>\n      <Polys>\n";
+  append_data_array(xml, "Int64", "connectivity", 1, Words(corners.begin(), corners.end()));
+  append_data_array(xml, "Int64", "offsets", 1, offsets);
+  xml += "      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
   write_file_atomically(path, xml);
 }
 

@@ -27,6 +27,10 @@ void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot);
 // .pvtp's folder): ParaView opens it as one data set.
 void write_pvtp(const std::filesystem::path& path, const std::vector<std::string>& pieces);
 void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& snapshot);
+// Wall triangles as PolyData: `points` packed x, y, z; `corners` three point indices per
+// triangle; `surface` each triangle's surface number (cell data, to colour them by).
+void write_triangles_vtp(const std::filesystem::path& path, std::span<const double> points,
+                         std::span<const std::uint64_t> corners, std::span<const std::uint64_t> surface);
 
 // Collects (time, file) pairs and rewrites the .pvd after each addition, so a crashed run
 // still leaves an index of the snapshots it wrote.

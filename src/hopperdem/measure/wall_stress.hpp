@@ -34,7 +34,9 @@ public:
     frames_.resize(container.patches.size());  // the gate keeps count = 0: not measured
     for (std::size_t p = 0; p < container.patches.size(); ++p) {
       const WallPatch<D>& patch = container.patches[p];
-      if (patch.is_gate) continue;
+      // Not the gate, nor (so far) a mesh's triangles: their stress is per triangle and
+      // surface, not along a patch.
+      if (patch.is_gate || patch.smooth_region >= 0) continue;
       Frame frame = frame_of(patch);
       frame.first = static_cast<int>(elements_.size());
       frame.count = std::max(1, static_cast<int>(std::round(frame.length / element_size)));

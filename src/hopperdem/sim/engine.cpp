@@ -569,8 +569,10 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
       int found = 0;
       // One contact per point of a surface: two patches of a surface with the same nearest
       // point (their shared edge or corner) are one contact, and so are two triangles of one
-      // smooth region whose normals differ by less than the feature angle (a sphere in a
-      // shallow fold of a mesh, or over a seam of a faceted cylinder): the nearer one stands.
+      // smooth region whose planes differ by less than the feature angle (a sphere over a
+      // flat triangulation, in a shallow fold, or over a seam of a faceted cylinder): the
+      // nearer one stands. Triangles of a region facing other ways (across a narrow tube) are
+      // other contacts.
       const Vec<D>& x = p.position[i];
       auto consider = [&](std::size_t w) {
         if (!patches[w].active) return;
@@ -583,8 +585,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
           if (earlier.surface != patches[w].surface) continue;
           const bool same = norm2(candidates[c].point - point) < 1e-20 ||
                             (region >= 0 && earlier.smooth_region == region &&
-                             dot(candidates[c].point - x, point - x) >
-                                 container_.feature_cosine * std::sqrt(candidates[c].distance2 * distance2));
+                             std::abs(dot(earlier.plane_normal, patches[w].plane_normal)) > container_.feature_cosine);
           if (!same) continue;
           if (distance2 < candidates[c].distance2) candidates[c] = {static_cast<int>(w), point, distance2};
           return;

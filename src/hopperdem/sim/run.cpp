@@ -129,6 +129,8 @@ public:
     if (writer_) {
       fs::create_directories(directory_ / "snapshots");
       for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
+      if constexpr (D == 3)
+        if (sim_.container().kind == ContainerKind::mesh) write_walls();
     }
     show_progress_ = writer_ && options.progress && isatty(fileno(stderr));
     next_row_ = s.timeseries_interval;
@@ -144,6 +146,22 @@ public:
 
   // The checkpoint's payload: the scenario it runs, then the simulation's, the measurements'
   // and the outputs' state.
+  // A mesh container's triangles (walls.vtp, beside particles.pvd in ParaView), coloured by
+  // surface.
+  void write_walls() const requires(D == 3) {
+    std::vector<double> points;
+    std::vector<std::uint64_t> corners, surface;
+    for (const auto& patch : sim_.container().patches)
+      if (const auto* triangle = std::get_if<Triangle>(&patch.shape)) {
+        for (const Vec3& x : {triangle->a, triangle->b, triangle->c}) {
+          corners.push_back(points.size() / 3);
+          points.insert(points.end(), x.c.begin(), x.c.end());
+        }
+        surface.push_back(static_cast<std::uint64_t>(patch.surface));
+      }
+    io::write_triangles_vtp(directory_ / "walls.vtp", points, corners, surface);
+  }
+
   // Streamed into the file as it is made, by rank 0; over MPI ranks every rank takes part (the
   // engine's state comes rank by rank) and the others' bytes go nowhere.
   void write_checkpoint() {
