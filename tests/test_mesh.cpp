@@ -15,6 +15,7 @@
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/scenario.hpp"
 #include "hopperdem/io/stl.hpp"
+#include "hopperdem/measure/wall_stress.hpp"
 #include "hopperdem/sim/simulation.hpp"
 #include "scenes.hpp"
 #include "test_files.hpp"
@@ -166,6 +167,31 @@ TEST(Mesh, SphereOverAFineTriangulationFeelsOneContact) {
     EXPECT_EQ(t.contacts, 1u) << "h = " << h;
     EXPECT_NEAR(norm(t.force - reference.force), 0.0, 1e-12 * norm(reference.force)) << "h = " << h;
   }
+}
+
+// The force on each surface (an insert's load): spheres at rest on a triangulated floor put
+// their weight on it, and nothing on a surface they do not touch.
+TEST(Mesh, SpheresAtRestPutTheirWeightOnTheFloorSurface) {
+  TriangleMesh roof = floor_mesh(3, 2);
+  for (Vec3& x : roof.vertices) x[2] = 8.0;
+  Settings s = mesh_box({{"floor", floor_mesh(3, 6, 0.2)}, {"roof", roof}});
+  s.gravity = {0.0, 0.0, -1.0};
+  s.wall_pair = {0.3, 0.37, 0.5, 0.5};
+  Simulation<3> sim(s);
+  double weight = 0;
+  for (int i = -1; i <= 1; ++i)
+    for (int j = -1; j <= 1; ++j) sim.add_particle(at(1.5 * i + 0.1, 1.5 * j, 0.499), Vec3{}, Vec3{}, 1.0);
+  for (double m : sim.particles().mass) weight += m;
+  sim.run_until(10.0);  // settled
+  WallStress<3> stress(sim.container(), 1.0);
+  sim.record_contacts(Simulation<3>::Recording::walls);
+  for (int step = 0; step < 200; ++step) {
+    sim.step();
+    stress.add(sim.contact_records());
+  }
+  ASSERT_EQ(stress.surface_names(), (std::vector<std::string>{"floor", "roof"}));
+  EXPECT_NEAR(stress.surface_force(0)[2], -weight, 1e-6 * weight);
+  EXPECT_NEAR(norm(stress.surface_force(1)), 0.0, 1e-12);
 }
 
 // Rolling and sliding down a triangulated incline (tilted gravity on a triangulated floor,

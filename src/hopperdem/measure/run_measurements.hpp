@@ -220,6 +220,8 @@ private:
     }
     if (rough_points && roughness_mean > 0)
       out["roughness"] = std::sqrt(roughness_sum / rough_points) / (roughness_mean / rough_points);
+    for (std::size_t s = 0; s < w.stress.surface_names().size(); ++s)
+      out["surface_forces"][w.stress.surface_names()[s]] = w.stress.surface_force(s).c;
     return out;
   }
 

@@ -5,7 +5,8 @@
 // steps of a time window and divided by the number of steps and the element's area.
 // Normal stress is positive in compression; tangential stress is the component along the
 // wall's generating line, positive when the material pulls the wall down (or, on a flat
-// base, towards the axis).
+// base, towards the axis). Beside the elements, the mean total force on each surface (a mesh
+// container's surfaces: the load on an insert; the gate's while it is shut).
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -31,6 +32,12 @@ public:
   };
 
   WallStress(const Container<D>& container, double element_size) {
+    for (const auto& patch : container.patches) {
+      const auto s = static_cast<std::size_t>(patch.surface);
+      if (s >= surface_names_.size()) surface_names_.resize(s + 1), surface_sums_.resize(s + 1);
+      if (surface_names_[s].empty()) surface_names_[s] = patch.is_gate ? "gate" : patch.name;
+      patch_surface_.push_back(patch.surface);
+    }
     frames_.resize(container.patches.size());  // the gate keeps count = 0: not measured
     for (std::size_t p = 0; p < container.patches.size(); ++p) {
       const WallPatch<D>& patch = container.patches[p];
@@ -57,6 +64,7 @@ public:
   void add(const std::vector<ContactRecord<D>>& records) {
     ++steps_;
     for (const auto& r : records) {
+      if (r.wall && r.b < patch_surface_.size()) surface_sums_[patch_surface_[r.b]] -= r.force_on_a;
       if (!r.wall || r.b >= frames_.size() || frames_[r.b].count == 0) continue;
       const Frame& f = frames_[r.b];
       const auto [s, tangent] = locate(f, r.point);
@@ -79,6 +87,10 @@ public:
       for (const Element& e : elements_) sums.insert(sums.end(), {e.normal_sum, e.tangential_sum});
     archive(sums);
     archive(steps_);
+    const std::size_t surfaces = surface_sums_.size();
+    archive(surface_sums_);
+    if constexpr (Archive::loading)
+      if (surface_sums_.size() != surfaces) archive.fail("surface forces for another wall");
     if constexpr (Archive::loading) {
       if (sums.size() != 2 * elements_.size()) archive.fail("wall-stress sums for another wall");
       for (std::size_t k = 0; k < elements_.size(); ++k) {
@@ -88,6 +100,10 @@ public:
     }
   }
   const std::vector<Element>& elements() const { return elements_; }
+  // The surfaces by number (a hopper's or box's walls are one surface), and the mean force
+  // the particles put on each over the window's steps.
+  const std::vector<std::string>& surface_names() const { return surface_names_; }
+  Vec<D> surface_force(std::size_t s) const { return steps_ ? (1.0 / static_cast<double>(steps_)) * surface_sums_[s] : Vec<D>{}; }
   double normal_stress(const Element& e) const { return steps_ ? e.normal_sum / (steps_ * e.area) : 0.0; }
   double tangential_stress(const Element& e) const { return steps_ ? e.tangential_sum / (steps_ * e.area) : 0.0; }
 
@@ -155,6 +171,9 @@ private:
 
   std::vector<Frame> frames_;
   std::vector<Element> elements_;
+  std::vector<int> patch_surface_;  // by patch
+  std::vector<std::string> surface_names_;
+  std::vector<Vec<D>> surface_sums_;
   std::uint64_t steps_ = 0;
 };
 
