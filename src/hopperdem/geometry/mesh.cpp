@@ -103,6 +103,7 @@ Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, doub
   c.feature_cosine = std::cos(feature_angle_degrees * std::numbers::pi / 180.0);
   int regions_before = 0;
   bool first = true;
+  Bounds<3> all{};
   for (std::size_t s = 0; s < surfaces.size(); ++s) {
     const TriangleMesh& mesh = surfaces[s].mesh;
     const std::vector<int> region = smooth_regions(mesh, feature_angle_degrees);
@@ -114,16 +115,14 @@ Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, doub
                          static_cast<int>(s), true, surfaces[s].gate};
       patch.smooth_region = regions_before + region[t];
       patch.plane_normal = unit_normal(mesh, t);
-      const Bounds<3> box = patch.bounds();
-      if (first) c.lower = box.lower, c.upper = box.upper, first = false;
-      for (int k = 0; k < 3; ++k) {
-        c.lower[k] = std::min(c.lower[k], box.lower[k]);
-        c.upper[k] = std::max(c.upper[k], box.upper[k]);
-      }
+      if (first) all = patch.bounds(), first = false;
+      all.include(patch.bounds());
       c.patches.push_back(std::move(patch));
     }
     regions_before += regions;
   }
+  c.lower = all.lower;
+  c.upper = all.upper;
   return c;
 }
 

@@ -32,11 +32,7 @@ public:
       boxes.push_back(box);
     }
     Bounds<D> all = boxes.front();
-    for (const auto& box : boxes)
-      for (int k = 0; k < D; ++k) {
-        all.lower[k] = std::min(all.lower[k], box.lower[k]);
-        all.upper[k] = std::max(all.upper[k], box.upper[k]);
-      }
+    for (const auto& box : boxes) all.include(box);
     lower_ = all.lower;
     double volume = 1.0;
     for (int k = 0; k < D; ++k) volume *= all.upper[k] - all.lower[k];

@@ -37,16 +37,19 @@ bool within_box(const Vec<D>& x, const Vec<D>& a, const Vec<D>& b, double reach)
 template <int D>
 struct Bounds {
   Vec<D> lower, upper;
+  // Grows to hold `other` too.
+  void include(const Bounds& other) {
+    for (int k = 0; k < D; ++k) {
+      lower[k] = std::min(lower[k], other.lower[k]);
+      upper[k] = std::max(upper[k], other.upper[k]);
+    }
+  }
 };
 
 template <int D>
 Bounds<D> bounds_of(std::initializer_list<Vec<D>> corners) {
   Bounds<D> box{*corners.begin(), *corners.begin()};
-  for (const Vec<D>& x : corners)
-    for (int k = 0; k < D; ++k) {
-      box.lower[k] = std::min(box.lower[k], x[k]);
-      box.upper[k] = std::max(box.upper[k], x[k]);
-    }
+  for (const Vec<D>& x : corners) box.include({x, x});
   return box;
 }
 
