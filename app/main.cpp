@@ -104,12 +104,12 @@ int main(int argc, char** argv) {
   check->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
   check->add_option("--set", overrides, "override a setting: key.path=value (repeatable)");
 
-  int segments = 128;
   std::string shape_out = "mesh";
-  CLI::App* shape = app.add_subcommand("shape", "write the scenario's 3D hopper as STL files (walls.stl, gate.stl)");
+  CLI::App* shape = app.add_subcommand(
+      "shape", "write the scenario's walls as STL files, one per surface (a mesh container's, or a 3D hopper's as "
+               "a mesh.shape = \"cone\" of mesh.segments corners)");
   shape->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
   shape->add_option("--set", overrides, "override a setting: key.path=value (repeatable)");
-  shape->add_option("--segments", segments, "corners of each circle")->check(CLI::Range(8, 100000))->capture_default_str();
   shape->add_option("--out,-o", shape_out, "output folder")->capture_default_str();
 
   app.add_subcommand("settings", "print the reference of every setting (Markdown)");
@@ -172,13 +172,21 @@ int main(int argc, char** argv) {
     } else {
       scenario = hopperdem::io::load_scenario(scenario_file, overrides);
       if (app.got_subcommand("shape")) {
-        if (scenario.settings.dimension != 3 || scenario.settings.container != hopperdem::ContainerKind::hopper)
-          throw hopperdem::InputError(fmt::format("{}: 'hopperdem shape' writes a 3D hopper (container.kind = "
-                                                  "\"hopper\", simulation.dimension = 3)",
+        const hopperdem::Settings& s = scenario.settings;
+        std::vector<hopperdem::MeshSurface> surfaces = s.mesh_surfaces;
+        if (s.dimension == 3 && s.container == hopperdem::ContainerKind::hopper) {
+          hopperdem::MeshShape cone = s.mesh_shape;
+          cone.kind = hopperdem::BuiltinShape::cone;
+          surfaces = hopperdem::builtin_mesh(s.hopper, cone);
+        } else if (s.container != hopperdem::ContainerKind::mesh) {
+          throw hopperdem::InputError(fmt::format("{}: 'hopperdem shape' writes a mesh container or a 3D hopper "
+                                                  "(container.kind = \"mesh\" or \"hopper\" with "
+                                                  "simulation.dimension = 3)",
                                                   scenario_file));
+        }
         hopperdem::io::prepare_output_directory(shape_out);
-        std::cout << "# the hopper of " << scenario_file << " as meshes; in a scenario:\n[container]\nkind = \"mesh\"\n";
-        for (const auto& surface : hopperdem::hopper_mesh(scenario.settings.hopper, segments)) {
+        std::cout << "# the walls of " << scenario_file << " as meshes; in a scenario:\n[container]\nkind = \"mesh\"\n";
+        for (const auto& surface : surfaces) {
           const std::filesystem::path file = std::filesystem::absolute(std::filesystem::path(shape_out) / (surface.name + ".stl"));
           hopperdem::io::write_stl(file, surface.mesh, surface.name);
           std::cout << fmt::format("\n[[mesh.surfaces]]\nname = \"{}\"\nfile = \"{}\"{}\n", surface.name, file.string(),

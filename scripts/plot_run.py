@@ -25,11 +25,13 @@ python3-matplotlib); run it with Debian's /usr/bin/python3.
 from __future__ import annotations
 
 import argparse
+import base64
 import csv
 import functools
 import json
 import math
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -242,7 +244,52 @@ def hopper_outline(run: Run, top: float | None = None) -> list[np.ndarray]:
     return [right * [-1, 1], right]
 
 
+def vtp_array(xml: str, name: str, dtype: str) -> np.ndarray:
+    """A DataArray of hopperdem's VTK XML (format="binary": base64 of a UInt64 byte count and
+    the little-endian values)."""
+    match = re.search(rf'<DataArray[^>]*Name="{name}"[^>]*>([^<]*)</DataArray>', xml)
+    if not match:
+        raise Missing(f"walls.vtp has no {name} array")
+    raw = base64.b64decode(match.group(1).strip())
+    count = int.from_bytes(raw[:8], "little")
+    return np.frombuffer(raw[8:8 + count], dtype=dtype)
+
+
+@functools.lru_cache(maxsize=None)
+def mesh_section(directory: Path) -> list[tuple[np.ndarray, int]]:
+    """A mesh container's walls (walls.vtp) cut by the plane y = 0: one (2×2 array of (x, z)
+    ends, surface index) per triangle the plane crosses; empty without walls.vtp."""
+    path = directory / "walls.vtp"
+    if not path.is_file():
+        return []
+    xml = path.read_text()
+    points = vtp_array(xml, "Points", "<f8").reshape(-1, 3)
+    corners = vtp_array(xml, "connectivity", "<i8").reshape(-1, 3)
+    surface = vtp_array(xml, "surface", "<u8")
+    section = []
+    for triangle, index in zip(points[corners], surface):
+        ends = []
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            ya, yb = triangle[a, 1], triangle[b, 1]
+            if (ya < 0) != (yb < 0):  # this edge crosses y = 0
+                t = ya / (ya - yb)
+                x = triangle[a] + t * (triangle[b] - triangle[a])
+                ends.append((x[0], x[2]))
+        if len(ends) == 2:
+            section.append((np.array(ends), int(index)))
+    return section
+
+
 def draw_hopper(ax, run: Run, top: float | None = None) -> None:
+    """The walls in the (lateral, height) plane: a mesh container's cut by y = 0 (its gate
+    dotted), else the analytic hopper's outline."""
+    section = mesh_section(run.dir)
+    if section:
+        gate = run.get("container", "gate")
+        for ends, index in section:
+            ax.plot(ends[:, 0], ends[:, 1], color="0.6" if index == gate else "k",
+                    linestyle=":" if index == gate else "-", linewidth=1.5)
+        return
     for wall in hopper_outline(run, top):
         ax.plot(wall[:, 0], wall[:, 1], color="k", linewidth=1.5)
 
@@ -283,7 +330,9 @@ def view_box(run: Run, lateral, height, radius, bed_only: bool = False):
     hopper's full height unless bed_only; with a small margin."""
     xs = [lateral - radius, lateral + radius]
     hs = [height - radius, height + radius]
-    for wall in hopper_outline(run, float(np.max(height + radius)) if len(height) else None):
+    walls = [ends for ends, _ in mesh_section(run.dir)] or hopper_outline(
+        run, float(np.max(height + radius)) if len(height) else None)
+    for wall in walls:
         xs.append(wall[:, 0])
         if not bed_only or not len(height):
             hs.append(wall[:, 1])

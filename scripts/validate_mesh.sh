@@ -17,7 +17,7 @@ static=$(awk -F, '$4 == "static" {print $5}' "$out/fill/snapshots.csv")
 discharge=("${quiet[@]}" --set output.snapshot_csv=false --set fill.method=file --set particles.file="$out/fill/$static"
            --set time.open=0 --set time.stop=25 --set time.step=0.00075)
 mkdir -p "$out/mesh"
-"$binary" shape "$scenario" --segments 128 --out "$out/mesh" >"$out/mesh/surfaces.toml"
+"$binary" shape "$scenario" --set mesh.segments=128 --out "$out/mesh" >"$out/mesh/surfaces.toml"
 { cat "$scenario"; grep -v '^\[container\]\|^kind\|^#' "$out/mesh/surfaces.toml"; } >"$out/mesh/scenario.toml"
 "$binary" run "$scenario" --out "$out/analytic" "${discharge[@]}" >/dev/null
 "$binary" run "$out/mesh/scenario.toml" --out "$out/meshed" "${discharge[@]}" --set container.kind=mesh >/dev/null

@@ -6,6 +6,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <random>
 #include <set>
@@ -239,6 +240,161 @@ TEST(Mesh, SphereRollsAndSlidesAcrossTrianglesAsOnAPlane) {
   }
 }
 
+// Oblique impacts without damping or friction, on a face (across the diagonal its two
+// triangles share), on a convex edge and on a convex corner of a cube: the sphere leaves with
+// the kinetic energy it came with (no energy gained where triangles meet).
+TEST(Mesh, ObliqueImpactsOnFacesEdgesAndCornersGainNoEnergy) {
+  // The cube [-2, 2]³ seen from outside, each face two triangles.
+  TriangleMesh cube;
+  for (int k = 0; k < 8; ++k) cube.vertices.push_back(at(k & 1 ? 2 : -2, k & 2 ? 2 : -2, k & 4 ? 2 : -2));
+  cube.triangles = {{0, 1, 3}, {0, 3, 2}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                    {2, 3, 7}, {2, 7, 6}, {0, 2, 6}, {0, 6, 4}, {1, 3, 7}, {1, 7, 5}};
+  TriangleMesh far_floor = floor_mesh(20, 1);  // far below: the shots start within the walls' bounds
+  for (Vec3& x : far_floor.vertices) x[2] = -20;
+  Settings s = mesh_box({{"cube", cube}, {"far", far_floor}});
+  s.law = HookeLaw{2000.0};
+  s.step = 1e-4;  // the velocity-Verlet energy error of a collision, (ω Δt)²/8, below 1e-5
+  struct Shot {
+    const char* aim;
+    Vec3 start, velocity;
+  };
+  const Shot shots[] = {{"face, across its diagonal", at(-1.0, -1.2, 3.0), at(1.0, 0.9, -1.0)},
+                        {"edge", at(0.3, -3.0, 3.0), at(0.2, 1.0, -1.0)},
+                        {"corner", at(3.0, 3.0, 3.0), at(-1.0, -0.9, -1.1)}};
+  for (const Shot& shot : shots) {
+    Simulation<3> sim(s);
+    sim.add_particle(shot.start, shot.velocity, Vec3{}, 1.0);
+    const double before = sim.engine().translational_kinetic_energy();
+    bool touched = false;
+    while (sim.time() < 3.0) {
+      sim.step();
+      touched = touched || norm(sim.particles().force[0]) > 0.0;
+    }
+    ASSERT_TRUE(touched) << shot.aim;
+    const double after = sim.engine().translational_kinetic_energy() + sim.engine().rotational_kinetic_energy();
+    EXPECT_NEAR(after, before, 1e-5 * before) << shot.aim;
+  }
+}
+
+// A bed pressed into a box's floor, walls and corners: the triangulated box (each wall in
+// 2σ cells) gives each sphere the same wall contacts and forces as the analytic box.
+TEST(Mesh, BedInAMeshBoxHasTheContactsOfTheAnalyticBox) {
+  Settings analytic = scenes::quiet_box(3);
+  analytic.box = {8, 6, 10};
+  // Floor and four walls, each a grid over the analytic rectangle.
+  auto wall = [](const Vec3& origin, const Vec3& u, const Vec3& v) {
+    TriangleMesh m = floor_mesh(0.5, 4);
+    for (Vec3& x : m.vertices) x = origin + (x[0] + 0.5) * u + (x[1] + 0.5) * v;
+    return m;
+  };
+  std::vector<MeshSurface> walls = {{"floor", wall(at(-4, -3, 0), at(8, 0, 0), at(0, 6, 0))},
+                                    {"left", wall(at(-4, -3, 0), at(0, 6, 0), at(0, 0, 10))},
+                                    {"right", wall(at(4, -3, 0), at(0, 6, 0), at(0, 0, 10))},
+                                    {"front", wall(at(-4, -3, 0), at(8, 0, 0), at(0, 0, 10))},
+                                    {"back", wall(at(-4, 3, 0), at(8, 0, 0), at(0, 0, 10))}};
+  const Settings meshed = mesh_box(walls);
+  auto bed = [](const Settings& s) {
+    Simulation<3> sim(s);
+    std::mt19937_64 random(7);
+    std::uniform_real_distribution<double> x(-3.95, 3.95), y(-2.95, 2.95), z(0.1, 3.0);
+    for (int n = 0; n < 600; ++n) sim.add_particle(at(x(random), y(random), z(random)), Vec3{}, Vec3{}, 0.9);
+    sim.record_contacts(Simulation<3>::Recording::walls);
+    sim.step();
+    std::map<ParticleId, std::vector<Vec3>> forces;  // each sphere's wall forces
+    for (const auto& c : sim.contact_records()) forces[c.a].push_back(c.force_on_a);
+    return forces;
+  };
+  const auto reference = bed(analytic), triangulated = bed(meshed);
+  ASSERT_GT(reference.size(), 100u);
+  ASSERT_EQ(triangulated.size(), reference.size());
+  std::size_t corners = 0;
+  for (const auto& [id, f] : reference) {
+    const auto& g = triangulated.at(id);
+    ASSERT_EQ(g.size(), f.size()) << "sphere " << id;
+    corners += f.size() > 1;
+    for (const Vec3& force : f)  // the same forces, in any order
+      EXPECT_TRUE(std::any_of(g.begin(), g.end(), [&](const Vec3& h) { return norm(h - force) < 1e-9 * norm(force); }))
+          << "sphere " << id;
+  }
+  EXPECT_GT(corners, 0u);  // spheres in an edge of the box, two walls each
+}
+
+// The built-in shapes: below the top every edge is shared by two triangles (the surfaces meet
+// without gaps or T-junctions; the insert is closed), and the walls are where the measures
+// put them (points inside and outside, the nearest wall from the axis).
+TEST(Mesh, BuiltInShapesAreClosedBelowTheTopWithTheirMeasures) {
+  const HopperShape hopper{12.0, 6.0, 30.0, 30.0};
+  struct Case {
+    BuiltinShape kind;
+    std::vector<Vec3> inside, outside;
+    double axis_to_wall;  // from (0, 0, 29): the nearest wall
+  };
+  MeshShape shape;
+  shape.depth = 8;
+  shape.eccentricity = 2.5;
+  const double insert_base = 3.0 / std::tan(30 * std::numbers::pi / 180);  // the cone's top
+  const Case cases[] = {
+      {BuiltinShape::cone, {at(0, 0, 0.6), at(5.4, 0, 20)}, {at(6.5, 0, 20), at(4.3, 4.3, 20)}, 6.0},
+      {BuiltinShape::pyramid, {at(0, 0, 0.6), at(5.4, 5.4, 20)}, {at(6.5, 0, 20), at(3.3, 0, 0.2)}, 6.0},
+      {BuiltinShape::wedge, {at(0, 3.4, 0.6), at(5.4, 3.4, 20)}, {at(0, 4.5, 20), at(3.3, 0, 0.2)}, 4.0},
+      {BuiltinShape::insert, {at(0, 0, 0.6), at(4.5, 0, insert_base + 0.5)}, {at(0, 0, insert_base + 0.5)}, 6.0},
+      {BuiltinShape::eccentric, {at(2.5, 0, 0.6), at(-5.4, 0, 0.6)}, {at(-2.5, 0, -0.2), at(6.5, 0, 5)}, 6.0}};
+  for (const Case& c : cases) {
+    shape.kind = c.kind;
+    const std::vector<MeshSurface> surfaces = builtin_mesh(hopper, shape);
+    const std::string name = kBuiltinShapeNames[static_cast<int>(c.kind)];
+    std::map<std::array<long long, 6>, int> edges;  // by the corners' positions, of every surface
+    for (const MeshSurface& surface : surfaces)
+      for (std::size_t t = 0; t < surface.mesh.triangles.size(); ++t) {
+        EXPECT_GT(triangle_area(surface.mesh, t), 0.0) << name;
+        for (int k = 0; k < 3; ++k) {
+          std::array<Vec3, 2> ends = {surface.mesh.vertices[surface.mesh.triangles[t][k]],
+                                      surface.mesh.vertices[surface.mesh.triangles[t][(k + 1) % 3]]};
+          if (ends[1].c < ends[0].c) std::swap(ends[0], ends[1]);
+          std::array<long long, 6> key;
+          for (int j = 0; j < 6; ++j) key[j] = std::llround(ends[j / 3][j % 3] * 1e6);
+          ++edges[key];
+        }
+      }
+    for (const auto& [key, uses] : edges)
+      if (uses != 2) EXPECT_TRUE(uses == 1 && key[2] == 30000000 && key[5] == 30000000) << name << ": an open edge";
+    EXPECT_EQ(std::count_if(surfaces.begin(), surfaces.end(), [](const MeshSurface& m) { return m.gate; }), 1) << name;
+    const Container<3> container = build_mesh_container(surfaces, 15);
+    const SlabWalls walls(container, 0.0, 30.0, 1.0);
+    for (const Vec3& x : c.inside) EXPECT_TRUE(walls.admits(x, 0.5)) << name << " " << x[0] << " " << x[1] << " " << x[2];
+    for (const Vec3& x : c.outside) EXPECT_FALSE(walls.admits(x, 0.0)) << name << " " << x[0] << " " << x[1] << " " << x[2];
+    double nearest = INFINITY;
+    for (const auto& patch : container.patches) nearest = std::min(nearest, norm(patch.nearest(at(0, 0, 29)) - at(0, 0, 29)));
+    EXPECT_NEAR(nearest, c.axis_to_wall, 6.0 * (1 - std::cos(std::numbers::pi / shape.segments)) + 1e-9) << name;
+  }
+}
+
+// Gradual and lattice filling in a mesh container (the pyramid): every particle placed, each
+// inside the walls and clear of their reach when it is placed.
+TEST(Mesh, GradualAndLatticeFillingPlaceParticlesInsideTheMesh) {
+  for (const FillMethod method : {FillMethod::gradual, FillMethod::lattice}) {
+    Settings s = scenes::small_hopper(3);
+    s.container = ContainerKind::mesh;
+    s.hopper.half_angle = 30.0;
+    s.fill.method = method;
+    s.fill.lattice_bottom = 1.0;
+    s.mesh_shape.kind = BuiltinShape::pyramid;
+    s.mesh_surfaces = builtin_mesh(s.hopper, s.mesh_shape);
+    Simulation<3> sim(s);
+    const SlabWalls walls(sim.container(), 0.0, s.hopper.height, 1.0);
+    std::set<ParticleId> seen;
+    auto check_new = [&] {
+      const Particles<3>& p = sim.particles();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (seen.insert(p.id[i]).second)  // new: where it was placed
+          EXPECT_TRUE(walls.admits(p.position[i], 0.5 * sim.engine().cutoff_ratio() * p.diameter[i] - 1e-9));
+    };
+    for (check_new(); sim.phase() == Phase::fill; check_new()) sim.step();
+    EXPECT_EQ(sim.inserted(), 300u);
+    EXPECT_EQ(seen.size(), 300u);
+  }
+}
+
 // --- STL files ---
 
 namespace fs = std::filesystem;
@@ -389,7 +545,12 @@ stop = 2
   expect_refused("[container]\nkind = \"mesh\"\n" + surface + "colour = 1\n" + rest, "unknown key 'colour'");
   expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nname = \"x\"\n" + rest, "without file");
   expect_refused("[container]\nkind = \"mesh\"\n" + surface + "scale = -1\n" + rest, "expected a number > 0");
-  expect_refused("[container]\nkind = \"mesh\"\n" + surface, "fill.method = \"file\"");
+  expect_refused("[container]\nkind = \"mesh\"\n[mesh]\nshape = \"eccentric\"\neccentricity = 3\n[hopper]\n"
+                 "diameter = 12\norifice = 6\n",
+                 "outside the base");
+  expect_refused("[container]\nkind = \"mesh\"\n[mesh]\nshape = \"cone\"\n" + surface + "gate = true\n" + rest,
+                 "has its gate");
+  expect_refused("[mesh]\nshape = \"pyramid\"\n", "mesh.shape is only read with container.kind = \"mesh\"");
   expect_refused("[simulation]\ndimension = 2\n[container]\nkind = \"mesh\"\n" + surface + rest, "dimension = 3");
   expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nfile = \"none.stl\"\n" + rest, "no such file");
   expect_refused(surface + rest, "only read with container.kind = \"mesh\"");
@@ -405,7 +566,7 @@ TEST_F(StlFile, HopperAsMeshFollowsTheAnalyticWalls) {
   ASSERT_EQ(surfaces.size(), 2u);
   EXPECT_TRUE(surfaces[1].gate);
   const TriangleMesh& walls = surfaces[0].mesh;
-  EXPECT_EQ(walls.triangles.size(), 4u * 128);
+  EXPECT_EQ(walls.triangles.size(), 2u * 128 * (4 + 22));  // layers of about 2σ: 4 on the cone, 22 on the cylinder
   const std::vector<int> region = smooth_regions(walls, 15);
   EXPECT_EQ(std::set<int>(region.begin(), region.end()).size(), 2u);  // cone, cylinder
   const Container<3> analytic = build_hopper<3>(shape), meshed = build_mesh_container(surfaces, 15);

@@ -5,6 +5,8 @@
 #include <map>
 #include <numbers>
 #include <numeric>
+#include <tuple>
+#include <variant>
 #include <utility>
 
 namespace hopperdem {
@@ -66,35 +68,197 @@ std::vector<int> smooth_regions(const TriangleMesh& mesh, double feature_angle_d
   return region;
 }
 
-std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments) {
-  const double radius = 0.5 * shape.diameter, orifice = 0.5 * shape.orifice;
-  Container<3> analytic = build_hopper<3>(shape);
-  const double transition = analytic.transition_height();
-  // Rings of corners: (radius, height) of each, bottom to top; quads between neighbours.
-  const std::vector<std::pair<double, double>> rings = {{orifice, 0.0}, {radius, transition}, {radius, shape.height}};
-  MeshSurface walls{"walls", {}, false}, gate{"gate", {}, true};
-  auto ring = [&](TriangleMesh& mesh, double r, double z) {
-    const auto first = static_cast<std::uint32_t>(mesh.vertices.size());
-    for (int k = 0; k < segments; ++k) {
-      const double phi = 2.0 * std::numbers::pi * k / segments;
-      mesh.vertices.push_back({{r * std::cos(phi), r * std::sin(phi), z}});
+namespace {
+
+// Builds a surface face by face, each corner added once (by its position, to 1e-9 σ), so that
+// faces built apart share the corners of their common edges, as a welded STL file's do.
+class SurfaceBuilder {
+ public:
+  explicit SurfaceBuilder(double cell) : cell_(cell) {}
+
+  // Cells along a length: about `cell` σ each, at least one.
+  int cells(double length) const { return std::max(1, static_cast<int>(std::ceil(length / cell_ - 1e-9))); }
+
+  // The four-sided face p00 p10 p11 p01 (planar: a rectangle or a trapezoid), cut into a
+  // grid of cells, two triangles each: nu along p00 p10 and nv along p00 p01, or (0) as many
+  // as the longer side needs. Faces that meet along an edge are cut alike along it, so no
+  // corner of one lies on the other's edge.
+  void quad(const Vec3& p00, const Vec3& p10, const Vec3& p11, const Vec3& p01, int nu = 0, int nv = 0) {
+    if (nu == 0) nu = cells(std::max(norm(p10 - p00), norm(p11 - p01)));
+    if (nv == 0) nv = cells(std::max(norm(p01 - p00), norm(p11 - p10)));
+    auto at = [&](int i, int j) {
+      const double u = static_cast<double>(i) / nu, v = static_cast<double>(j) / nv;
+      return corner((1 - v) * ((1 - u) * p00 + u * p10) + v * ((1 - u) * p01 + u * p11));
+    };
+    for (int j = 0; j < nv; ++j)
+      for (int i = 0; i < nu; ++i) cell(at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+  }
+
+  // The band between two horizontal circles (centre, radius, height), each of `segments`
+  // corners, cut into layers of about `cell` σ. A radius of 0 closes it to a point (a cone's
+  // apex, a disc's centre).
+  void band(const Vec3& centre_a, double radius_a, const Vec3& centre_b, double radius_b, int segments) {
+    const double slant = std::hypot(radius_b - radius_a, centre_b[2] - centre_a[2]);
+    const int layers = cells(std::max(slant, norm(centre_b - centre_a)));
+    auto at = [&](int k, int j) {
+      const double t = static_cast<double>(j) / layers, phi = 2.0 * std::numbers::pi * (k % segments) / segments;
+      const double r = (1 - t) * radius_a + t * radius_b;
+      return corner((1 - t) * centre_a + t * centre_b + Vec3{{r * std::cos(phi), r * std::sin(phi), 0.0}});
+    };
+    for (int j = 0; j < layers; ++j)
+      for (int k = 0; k < segments; ++k) cell(at(k, j), at(k + 1, j), at(k + 1, j + 1), at(k, j + 1));
+  }
+
+  TriangleMesh mesh;
+
+ private:
+  std::uint32_t corner(const Vec3& x) {
+    std::array<long long, 3> key;
+    for (int k = 0; k < 3; ++k) key[k] = std::llround(x[k] * 1e9);
+    const auto [it, added] = index_.try_emplace(key, static_cast<std::uint32_t>(mesh.vertices.size()));
+    if (added) mesh.vertices.push_back(x);
+    return it->second;
+  }
+  // Two triangles, or one where two corners are one (at an apex), or none.
+  void cell(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d) {
+    for (const std::array<std::uint32_t, 3>& t : {std::array{a, b, c}, std::array{a, c, d}})
+      if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) mesh.triangles.push_back(t);
+  }
+
+  double cell_;
+  std::map<std::array<long long, 3>, std::uint32_t> index_;
+};
+
+Vec3 at(double x, double y, double z) { return {{x, y, z}}; }
+
+double converging_height(const HopperShape& shape) {
+  return shape.half_angle >= 90.0 ? 0.0 : build_hopper<3>(shape).transition_height();
+}
+
+// A cylinder of radius D/2 from height `from` to the top, and the cone (or flat ring) below
+// it from the orifice circle about `centre` (eccentric: off the axis).
+MeshSurface revolved_walls(const HopperShape& shape, const Vec3& centre, int segments, double cell) {
+  const double radius = 0.5 * shape.diameter, transition = converging_height(shape);
+  SurfaceBuilder walls(cell);
+  walls.band(centre, 0.5 * shape.orifice, at(0, 0, transition), radius, segments);
+  walls.band(at(0, 0, transition), radius, at(0, 0, shape.height), radius, segments);
+  return {"walls", std::move(walls.mesh), false};
+}
+
+MeshSurface disc_gate(const Vec3& centre, double radius, int segments, double cell) {
+  SurfaceBuilder gate(cell);
+  gate.band(centre, radius, centre, 0.0, segments);
+  return {"gate", std::move(gate.mesh), true};
+}
+
+// The 2D hopper's profile, half-widths B/2 at height 0 and D/2 from the top of the
+// converging section up, as the corners of its two trapezoids (x, z).
+struct Profile {
+  double orifice, width, transition, height;
+  explicit Profile(const HopperShape& s)
+      : orifice(0.5 * s.orifice), width(0.5 * s.diameter), transition(converging_height(s)), height(s.height) {}
+};
+
+std::vector<MeshSurface> pyramid_mesh(const HopperShape& shape, double cell) {
+  const Profile p(shape);
+  SurfaceBuilder walls(cell), gate(cell);
+  // Four sides, each turned a quarter from the last: the converging trapezoid and the wall above.
+  for (int side = 0; side < 4; ++side) {
+    auto turned = [side](double x, double y, double z) {
+      for (int k = 0; k < side; ++k) std::tie(x, y) = std::pair{-y, x};
+      return at(x, y, z);
+    };
+    walls.quad(turned(-p.orifice, -p.orifice, 0), turned(p.orifice, -p.orifice, 0),
+               turned(p.width, -p.width, p.transition), turned(-p.width, -p.width, p.transition));
+    walls.quad(turned(-p.width, -p.width, p.transition), turned(p.width, -p.width, p.transition),
+               turned(p.width, -p.width, p.height), turned(-p.width, -p.width, p.height));
+  }
+  const int across = gate.cells(2.0 * p.width);  // the walls' cells along the orifice's edges
+  gate.quad(at(-p.orifice, -p.orifice, 0), at(p.orifice, -p.orifice, 0), at(p.orifice, p.orifice, 0),
+            at(-p.orifice, p.orifice, 0), across, across);
+  return {{"walls", std::move(walls.mesh), false}, {"gate", std::move(gate.mesh), true}};
+}
+
+std::vector<MeshSurface> wedge_mesh(const HopperShape& shape, double depth, double cell) {
+  const Profile p(shape);
+  const double y = 0.5 * depth;
+  SurfaceBuilder walls(cell), ends(cell), gate(cell);
+  for (const double side : {-1.0, 1.0}) {
+    walls.quad(at(side * p.orifice, -y, 0), at(side * p.orifice, y, 0), at(side * p.width, y, p.transition),
+               at(side * p.width, -y, p.transition));
+    walls.quad(at(side * p.width, -y, p.transition), at(side * p.width, y, p.transition),
+               at(side * p.width, y, p.height), at(side * p.width, -y, p.height));
+    ends.quad(at(-p.orifice, side * y, 0), at(p.orifice, side * y, 0), at(p.width, side * y, p.transition),
+              at(-p.width, side * y, p.transition));
+    ends.quad(at(-p.width, side * y, p.transition), at(p.width, side * y, p.transition),
+              at(p.width, side * y, p.height), at(-p.width, side * y, p.height));
+  }
+  gate.quad(at(-p.orifice, -y, 0), at(p.orifice, -y, 0), at(p.orifice, y, 0), at(-p.orifice, y, 0),
+            gate.cells(2.0 * p.width));  // the end walls' cells along its ends
+  return {{"walls", std::move(walls.mesh), false},
+          {"ends", std::move(ends.mesh), false},
+          {"gate", std::move(gate.mesh), true}};
+}
+
+}  // namespace
+
+std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, double cell) {
+  return {revolved_walls(shape, at(0, 0, 0), segments, cell), disc_gate(at(0, 0, 0), 0.5 * shape.orifice, segments, cell)};
+}
+
+std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape& shape) {
+  switch (shape.kind) {
+    case BuiltinShape::none: return {};
+    case BuiltinShape::cone: return hopper_mesh(hopper, shape.segments, shape.cell);
+    case BuiltinShape::pyramid: return pyramid_mesh(hopper, shape.cell);
+    case BuiltinShape::wedge: return wedge_mesh(hopper, shape.depth, shape.cell);
+    case BuiltinShape::insert: {
+      std::vector<MeshSurface> surfaces = hopper_mesh(hopper, shape.segments, shape.cell);
+      const double radius = 0.5 * (shape.insert_diameter > 0.0 ? shape.insert_diameter : 0.5 * hopper.diameter);
+      const double base = shape.insert_height > 0.0 ? shape.insert_height : converging_height(hopper);
+      const double apex = base + radius / std::tan(shape.insert_angle * std::numbers::pi / 180.0);
+      SurfaceBuilder insert(shape.cell);
+      insert.band(at(0, 0, base), radius, at(0, 0, apex), 0.0, shape.segments);
+      insert.band(at(0, 0, base), radius, at(0, 0, base), 0.0, shape.segments);  // its closed base
+      surfaces.push_back({"insert", std::move(insert.mesh), false});
+      return surfaces;
     }
-    return first;
-  };
-  std::vector<std::uint32_t> starts;
-  for (const auto& [r, z] : rings) starts.push_back(ring(walls.mesh, r, z));
-  for (std::size_t band = 0; band + 1 < starts.size(); ++band)
-    for (int k = 0; k < segments; ++k) {
-      const std::uint32_t a = starts[band] + k, b = starts[band] + (k + 1) % segments;
-      const std::uint32_t c = starts[band + 1] + (k + 1) % segments, d = starts[band + 1] + k;
-      walls.mesh.triangles.push_back({a, b, c});
-      walls.mesh.triangles.push_back({a, c, d});
+    case BuiltinShape::eccentric: {
+      HopperShape flat = hopper;
+      flat.half_angle = 90.0;
+      const Vec3 centre = at(shape.eccentricity, 0, 0);
+      return {revolved_walls(flat, centre, shape.segments, shape.cell),
+              disc_gate(centre, 0.5 * hopper.orifice, shape.segments, shape.cell)};
     }
-  const std::uint32_t rim = ring(gate.mesh, orifice, 0.0);
-  gate.mesh.vertices.push_back({{0.0, 0.0, 0.0}});
-  const auto centre = static_cast<std::uint32_t>(gate.mesh.vertices.size() - 1);
-  for (int k = 0; k < segments; ++k) gate.mesh.triangles.push_back({centre, rim + k, rim + (k + 1) % segments});
-  return {walls, gate};
+  }
+  return {};
+}
+
+SlabWalls::SlabWalls(const Container<3>& container, double low, double high, double margin) {
+  for (const WallPatch<3>& patch : container.patches) {
+    const auto* triangle = std::get_if<Triangle>(&patch.shape);
+    if (!patch.active || !triangle) continue;
+    const Bounds<3> box = triangle->bounds();
+    if (box.upper[2] >= low - margin && box.lower[2] <= high + margin) triangles_.push_back(*triangle);
+  }
+}
+
+bool SlabWalls::admits(const Vec3& x, double clearance) const {
+  // The ray's direction is horizontal and generic (1 radian from x), so that it passes through
+  // no corner or edge of a mesh built on a grid or a circle, where a crossing would count twice.
+  const Vec3 direction{{std::cos(1.0), std::sin(1.0), 0.0}};
+  bool inside = false;
+  for (const Triangle& t : triangles_) {
+    if (norm2(t.nearest(x) - x) < clearance * clearance) return false;
+    // Möller–Trumbore: where the ray meets the triangle's plane, in its barycentric (u, v).
+    const Vec3 e1 = t.b - t.a, e2 = t.c - t.a, p = cross(direction, e2);
+    const double det = dot(e1, p);
+    if (std::abs(det) <= 1e-12 * norm(e1) * norm(e2)) continue;  // the ray runs along the plane
+    const Vec3 s = x - t.a, q = cross(s, e1);
+    const double u = dot(s, p) / det, v = dot(direction, q) / det;
+    if (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && dot(e2, q) / det > 0.0) inside = !inside;
+  }
+  return inside;
 }
 
 Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, double feature_angle_degrees) {

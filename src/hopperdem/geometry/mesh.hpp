@@ -35,10 +35,48 @@ double triangle_area(const TriangleMesh& mesh, std::size_t t);
 // oriented normals.
 std::vector<int> smooth_regions(const TriangleMesh& mesh, double feature_angle_degrees);
 
+// The built-in hoppers (mesh.shape), from the hopper's D, B, α and H and each shape's own
+// measures; every flat face cut into cells of about `cell` σ, every circle a polygon.
+enum class BuiltinShape { none, cone, pyramid, wedge, insert, eccentric };
+inline constexpr std::array<const char*, 6> kBuiltinShapeNames = {"none", "cone", "pyramid", "wedge", "insert", "eccentric"};
+struct MeshShape {
+  BuiltinShape kind = BuiltinShape::none;
+  int segments = 64;             // corners of each circle
+  double cell = 2.0;             // σ: the triangles' sides, about (long slivers cost wall candidates)
+  double depth = 10.0;           // wedge: its extent along y, between the flat end walls
+  double insert_diameter = 0.0;  // insert: its base's diameter (0: D/2)
+  double insert_height = 0.0;    // insert: the height of its base (0: the top of the cone)
+  double insert_angle = 30.0;    // insert: its cone's half-angle from the vertical, degrees
+  double eccentricity = 0.0;     // eccentric: the orifice centre's distance from the axis, along x
+};
+
 // The paper's 3D hopper (SPEC §5) as triangles: "walls" (the cylinder and the cone or flat
-// base, sharing their corners where they meet) and "gate" (the disc over the orifice), each
-// circle a polygon of `segments` corners on it.
-std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments);
+// base, sharing their corners where they meet) and "gate" (the disc over the orifice).
+std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, double cell = 2.0);
+
+// The shape's surfaces, each circle of `segments` corners:
+// - cone: hopper_mesh;
+// - pyramid: a square bin of side D over a square orifice of side B, walls at α;
+// - wedge: plane flow, the 2D hopper's profile (slot B, width D, walls at α) extruded along y
+//   over `depth`, with flat vertical end walls ("ends");
+// - insert: the cone with an inverted cone on a closed base above the orifice ("insert");
+// - eccentric: a flat-bottomed cylinder with its orifice off the axis by `eccentricity`.
+// The measures must make a hopper (io/scenario.cpp checks them: an orifice inside the base, ...).
+std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape& shape);
+
+// A mesh container's walls near a horizontal slab, for placing new particles there: a point is
+// admitted when it lies inside the walls (a horizontal ray from it crosses them an odd number
+// of times: the container is open at the top and at the outlet, never across a slab) and at
+// least `clearance` from every triangle.
+class SlabWalls {
+ public:
+  // The active triangles reaching heights [low - margin, high + margin].
+  SlabWalls(const Container<3>& container, double low, double high, double margin);
+  bool admits(const Vec3& x, double clearance) const;
+
+ private:
+  std::vector<Triangle> triangles_;
+};
 
 // The container of these surfaces: one patch per triangle (degenerate triangles left out),
 // the bounding box of all of them.

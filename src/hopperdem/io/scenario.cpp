@@ -279,6 +279,35 @@ MeshSurface placed_surface(const MeshSurfaceSpec& spec) {
   return surface;
 }
 
+// mesh.shape's measures, checked against the hopper's (hopper.* already is).
+MeshShape mesh_shape(const std::map<std::string, SettingValue>& v, const std::string& source, const HopperShape& hopper) {
+  const std::string kind = get<std::string>(v, "mesh.shape");
+  MeshShape m;
+  m.kind = static_cast<BuiltinShape>(std::find(kBuiltinShapeNames.begin(), kBuiltinShapeNames.end(), kind) -
+                                     kBuiltinShapeNames.begin());  // the registry allows only these
+  m.segments = static_cast<int>(get<std::int64_t>(v, "mesh.segments"));
+  m.cell = get<double>(v, "mesh.cell");
+  m.depth = get<double>(v, "mesh.depth");
+  m.insert_diameter = get<double>(v, "mesh.insert_diameter");
+  m.insert_height = get<double>(v, "mesh.insert_height");
+  m.insert_angle = get<double>(v, "mesh.insert_angle");
+  m.eccentricity = get<double>(v, "mesh.eccentricity");
+  const double radius = 0.5 * hopper.diameter;
+  if (m.kind == BuiltinShape::eccentric && std::abs(m.eccentricity) + 0.5 * hopper.orifice >= radius)
+    fail(source, fmt::format("mesh.eccentricity = {} puts the orifice (diameter {}) outside the base: |e| + B/2 must "
+                             "be below D/2 = {}",
+                             m.eccentricity, hopper.orifice, radius));
+  if (m.kind == BuiltinShape::insert) {
+    if (m.insert_diameter >= hopper.diameter)
+      fail(source, fmt::format("mesh.insert_diameter = {} must be smaller than hopper.diameter = {}", m.insert_diameter,
+                               hopper.diameter));
+    if (m.insert_height >= hopper.height)
+      fail(source, fmt::format("mesh.insert_height = {} must be below hopper.height = {}", m.insert_height,
+                               hopper.height));
+  }
+  return m;
+}
+
 Settings build_settings(const std::map<std::string, SettingValue>& v, const std::string& source,
                         const std::filesystem::path& base_directory, const std::vector<MeshSurfaceSpec>& meshes) {
   auto real = [&](const char* key) { return get<double>(v, key); };
@@ -298,20 +327,10 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
 
   const std::string kind = text("container.kind");
   s.container = kind == "box" ? ContainerKind::box : kind == "mesh" ? ContainerKind::mesh : ContainerKind::hopper;
-  if (s.container == ContainerKind::mesh) {
-    if (s.dimension != 3) fail(source, "container.kind = \"mesh\" is for spheres: it needs simulation.dimension = 3");
-    if (meshes.empty())
-      fail(source, "container.kind = \"mesh\" needs its surfaces: one [[mesh.surfaces]] entry per STL file");
-    if (std::count_if(meshes.begin(), meshes.end(), [](const MeshSurfaceSpec& m) { return m.gate; }) > 1)
-      fail(source, "only one of the [[mesh.surfaces]] may be the gate");
-    for (const MeshSurfaceSpec& spec : meshes) s.mesh_surfaces.push_back(placed_surface(spec));
-    s.feature_angle = real("mesh.feature_angle");
-  } else if (!meshes.empty()) {
-    fail(source, fmt::format("[[mesh.surfaces]] are only read with container.kind = \"mesh\" (here \"{}\")", kind));
-  }
   s.hopper = {real("hopper.diameter"), real("hopper.orifice"), real("hopper.half_angle"), real("hopper.height")};
   s.box = {real("box.width"), real("box.depth"), real("box.height")};
-  if (s.container == ContainerKind::hopper) {
+  const std::string shape = text("mesh.shape");
+  if (s.container == ContainerKind::hopper || shape != "none") {
     if (s.hopper.orifice >= s.hopper.diameter)
       fail(source, fmt::format("hopper.orifice = {} must be smaller than hopper.diameter = {} (B < D)",
                                s.hopper.orifice, s.hopper.diameter));
@@ -322,6 +341,23 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                                s.hopper.height, probe.transition_height()));
   }
 
+  s.mesh_shape = mesh_shape(v, source, s.hopper);
+  if (s.container == ContainerKind::mesh) {
+    if (s.dimension != 3) fail(source, "container.kind = \"mesh\" is for spheres: it needs simulation.dimension = 3");
+    if (meshes.empty() && shape == "none")
+      fail(source, "container.kind = \"mesh\" needs its surfaces: a built-in mesh.shape or one [[mesh.surfaces]] "
+                   "entry per STL file");
+    s.mesh_surfaces = builtin_mesh(s.hopper, s.mesh_shape);
+    for (const MeshSurfaceSpec& spec : meshes) s.mesh_surfaces.push_back(placed_surface(spec));
+    if (std::count_if(s.mesh_surfaces.begin(), s.mesh_surfaces.end(), [](const MeshSurface& m) { return m.gate; }) > 1)
+      fail(source, shape == "none" ? "only one of the [[mesh.surfaces]] may be the gate"
+                                   : fmt::format("mesh.shape = \"{}\" has its gate: no [[mesh.surfaces]] may be one",
+                                                 shape));
+    s.feature_angle = real("mesh.feature_angle");
+  } else if (!meshes.empty() || shape != "none") {
+    fail(source, fmt::format("{} only read with container.kind = \"mesh\" (here \"{}\")",
+                             meshes.empty() ? "mesh.shape is" : "[[mesh.surfaces]] are", kind));
+  }
   const std::string law = text("contact.law");
   if (law == "hertz") s.law = HertzLaw{real("contact.hertz.modulus")};
   else if (law == "hooke") s.law = HookeLaw{real("contact.hooke.stiffness")};
@@ -388,9 +424,6 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   } else if (!file.empty()) {
     fail(source, fmt::format("particles.file = \"{}\" is only read with fill.method = \"file\"", file));
   }
-  if (s.container == ContainerKind::mesh && s.fill.method != FillMethod::file)
-    fail(source, "container.kind = \"mesh\" takes its particles from a file for now: fill.method = \"file\" and "
-                 "particles.file (gradual and lattice filling know the hopper and the box only)");
 
   s.removal_depth = real("discharge.removal_depth");
   s.rate_skip = real("discharge.rate_skip");
@@ -582,8 +615,12 @@ std::string settings_reference_markdown() {
   return out + R"(
 ## Mesh surfaces
 
-`container.kind = "mesh"` takes its walls from STL files, one `[[mesh.surfaces]]` table each
-(ASCII or binary, read by assimp; relative paths from the scenario's folder):
+`container.kind = "mesh"` takes its walls from a built-in `mesh.shape` (cone, pyramid, wedge,
+insert, eccentric: made from the `hopper.*` measures) and/or from STL files, one
+`[[mesh.surfaces]]` table each (ASCII or binary, read by assimp; relative paths from the
+scenario's folder). `hopperdem shape SCENARIO --out DIR` writes any of them as STL files to
+open or edit. The outlet plane is z = 0, and filling (gradual, lattice or a file) places
+particles inside the walls: where a horizontal ray crosses them an odd number of times.
 
 ```toml
 [[mesh.surfaces]]
@@ -592,7 +629,7 @@ file = "hopper.stl"
 scale = 1.0              # coordinates times this (e.g. 1/d for a drawing in millimetres)
 rotation = [0, 0, 0]     # degrees about x, then y, then z, after scaling
 offset = [0, 0, 0]       # added last; the outlet plane is z = 0
-gate = false             # removed at time.open (at most one surface)
+gate = false             # removed at time.open (at most one surface, the built-in shape's included)
 ```
 )";
 }

@@ -70,8 +70,23 @@ std::vector<SettingSpec> make_registry() {
            "relative to the scenario file"),
 
       choice("container.kind", "hopper", {"hopper", "box", "mesh"},
-             "a hopper (SPEC section 5), a plain rectangular box, or triangulated surfaces from STL files "
-             "([[mesh.surfaces]], 3D; particles from particles.file for now)"),
+             "a hopper (SPEC section 5), a plain rectangular box, or triangulated surfaces (3D): a built-in "
+             "mesh.shape and/or STL files ([[mesh.surfaces]])"),
+      choice("mesh.shape", "none", {"none", "cone", "pyramid", "wedge", "insert", "eccentric"},
+             "built-in mesh walls from hopper.diameter, orifice, half_angle and height: cone (the paper's "
+             "hopper), pyramid (square bin and orifice), wedge (plane flow, flat end walls \"ends\", "
+             "mesh.depth deep), insert (the cone with an inverted cone \"insert\" above the orifice), "
+             "eccentric (flat bottom, orifice off the axis); each with a gate over the orifice"),
+      integer("mesh.segments", 64, 64, 8, 100000, "", "corners of each circle of a built-in mesh.shape"),
+      positive("mesh.cell", 2, 2, "sigma", "built-in mesh.shape: the triangles' sides, about"),
+      positive("mesh.depth", 10, 10, "sigma", "mesh.shape = wedge: extent along y between the end walls"),
+      non_negative("mesh.insert_diameter", 0, 0, "sigma", "mesh.shape = insert: its base's diameter; 0 = D/2"),
+      non_negative("mesh.insert_height", 0, 0, "sigma",
+                   "mesh.shape = insert: height of its base above the outlet; 0 = the top of the cone"),
+      real("mesh.insert_angle", 30, 30, 0.0, false, 90.0, false, "degree",
+           "mesh.shape = insert: half-angle of its cone from the vertical"),
+      real("mesh.eccentricity", 0, 0, -kInf, true, kInf, true, "sigma",
+           "mesh.shape = eccentric: offset of the orifice centre from the axis, along x"),
       real("mesh.feature_angle", 15, 15, 0.0, true, 90.0, false, "degrees",
            "mesh edges folded by less than this are smooth: a sphere touching both faces there (with normals "
            "closer than this) touches once"),

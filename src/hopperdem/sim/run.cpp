@@ -146,6 +146,25 @@ public:
 
   // The checkpoint's payload: the scenario it runs, then the simulation's, the measurements'
   // and the outputs' state.
+  // What the walls are: the kind; a mesh's built-in shape and surfaces (triangles, the gate's
+  // index: the surface numbers of walls.vtp).
+  nlohmann::json container_summary() const {
+    const Settings& s = sim_.settings();
+    nlohmann::json c = {{"kind", s.container == ContainerKind::hopper ? "hopper"
+                                 : s.container == ContainerKind::box  ? "box"
+                                                                      : "mesh"}};
+    if (s.container != ContainerKind::mesh) return c;
+    c["shape"] = kBuiltinShapeNames[static_cast<std::size_t>(s.mesh_shape.kind)];
+    c["gate"] = nullptr;
+    for (std::size_t k = 0; k < s.mesh_surfaces.size(); ++k) {
+      c["surfaces"].push_back({{"name", s.mesh_surfaces[k].name},
+                               {"triangles", s.mesh_surfaces[k].mesh.triangles.size()},
+                               {"gate", s.mesh_surfaces[k].gate}});
+      if (s.mesh_surfaces[k].gate) c["gate"] = k;
+    }
+    return c;
+  }
+
   // A mesh container's triangles (walls.vtp, beside particles.pvd in ParaView), coloured by
   // surface.
   void write_walls() const requires(D == 3) {
@@ -418,6 +437,7 @@ private:
                          {"end", sim_.time()}};
     summary["contacts"] = {{"damping_limited", sim_.damping_limited_of_all_ranks()}};
     summary["dimension"] = D;
+    summary["container"] = container_summary();
     summary["hopper"] = {{"diameter", s.hopper.diameter},
                          {"orifice", s.hopper.orifice},
                          {"half_angle", s.hopper.half_angle},

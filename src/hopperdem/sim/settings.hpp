@@ -51,7 +51,8 @@ struct Settings {
   ContainerKind container = ContainerKind::hopper;
   HopperShape hopper;
   BoxShape box;
-  std::vector<MeshSurface> mesh_surfaces;  // container mesh (3D)
+  MeshShape mesh_shape;                    // container mesh: the built-in surfaces, if any
+  std::vector<MeshSurface> mesh_surfaces;  // container mesh (3D): the built-in's, then the files'
   double feature_angle = 15.0;             // degrees: a mesh's edges folded less are smooth
 
   // contact

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "hopperdem/geometry/mesh.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
 
@@ -282,11 +283,28 @@ Vec<D> Simulation<D>::random_velocity() {
 }
 
 template <int D>
+typename Simulation<D>::MeshWalls Simulation<D>::mesh_walls(double low, double high) const {
+  if constexpr (D == 3)
+    if (engine_.container().kind == ContainerKind::mesh) return SlabWalls(engine_.container(), low, high, engine_.cutoff_ratio());
+  return {};
+}
+
+template <int D>
+bool Simulation<D>::within_mesh(const MeshWalls& walls, const Vec<D>& x, double diameter) const {
+  if constexpr (D == 3)
+    if (walls) return walls->admits(x, 0.5 * engine_.cutoff_ratio() * diameter);
+  return true;
+}
+
+template <int D>
 bool Simulation<D>::random_point_in_slab(double low, double high, double diameter, Vec<D>& x) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double h = low + (high - low) * unit(random_);
   const double margin = 0.5 * engine_.cutoff_ratio() * diameter;  // clear of the walls' reach
-  if (engine_.container().kind == ContainerKind::box) {
+  if (engine_.container().kind == ContainerKind::mesh) {  // within the walls' bounds (SlabWalls decides)
+    const Container<D>& c = engine_.container();
+    for (int k = 0; k < D - 1; ++k) x[k] = c.lower[k] + margin + (c.upper[k] - c.lower[k] - 2.0 * margin) * unit(random_);
+  } else if (engine_.container().kind == ContainerKind::box) {
     for (int k = 0; k < D - 1; ++k) {
       const double half = 0.5 * (k == 0 ? engine_.container().box.width : engine_.container().box.depth) - margin;
       if (half <= 0.0) return false;
@@ -342,12 +360,14 @@ void Simulation<D>::insert_burst() {
   nearby = all_gather_records(engine_.domain().comm(), nearby);
   std::vector<std::pair<Vec<D>, double>> placed;
   std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const MeshWalls walls = mesh_walls(low, high);
   for (std::uint64_t n = 0; n < wanted; ++n) {
     const double diameter = 1.0 - settings_.polydispersity * unit(random_);
     bool ok = false;
     Vec<D> x{};
     for (int attempt = 0; attempt < fill.max_tries && !ok; ++attempt) {
       if (!random_point_in_slab(low, high, diameter, x)) break;
+      if (!within_mesh(walls, x, diameter)) continue;
       auto clear = [&](const Vec<D>& other, double other_diameter) {
         const double reach = 0.5 * engine_.cutoff_ratio() * (diameter + other_diameter);
         return norm2(other - x) >= reach * reach;
@@ -371,19 +391,34 @@ void Simulation<D>::place_lattice() {
   const FillSettings& fill = settings_.fill;
   const double spacing = fill.lattice_spacing;
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const double half = engine_.container().half_width_at(fill.lattice_bottom) - 0.5 * engine_.cutoff_ratio();
+  const Container<D>& container = engine_.container();
+  // Centred on the axis; a mesh's lattice spans its bounds, and its walls say which sites are inside.
+  Vec<D> centre{};
+  double half = container.half_width_at(fill.lattice_bottom) - 0.5 * engine_.cutoff_ratio();
+  if (container.kind == ContainerKind::mesh) {
+    centre = 0.5 * (container.lower + container.upper);
+    half = 0.0;
+    for (int k = 0; k < D - 1; ++k) half = std::max(half, 0.5 * (container.upper[k] - container.lower[k]));
+  }
   const int per_row = std::max(1, static_cast<int>(std::floor(2.0 * half / spacing)) + 1);
   const double start = -0.5 * spacing * (per_row - 1);
   int placed = 0;
   for (int layer = 0; placed < settings_.count; ++layer) {
+    const double height = fill.lattice_bottom + layer * spacing;
+    if (container.kind == ContainerKind::mesh && height > container.top())  // no walls, no inside
+      throw InputError(fmt::format("fill.method = \"lattice\": {} of particles.count = {} sites fit below the top "
+                                   "(height {:.4g}); lower fill.lattice_spacing or fill.lattice_bottom, or fewer particles",
+                                   placed, settings_.count, container.top()));
+    const MeshWalls walls = mesh_walls(height, height);
     const int rows = D == 2 ? 1 : per_row;
     for (int row = 0; row < rows && placed < settings_.count; ++row)
       for (int col = 0; col < per_row && placed < settings_.count; ++col) {
         Vec<D> x{};
-        x[0] = start + col * spacing;
-        if constexpr (D == 3) x[1] = start + row * spacing;
-        x[D - 1] = fill.lattice_bottom + layer * spacing;
-        if (!engine_.container().contains(x, -0.5 * engine_.cutoff_ratio())) continue;  // circular cross-section
+        x[0] = centre[0] + start + col * spacing;
+        if constexpr (D == 3) x[1] = centre[1] + start + row * spacing;
+        x[D - 1] = height;
+        if (!container.contains(x, -0.5 * engine_.cutoff_ratio())) continue;  // circular cross-section
+        if (!within_mesh(walls, x, 1.0)) continue;
         add_particle(x, random_velocity(), Spin<D>{}, 1.0 - settings_.polydispersity * unit(random_));
         ++placed;
       }

@@ -5,8 +5,10 @@
 #include <chrono>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <random>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "hopperdem/io/archive.hpp"
@@ -117,6 +119,11 @@ private:
   void place_from_file();
   double bed_top() const;
   bool random_point_in_slab(double low, double high, double diameter, Vec<D>& x);
+  // A mesh container's walls near a slab (none for the analytic ones) and whether a new
+  // particle there lies inside them, clear of their reach.
+  using MeshWalls = std::conditional_t<D == 3, std::optional<SlabWalls>, std::monostate>;
+  MeshWalls mesh_walls(double low, double high) const;
+  bool within_mesh(const MeshWalls& walls, const Vec<D>& x, double diameter) const;
   Vec<D> random_velocity();
   void note(std::string message);
 
