@@ -240,6 +240,34 @@ TEST(Mesh, SphereRollsAndSlidesAcrossTrianglesAsOnAPlane) {
   }
 }
 
+// Each surface its own wall material: two spheres sliding down an incline side by side, one
+// on each of two floor surfaces with μ_w 0.1 and 0.2, each at g (sin θ - μ_w cos θ).
+TEST(Mesh, EachSurfaceSlidesWithItsOwnFriction) {
+  const double theta = 40 * std::numbers::pi / 180;  // tan θ > 3.5 μ_w: both slide
+  std::vector<MeshSurface> floors;
+  for (const char* name : {"slippery", "rough"}) {
+    TriangleMesh m = floor_mesh(20, 20, 0.2);
+    for (Vec3& x : m.vertices) x[1] += floors.empty() ? -20 : 20;
+    floors.push_back({name, m});
+  }
+  Settings s = mesh_box(floors);
+  s.law = HookeLaw{2000.0};
+  s.gravity = {std::sin(theta), 0.0, -std::cos(theta)};
+  s.wall_pair = {0.6, 0.37, 0.5, 0.5};
+  s.surface_pairs = {s.wall_pair, s.wall_pair};
+  s.surface_pairs[0].friction = 0.1;
+  s.surface_pairs[1].friction = 0.2;
+  Simulation<3> sim(s);
+  for (const double y : {-10.0, 10.0}) sim.add_particle(at(-15.0, y, 0.5 - 0.5 * std::cos(theta) / 2000.0), Vec3{}, Vec3{}, 1.0);
+  sim.run_until(1.0);
+  const Vec3 v0[2] = {sim.particles().velocity[0], sim.particles().velocity[1]};
+  sim.run_until(4.0);
+  for (int k = 0; k < 2; ++k) {
+    const double mu = s.surface_pairs[k].friction, expected = std::sin(theta) - mu * std::cos(theta);
+    EXPECT_NEAR((sim.particles().velocity[k][0] - v0[k][0]) / 3.0, expected, 0.005 * expected) << "mu_w " << mu;
+  }
+}
+
 // Oblique impacts without damping or friction, on a face (across the diagonal its two
 // triangles share), on a convex edge and on a convex corner of a cube: the sphere leaves with
 // the kinetic energy it came with (no energy gained where triangles meet).
@@ -514,8 +542,11 @@ count = 1
 open = 1
 stop = 2
 )";
-  const io::Scenario scenario = io::parse_scenario(text, "mesh.toml", {}, dir_);
+  const io::Scenario scenario = io::parse_scenario(text + "[mesh.materials.floor]\nfriction = 0.12\n", "mesh.toml", {}, dir_);
   ASSERT_EQ(scenario.settings.container, ContainerKind::mesh);
+  ASSERT_EQ(scenario.settings.surface_pairs.size(), 1u);
+  EXPECT_EQ(scenario.settings.surface_pairs[0].friction, 0.12);
+  EXPECT_EQ(scenario.settings.surface_pairs[0].displacement_ratio, scenario.settings.wall_pair.displacement_ratio);
   ASSERT_EQ(scenario.settings.mesh_surfaces.size(), 1u);
   const TriangleMesh& mesh = scenario.settings.mesh_surfaces[0].mesh;
   // (1, 1, 0) scaled to (4, 4, 0), turned a quarter about z to (-4, 4, 0), moved to (-2, 4, 0).
@@ -526,6 +557,7 @@ stop = 2
   ASSERT_EQ(again.settings.mesh_surfaces.size(), 1u);
   EXPECT_EQ(again.settings.mesh_surfaces[0].name, "floor");
   EXPECT_EQ(again.settings.mesh_surfaces[0].mesh.vertices, mesh.vertices);
+  EXPECT_EQ(again.settings.surface_pairs, scenario.settings.surface_pairs);
   // The sphere settles on the placed floor.
   Simulation<3> sim(scenario.settings);
   sim.run_until(2.0);
@@ -554,6 +586,12 @@ stop = 2
   expect_refused("[simulation]\ndimension = 2\n[container]\nkind = \"mesh\"\n" + surface + rest, "dimension = 3");
   expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nfile = \"none.stl\"\n" + rest, "no such file");
   expect_refused(surface + rest, "only read with container.kind = \"mesh\"");
+  expect_refused("[container]\nkind = \"mesh\"\n" + surface + rest + "[mesh.materials.floor]\nfriction = 1\n",
+                 "[mesh.materials.floor] names no surface (the surfaces: surface_0)");
+  expect_refused("[container]\nkind = \"mesh\"\n" + surface + rest + "[mesh.materials.surface_0]\ngrip = 1\n",
+                 "unknown key 'grip' in [mesh.materials.surface_0]");
+  expect_refused("[container]\nkind = \"mesh\"\n" + surface + rest + "[mesh.materials.surface_0]\nfriction = -1\n",
+                 "expected a number >= 0");
 }
 
 // The paper's hopper as meshes: the cylinder and the 19° cone each one smooth region (the

@@ -23,6 +23,7 @@ struct MaterialPair {
   double normal_damping = 0.5;      // c_n, fraction of critical damping (eq. 9)
   double tangential_damping = 0.5;  // c_t (eq. 11)
   double tangential_stiffness = 0.0;  // k_t of the linear tangential model; 0: 2/7 of the contact's k_N
+  bool operator==(const MaterialPair&) const = default;
 };
 
 // The choices SPEC leaves open ("conventions"), each a setting; the defaults are SPEC's.

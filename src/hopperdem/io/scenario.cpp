@@ -86,15 +86,18 @@ std::string where(const std::string& source, const toml::node& node) {
   return at.line ? fmt::format("{}:{}:{}", source, at.line, at.column) : source;
 }
 
-constexpr const char* kMeshSurfaces = "mesh.surfaces";  // an array of tables, outside the registry
+constexpr const char* kMeshSurfaces = "mesh.surfaces";    // an array of tables, outside the registry
+constexpr const char* kMeshMaterials = "mesh.materials";  // a table of tables by surface name, likewise
+constexpr std::array<const char*, 5> kMaterialKeys = {"friction", "displacement_ratio", "normal_damping",
+                                                      "tangential_damping", "tangential_stiffness"};
 
-// Collects every leaf key path of the table, rejecting unknown keys (the array of tables
-// mesh.surfaces is collected whole).
+// Collects every leaf key path of the table, rejecting unknown keys (mesh.surfaces and
+// mesh.materials are collected whole).
 void collect(const toml::table& table, const std::string& prefix, const std::string& source,
              std::map<std::string, const toml::node*>& leaves) {
   for (const auto& [name, node] : table) {
     const std::string key = prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
-    if (find_spec(key) || key == kMeshSurfaces) {
+    if (find_spec(key) || key == kMeshSurfaces || key == kMeshMaterials) {
       leaves[key] = &node;
     } else if (node.is_table() && is_table_prefix(key)) {
       collect(*node.as_table(), key, source, leaves);
@@ -261,6 +264,64 @@ std::vector<MeshSurfaceSpec> mesh_surfaces(const toml::node* node, const std::st
   return surfaces;
 }
 
+// [mesh.materials.NAME]: each table's keys those of a wall material, each value a number >= 0
+// (displacement_ratio > 0).
+std::vector<SurfaceMaterialSpec> mesh_materials(const toml::node* node, const std::string& source) {
+  std::vector<SurfaceMaterialSpec> materials;
+  if (!node) return materials;
+  const std::string allowed = fmt::format("{}", fmt::join(kMaterialKeys, ", "));
+  const toml::table* tables = node->as_table();
+  if (!tables)
+    throw InputError(fmt::format("{}: mesh.materials must be tables by surface name: [mesh.materials.walls] with "
+                                 "any of {}",
+                                 where(source, *node), allowed));
+  for (const auto& [name, table] : *tables) {
+    SurfaceMaterialSpec material{std::string(name.str()), {}};
+    if (!table.is_table())
+      throw InputError(fmt::format("{}: mesh.materials.{} must be a table ([mesh.materials.{}] with any of {})",
+                                   where(source, table), material.surface, material.surface, allowed));
+    for (const auto& [key_name, value] : *table.as_table()) {
+      const std::string key(key_name.str());
+      if (std::find(kMaterialKeys.begin(), kMaterialKeys.end(), key) == kMaterialKeys.end())
+        throw InputError(fmt::format("{}: unknown key '{}' in [mesh.materials.{}] (allowed: {})", where(source, value),
+                                     key, material.surface, allowed));
+      const auto f = value.value<double>();
+      const bool positive = key == "displacement_ratio";
+      if (!f || !std::isfinite(*f) || *f < 0 || (positive && *f == 0))
+        throw InputError(fmt::format("{}: mesh.materials.{}.{} = {} is not allowed: expected a number {}",
+                                     where(source, value), material.surface, key, describe(value),
+                                     positive ? "> 0" : ">= 0"));
+      material.values.emplace_back(key, *f);
+    }
+    materials.push_back(std::move(material));
+  }
+  return materials;
+}
+
+// Each mesh surface's wall material: contact.wall_*, with its [mesh.materials.NAME] keys.
+std::vector<MaterialPair> surface_pairs(const Settings& s, const std::vector<SurfaceMaterialSpec>& materials,
+                                        const std::string& source) {
+  std::vector<MaterialPair> pairs(s.mesh_surfaces.size(), s.wall_pair);
+  for (const SurfaceMaterialSpec& material : materials) {
+    std::vector<std::string> names;
+    for (const MeshSurface& surface : s.mesh_surfaces) names.push_back(surface.name);
+    const auto found = std::find(names.begin(), names.end(), material.surface);
+    if (found == names.end())
+      fail(source, fmt::format("[mesh.materials.{}] names no surface (the surfaces: {})", material.surface,
+                               fmt::join(names, ", ")));
+    MaterialPair& pair = pairs[found - names.begin()];
+    for (const auto& [key, value] : material.values) {
+      double* field = key == "friction"             ? &pair.friction
+                      : key == "displacement_ratio" ? &pair.displacement_ratio
+                      : key == "normal_damping"     ? &pair.normal_damping
+                      : key == "tangential_damping" ? &pair.tangential_damping
+                                                    : &pair.tangential_stiffness;
+      *field = value;
+    }
+  }
+  return pairs;
+}
+
 // A surface's STL file, placed: scaled, rotated about x, then y, then z, then offset.
 MeshSurface placed_surface(const MeshSurfaceSpec& spec) {
   MeshSurface surface{spec.name, read_stl(spec.file), spec.gate};
@@ -309,7 +370,8 @@ MeshShape mesh_shape(const std::map<std::string, SettingValue>& v, const std::st
 }
 
 Settings build_settings(const std::map<std::string, SettingValue>& v, const std::string& source,
-                        const std::filesystem::path& base_directory, const std::vector<MeshSurfaceSpec>& meshes) {
+                        const std::filesystem::path& base_directory, const std::vector<MeshSurfaceSpec>& meshes,
+                        const std::vector<SurfaceMaterialSpec>& materials) {
   auto real = [&](const char* key) { return get<double>(v, key); };
   auto text = [&](const char* key) { return get<std::string>(v, key); };
   Settings s;
@@ -354,9 +416,10 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                                    : fmt::format("mesh.shape = \"{}\" has its gate: no [[mesh.surfaces]] may be one",
                                                  shape));
     s.feature_angle = real("mesh.feature_angle");
-  } else if (!meshes.empty() || shape != "none") {
+  } else if (!meshes.empty() || shape != "none" || !materials.empty()) {
     fail(source, fmt::format("{} only read with container.kind = \"mesh\" (here \"{}\")",
-                             meshes.empty() ? "mesh.shape is" : "[[mesh.surfaces]] are", kind));
+                             !meshes.empty() ? "[[mesh.surfaces]] are" : shape != "none" ? "mesh.shape is" : "[mesh.materials] are",
+                             kind));
   }
   const std::string law = text("contact.law");
   if (law == "hertz") s.law = HertzLaw{real("contact.hertz.modulus")};
@@ -374,6 +437,7 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.wall_pair = {real("contact.wall_friction"), real("contact.wall_displacement_ratio"),
                  real("contact.wall_normal_damping"), real("contact.wall_tangential_damping"),
                  real("contact.wall_tangential_stiffness")};
+  if (s.container == ContainerKind::mesh) s.surface_pairs = surface_pairs(s, materials, source);
 
   ContactConventions& c = s.conventions;
   const std::string damping = text("contact.damping_model");
@@ -494,6 +558,16 @@ toml::table as_toml(const Scenario& scenario) {
     if (!root.contains("mesh")) root.insert("mesh", toml::table{});
     root["mesh"].as_table()->insert("surfaces", std::move(surfaces));
   }
+  if (!scenario.mesh_materials.empty()) {
+    toml::table materials;
+    for (const SurfaceMaterialSpec& m : scenario.mesh_materials) {
+      toml::table values;
+      for (const auto& [key, value] : m.values) values.insert(key, value);
+      materials.insert(m.surface, std::move(values));
+    }
+    if (!root.contains("mesh")) root.insert("mesh", toml::table{});
+    root["mesh"].as_table()->insert("materials", std::move(materials));
+  }
   return root;
 }
 
@@ -518,6 +592,10 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
     scenario.mesh_surfaces = mesh_surfaces(surfaces->second, source, base_directory);
     leaves.erase(surfaces);
   }
+  if (const auto materials = leaves.find(kMeshMaterials); materials != leaves.end()) {
+    scenario.mesh_materials = mesh_materials(materials->second, source);
+    leaves.erase(materials);
+  }
 
   // The dimension picks the defaults of everything else, so it is read first.
   int dimension = 3;
@@ -533,7 +611,7 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
     values[spec.key] = value;
     scenario.resolved.emplace_back(spec.key, std::move(value));
   }
-  scenario.settings = build_settings(values, source, base_directory, scenario.mesh_surfaces);
+  scenario.settings = build_settings(values, source, base_directory, scenario.mesh_surfaces, scenario.mesh_materials);
 
   scenario.time_step_limit = time_step_limit(scenario.settings, &scenario.time_step_detail);
   if (scenario.settings.step > scenario.time_step_limit)
@@ -573,6 +651,10 @@ std::string resolved_as_toml(const Scenario& scenario) {
     out += fmt::format("\n[[mesh.surfaces]]\nname = {}\nfile = {}\nscale = {}\nrotation = {}\noffset = {}\ngate = {}\n",
                        format_value(m.name), format_value(m.file), format_value(m.scale), format_value(m.rotation),
                        format_value(m.offset), format_value(m.gate));
+  for (const SurfaceMaterialSpec& m : scenario.mesh_materials) {
+    out += fmt::format("\n[mesh.materials.{}]\n", format_value(m.surface));
+    for (const auto& [key, value] : m.values) out += fmt::format("{} = {}\n", key, format_value(value));
+  }
   return out;
 }
 
@@ -630,6 +712,15 @@ scale = 1.0              # coordinates times this (e.g. 1/d for a drawing in mil
 rotation = [0, 0, 0]     # degrees about x, then y, then z, after scaling
 offset = [0, 0, 0]       # added last; the outlet plane is z = 0
 gate = false             # removed at time.open (at most one surface, the built-in shape's included)
+```
+
+Each surface, built-in or from a file, may have its own wall material: a `[mesh.materials.NAME]`
+table with any of friction, displacement_ratio, normal_damping, tangential_damping and
+tangential_stiffness; the keys it leaves out come from `contact.wall_*`.
+
+```toml
+[mesh.materials.ends]    # a plane-flow wedge's end walls, of glass
+friction = 0.1
 ```
 )";
 }

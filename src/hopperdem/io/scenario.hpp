@@ -41,10 +41,19 @@ struct MeshSurfaceSpec {
   bool gate = false;
 };
 
+// One [mesh.materials.NAME] table: the wall material of the mesh surface NAME, its keys
+// (friction, displacement_ratio, normal_damping, tangential_damping, tangential_stiffness) in
+// place of contact.wall_*.
+struct SurfaceMaterialSpec {
+  std::string surface;
+  std::vector<std::pair<std::string, double>> values;  // as written
+};
+
 struct Scenario {
   Settings settings;
   std::vector<std::pair<std::string, SettingValue>> resolved;  // every key, in registry order
   std::vector<MeshSurfaceSpec> mesh_surfaces;                  // container.kind = "mesh"
+  std::vector<SurfaceMaterialSpec> mesh_materials;             // container.kind = "mesh"
   std::string source;                                          // file name, for messages
   double time_step_limit = 0;
   std::string time_step_detail;

@@ -81,7 +81,16 @@ Engine<D>::Engine(const Settings& settings, const Communicator& comm)
   thread_torque_.resize(threads_);
   thread_counters_.resize(threads_);
   thread_records_.resize(threads_);
-  wall_batches_.resize(threads_);
+  wall_materials_ = {settings.wall_pair};
+  patch_material_.assign(container_.patches.size(), 0);
+  for (std::size_t w = 0; w < container_.patches.size() && !settings.surface_pairs.empty(); ++w) {
+    const MaterialPair& own = settings.surface_pairs.at(container_.patches[w].surface);
+    auto known = std::find(wall_materials_.begin(), wall_materials_.end(), own);
+    if (known == wall_materials_.end()) known = wall_materials_.insert(known, own);
+    patch_material_[w] = static_cast<std::uint8_t>(known - wall_materials_.begin());
+  }
+  if (wall_materials_.size() > 255) throw InputError("more than 255 distinct wall materials");
+  wall_batches_.resize(threads_ * wall_materials_.size());
   configure_neighbor_grid(neighbors_, settings, container_);
 }
 
@@ -505,7 +514,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
   };
   Particles<D>& p = particles_;
   const auto& patches = container_.patches;
-  const MaterialPair& material = settings_.wall_pair;
+  const std::size_t materials = wall_materials_.size();
   const ContactConventions& conventions = settings_.conventions;
   const bool mirror = conventions.wall == WallModel::mirror;
   const double dt = settings_.step;
@@ -530,10 +539,13 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
       Vec<D> point;
       double lever;
     };
-    ContactBatch<D>& batch = wall_batches_[t];
-    std::array<Owner, ContactBatch<D>::kCapacity> owners;
-    batch.count = 0;
-    auto flush = [&] {
+    ContactBatch<D>* batches = &wall_batches_[t * materials];
+    std::vector<std::array<Owner, ContactBatch<D>::kCapacity>> owners_of(materials);
+    for (std::size_t m = 0; m < materials; ++m) batches[m].count = 0;
+    auto flush = [&](std::size_t m) {
+      ContactBatch<D>& batch = batches[m];
+      const auto& owners = owners_of[m];
+      const MaterialPair& material = wall_materials_[m];
       if (vector) {
         vector_contact_batch(batch, settings_.law, settings_.tangential, material, conventions, dt, counters);
       } else {
@@ -642,13 +654,15 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
                                           p.mass[i],  // m_eff = m_i (SPEC §4)
                                           p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
         fresh.patch[c] = static_cast<std::int32_t>(contact.patch);  // its δ_t comes with the batch
-        owners[batch.count] = {static_cast<std::uint32_t>(i), c, contact.patch, contact.point, lever};
-        batch.add(geometry, displacement);
+        const std::size_t m = patch_material_[contact.patch];
+        owners_of[m][batches[m].count] = {static_cast<std::uint32_t>(i), c, contact.patch, contact.point, lever};
+        batches[m].add(geometry, displacement);
       }
       old = fresh;  // contacts not seen this step have ended: their histories go
-      if (batch.count + WallHistory<D>::kCapacity > ContactBatch<D>::kCapacity) flush();  // room for the next
+      for (std::size_t m = 0; m < materials; ++m)
+        if (batches[m].count + WallHistory<D>::kCapacity > ContactBatch<D>::kCapacity) flush(m);  // room for the next
     }
-    flush();
+    for (std::size_t m = 0; m < materials; ++m) flush(m);
     thread_counters_[t].merge(counters);
   }
   if (domain_.comm().any(overfull))  // every rank stops, not only the one that found it

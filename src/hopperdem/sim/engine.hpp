@@ -151,7 +151,12 @@ private:
   // thread order so that a run is reproducible for a given thread count
   int threads_ = 1;
   std::vector<ParticleRows> particle_rows_;  // the vector pair pass's copy of the particles
-  std::vector<ContactBatch<D>> wall_batches_;  // a thread's particle–wall contacts for the vector kernel
+  // The distinct wall materials (one for the analytic containers; a mesh's surfaces may each
+  // have their own) and each patch's: a batch of wall contacts is of one material.
+  std::vector<MaterialPair> wall_materials_;
+  std::vector<std::uint8_t> patch_material_;
+  // thread t's particle–wall contacts of material m, for the vector kernel: [t * materials + m]
+  std::vector<ContactBatch<D>> wall_batches_;
   std::vector<std::vector<Vec<D>>> thread_force_;
   std::vector<std::vector<Spin<D>>> thread_torque_;
   // The slots each thread's share of the contact list touches, [first, last] (first > last: none),

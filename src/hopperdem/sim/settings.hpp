@@ -60,6 +60,8 @@ struct Settings {
   TangentialModel tangential = MindlinTangential{};
   MaterialPair particle_pair;
   MaterialPair wall_pair{0.3, 0.37, 0.5, 0.5};
+  // Container mesh: each surface's wall material, by surface index (empty: all wall_pair).
+  std::vector<MaterialPair> surface_pairs;
   ContactConventions conventions;
 
   // time
