@@ -523,16 +523,18 @@ TEST_F(StlFile, BadFilesAreRefusedSayingWhy) {
 // named.
 TEST_F(StlFile, ScenarioPlacesItsSurfacesAndRoundTrips) {
   write("square.stl", binary_stl(kSquare, "square"));
-  write("bed.csv", "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter\n1,1.0,2.0,0.6,0,0,0,0,0,0,1\n");
+  write("bed.csv", "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter\n1,1.0,2.0,10.6,0,0,0,0,0,0,1\n");
   const std::string text = R"(
 [container]
 kind = "mesh"
+[mesh]
+shape = "cone"
 [[mesh.surfaces]]
 name = "floor"
 file = "square.stl"
 scale = 4.0
 rotation = [0, 0, 90]
-offset = [2, 0, 0]
+offset = [2, 0, 10]
 [fill]
 method = "file"
 [particles]
@@ -541,27 +543,29 @@ count = 1
 [time]
 open = 1
 stop = 2
+step = 0.0005
 )";
   const io::Scenario scenario = io::parse_scenario(text + "[mesh.materials.floor]\nfriction = 0.12\n", "mesh.toml", {}, dir_);
   ASSERT_EQ(scenario.settings.container, ContainerKind::mesh);
-  ASSERT_EQ(scenario.settings.surface_pairs.size(), 1u);
-  EXPECT_EQ(scenario.settings.surface_pairs[0].friction, 0.12);
-  EXPECT_EQ(scenario.settings.surface_pairs[0].displacement_ratio, scenario.settings.wall_pair.displacement_ratio);
-  ASSERT_EQ(scenario.settings.mesh_surfaces.size(), 1u);
-  const TriangleMesh& mesh = scenario.settings.mesh_surfaces[0].mesh;
-  // (1, 1, 0) scaled to (4, 4, 0), turned a quarter about z to (-4, 4, 0), moved to (-2, 4, 0).
+  ASSERT_EQ(scenario.settings.surface_pairs.size(), 3u);  // the cone's walls and gate, the floor
+  EXPECT_EQ(scenario.settings.surface_pairs[0], scenario.settings.wall_pair);
+  EXPECT_EQ(scenario.settings.surface_pairs[2].friction, 0.12);
+  EXPECT_EQ(scenario.settings.surface_pairs[2].displacement_ratio, scenario.settings.wall_pair.displacement_ratio);
+  ASSERT_EQ(scenario.settings.mesh_surfaces.size(), 3u);
+  const TriangleMesh& mesh = scenario.settings.mesh_surfaces[2].mesh;
+  // (1, 1, 0) scaled to (4, 4, 0), turned a quarter about z to (-4, 4, 0), moved to (-2, 4, 10).
   const bool found = std::any_of(mesh.vertices.begin(), mesh.vertices.end(),
-                                 [](const Vec3& x) { return norm(x - at(-2, 4, 0)) < 1e-12; });
+                                 [](const Vec3& x) { return norm(x - at(-2, 4, 10)) < 1e-12; });
   EXPECT_TRUE(found);
   const io::Scenario again = io::parse_scenario(io::resolved_as_toml(scenario), "resolved.toml");
-  ASSERT_EQ(again.settings.mesh_surfaces.size(), 1u);
-  EXPECT_EQ(again.settings.mesh_surfaces[0].name, "floor");
-  EXPECT_EQ(again.settings.mesh_surfaces[0].mesh.vertices, mesh.vertices);
+  ASSERT_EQ(again.settings.mesh_surfaces.size(), 3u);
+  EXPECT_EQ(again.settings.mesh_surfaces[2].name, "floor");
+  EXPECT_EQ(again.settings.mesh_surfaces[2].mesh.vertices, mesh.vertices);
   EXPECT_EQ(again.settings.surface_pairs, scenario.settings.surface_pairs);
   // The sphere settles on the placed floor.
   Simulation<3> sim(scenario.settings);
   sim.run_until(2.0);
-  EXPECT_NEAR(sim.particles().position[0][2], 0.5, 0.01);
+  EXPECT_NEAR(sim.particles().position[0][2], 10.5, 0.01);
 
   auto expect_refused = [&](const std::string& bad, const std::string& fragment) {
     try {
@@ -572,7 +576,7 @@ stop = 2
     }
   };
   const std::string surface = "[[mesh.surfaces]]\nfile = \"square.stl\"\n";
-  const std::string rest = "[fill]\nmethod = \"file\"\n[particles]\nfile = \"bed.csv\"\n";
+  const std::string rest = "[fill]\nmethod = \"file\"\n[particles]\nfile = \"bed.csv\"\n[time]\nstep = 0.0005\n";
   expect_refused("[container]\nkind = \"mesh\"\n" + rest, "needs its surfaces");
   expect_refused("[container]\nkind = \"mesh\"\n" + surface + "colour = 1\n" + rest, "unknown key 'colour'");
   expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nname = \"x\"\n" + rest, "without file");
@@ -586,12 +590,24 @@ stop = 2
   expect_refused("[simulation]\ndimension = 2\n[container]\nkind = \"mesh\"\n" + surface + rest, "dimension = 3");
   expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nfile = \"none.stl\"\n" + rest, "no such file");
   expect_refused(surface + rest, "only read with container.kind = \"mesh\"");
-  expect_refused("[container]\nkind = \"mesh\"\n" + surface + rest + "[mesh.materials.floor]\nfriction = 1\n",
-                 "[mesh.materials.floor] names no surface (the surfaces: surface_0)");
-  expect_refused("[container]\nkind = \"mesh\"\n" + surface + rest + "[mesh.materials.surface_0]\ngrip = 1\n",
+  const std::string cone = "[container]\nkind = \"mesh\"\n[mesh]\nshape = \"cone\"\n";
+  expect_refused(cone + surface + rest + "[mesh.materials.floor]\nfriction = 1\n",
+                 "[mesh.materials.floor] names no surface (the surfaces: walls, gate, surface_0)");
+  expect_refused(cone + surface + rest + "[mesh.materials.surface_0]\ngrip = 1\n",
                  "unknown key 'grip' in [mesh.materials.surface_0]");
-  expect_refused("[container]\nkind = \"mesh\"\n" + surface + rest + "[mesh.materials.surface_0]\nfriction = -1\n",
-                 "expected a number >= 0");
+  expect_refused(cone + surface + rest + "[mesh.materials.surface_0]\nfriction = -1\n", "expected a number >= 0");
+  // Outlets: a bare plate, or a hopper placed above the outlet plane, leaves it open to the
+  // sides; a gate smaller than the orifice lets particles through.
+  const HopperShape paper{14.0, 9.0, 19.0, 50.0};
+  const std::vector<MeshSurface> hopper = hopper_mesh(paper, 64);
+  io::write_stl(dir_ / "walls.stl", hopper[0].mesh, "walls");
+  io::write_stl(dir_ / "gate.stl", hopper[1].mesh, "gate");
+  const std::string walls = "[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nfile = \"walls.stl\"\n";
+  expect_refused("[container]\nkind = \"mesh\"\n" + surface + rest, "open to the sides");
+  expect_refused(walls + "offset = [0, 0, 5]\n" + rest, "open to the sides: just above it (z = 0.25)");
+  expect_refused(walls + "[[mesh.surfaces]]\nfile = \"square.stl\"\ngate = true\n" + rest,
+                 "the gate does not cover the outlet");
+  io::parse_scenario(walls + "[[mesh.surfaces]]\nfile = \"gate.stl\"\ngate = true\n" + rest, "good.toml", {}, dir_);
 }
 
 // The paper's hopper as meshes: the cylinder and the 19° cone each one smooth region (the

@@ -1,10 +1,13 @@
 #include "hopperdem/geometry/mesh.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
 #include <numeric>
+#include <optional>
 #include <tuple>
 #include <variant>
 #include <utility>
@@ -243,6 +246,21 @@ SlabWalls::SlabWalls(const Container<3>& container, double low, double high, dou
   }
 }
 
+namespace {
+
+// Whether the ray from x along `direction` meets the triangle (Möller–Trumbore: where it meets
+// the plane, in the triangle's barycentric u, v; edges and corners count).
+bool ray_meets(const Triangle& t, const Vec3& x, const Vec3& direction) {
+  const Vec3 e1 = t.b - t.a, e2 = t.c - t.a, p = cross(direction, e2);
+  const double det = dot(e1, p);
+  if (std::abs(det) <= 1e-12 * norm(e1) * norm(e2)) return false;  // the ray runs along the plane
+  const Vec3 s = x - t.a, q = cross(s, e1);
+  const double u = dot(s, p) / det, v = dot(direction, q) / det;
+  return u >= 0.0 && v >= 0.0 && u + v <= 1.0 && dot(e2, q) / det > 0.0;
+}
+
+}  // namespace
+
 bool SlabWalls::admits(const Vec3& x, double clearance) const {
   // The ray's direction is horizontal and generic (1 radian from x), so that it passes through
   // no corner or edge of a mesh built on a grid or a circle, where a crossing would count twice.
@@ -250,15 +268,48 @@ bool SlabWalls::admits(const Vec3& x, double clearance) const {
   bool inside = false;
   for (const Triangle& t : triangles_) {
     if (norm2(t.nearest(x) - x) < clearance * clearance) return false;
-    // Möller–Trumbore: where the ray meets the triangle's plane, in its barycentric (u, v).
-    const Vec3 e1 = t.b - t.a, e2 = t.c - t.a, p = cross(direction, e2);
-    const double det = dot(e1, p);
-    if (std::abs(det) <= 1e-12 * norm(e1) * norm(e2)) continue;  // the ray runs along the plane
-    const Vec3 s = x - t.a, q = cross(s, e1);
-    const double u = dot(s, p) / det, v = dot(direction, q) / det;
-    if (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && dot(e2, q) / det > 0.0) inside = !inside;
+    if (ray_meets(t, x, direction)) inside = !inside;
   }
   return inside;
+}
+
+std::string outlet_problem(const Container<3>& container) {
+  constexpr double above = 0.25;  // σ: where the walls must enclose the outlet plane
+  const SlabWalls walls(container, above, above, 0.0);
+  std::vector<Triangle> floor, gate;  // what a particle falling through the plane may meet
+  for (const WallPatch<3>& patch : container.patches)
+    if (const auto* t = std::get_if<Triangle>(&patch.shape); t && t->bounds().lower[2] < above)
+      (patch.is_gate ? gate : floor).push_back(*t);
+  // Points on a lattice just above the plane, shifted off any grid a mesh may be built on.
+  const Vec3 down{{0.0, 0.0, -1.0}};
+  const double extent = std::max(container.upper[0] - container.lower[0], container.upper[1] - container.lower[1]);
+  const double spacing = std::max(0.25, extent / 120.0), shift = 0.3183098861837907 * spacing;
+  std::size_t inside = 0, opening = 0;
+  std::optional<Vec3> leak;
+  for (double x = container.lower[0] + shift; x < container.upper[0]; x += spacing)
+    for (double y = container.lower[1] + shift; y < container.upper[1]; y += spacing) {
+      const Vec3 point{{x, y, above}};
+      if (!walls.admits(point, 0.0)) continue;
+      ++inside;
+      auto met = [&](const std::vector<Triangle>& ts) {
+        return std::any_of(ts.begin(), ts.end(), [&](const Triangle& t) { return ray_meets(t, point, down); });
+      };
+      if (met(floor)) continue;
+      ++opening;
+      if (!gate.empty() && !leak && !met(gate)) leak = point;
+    }
+  if (inside == 0)
+    return fmt::format("the walls leave the outlet plane open to the sides: just above it (z = {}) no point lies "
+                       "inside them (they reach from z = {:.4g} to {:.4g}; the outlet plane is z = 0: move them with "
+                       "offset)",
+                       above, container.lower[2], container.upper[2]);
+  if (leak)
+    return fmt::format("the gate does not cover the outlet: particles would fall through the outlet plane at "
+                       "({:.3g}, {:.3g}) while the gate is shut",
+                       (*leak)[0], (*leak)[1]);
+  if (opening == 0 && !gate.empty())
+    return "the gate covers no outlet: the walls close the outlet plane everywhere, so nothing can discharge";
+  return {};
 }
 
 Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, double feature_angle_degrees) {

@@ -78,6 +78,11 @@ class SlabWalls {
   std::vector<Triangle> triangles_;
 };
 
+// What is wrong with a mesh container's outlet (io/scenario refuses such a mesh), or "": the
+// walls must enclose the outlet plane z = 0 laterally (a mesh placed above or below it, or a
+// bare plate, does not), and a gate must cover the opening they leave there.
+std::string outlet_problem(const Container<3>& container);
+
 // The container of these surfaces: one patch per triangle (degenerate triangles left out),
 // the bounding box of all of them.
 Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, double feature_angle_degrees);

@@ -416,6 +416,9 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                                    : fmt::format("mesh.shape = \"{}\" has its gate: no [[mesh.surfaces]] may be one",
                                                  shape));
     s.feature_angle = real("mesh.feature_angle");
+    if (const std::string problem = outlet_problem(build_mesh_container(s.mesh_surfaces, s.feature_angle));
+        !problem.empty())
+      fail(source, "container.kind = \"mesh\": " + problem);
   } else if (!meshes.empty() || shape != "none" || !materials.empty()) {
     fail(source, fmt::format("{} only read with container.kind = \"mesh\" (here \"{}\")",
                              !meshes.empty() ? "[[mesh.surfaces]] are" : shape != "none" ? "mesh.shape is" : "[mesh.materials] are",
