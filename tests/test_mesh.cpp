@@ -96,8 +96,9 @@ TEST(Mesh, GridListsEveryTriangleASphereCanTouch) {
     const Vec3 x = at(u(random), u(random), 0.2 * u(random));
     const auto listed = grid.near(x);
     for (std::size_t w = 0; w < c.patches.size(); ++w)
-      if (norm(c.patches[w].nearest(x) - x) < 0.8)
+      if (norm(c.patches[w].nearest(x) - x) < 0.8) {
         EXPECT_NE(std::find(listed.begin(), listed.end(), w), listed.end()) << "triangle " << w << " missed";
+      }
   }
 }
 
@@ -170,6 +171,45 @@ TEST(Mesh, SphereOverAFineTriangulationFeelsOneContact) {
   }
 }
 
+// Over a convex feature the surface comes closest at one point: near the apex of a faceted
+// cone (an insert's tip: 64 facets meet there) and over a face beside a convex edge, where
+// the other facets' nearest points all lie on the facet below the sphere, it feels one
+// contact, with a flat wall's force at its distance, also with the CI law's long reach.
+TEST(Mesh, SphereNearAConvexApexOrEdgeFeelsOneContact) {
+  Settings flat = scenes::quiet_box(3, ContinuousLaw{});
+  flat.box = {40, 40, 40};
+  MeshShape insert;
+  insert.kind = BuiltinShape::insert;
+  const std::vector<MeshSurface> shape = builtin_mesh({14.0, 6.0, 30.0, 50.0}, insert);
+  const MeshSurface& cone = shape.back();  // the insert: apex at its highest corner
+  Vec3 apex = cone.mesh.vertices[0];
+  for (const Vec3& v : cone.mesh.vertices)
+    if (v[2] > apex[2]) apex = v;
+  Settings meshed = flat;
+  meshed.container = ContainerKind::mesh;
+  meshed.mesh_surfaces = {cone};
+  const Container<3> container = build_mesh_container(meshed.mesh_surfaces, 15);
+  for (const Vec3& offset : {at(0.03, 0.01, 0.5), at(0.2, -0.1, 0.45), at(-0.35, 0.2, 0.4)}) {
+    const Vec3 centre = apex + offset;
+    double h = INFINITY;
+    for (const auto& patch : container.patches) h = std::min(h, norm(patch.nearest(centre) - centre));
+    const Touch reference = touch(flat, at(0.3, 0.2, h)), t = touch(meshed, centre);
+    EXPECT_EQ(t.contacts, 1u) << offset[0] << " " << offset[1];
+    EXPECT_NEAR(norm(t.force), norm(reference.force), 1e-9 * norm(reference.force)) << offset[0] << " " << offset[1];
+  }
+  // A ridge folded 30°, the sphere over one face 0.2 from the edge.
+  TriangleMesh ridge;
+  const double f = 30 * std::numbers::pi / 180;
+  ridge.vertices = {at(-3, -3, 0), at(0, -3, 0), at(0, 3, 0), at(-3, 3, 0),
+                    at(3 * std::cos(f), -3, -3 * std::sin(f)), at(3 * std::cos(f), 3, -3 * std::sin(f))};
+  ridge.triangles = {{0, 1, 2}, {0, 2, 3}, {1, 4, 5}, {1, 5, 2}};
+  Settings ridged = mesh_box({{"ridge", ridge}});
+  ridged.law = ContinuousLaw{};
+  const Touch over_face = touch(ridged, at(-0.2, 0.1, 0.45));
+  EXPECT_EQ(over_face.contacts, 1u);
+  EXPECT_NEAR(norm(over_face.force), norm(touch(flat, at(0.3, 0.2, 0.45)).force), 1e-9 * norm(over_face.force));
+}
+
 // The force on each surface (an insert's load): spheres at rest on a triangulated floor put
 // their weight on it, and nothing on a surface they do not touch.
 TEST(Mesh, SpheresAtRestPutTheirWeightOnTheFloorSurface) {
@@ -193,6 +233,17 @@ TEST(Mesh, SpheresAtRestPutTheirWeightOnTheFloorSurface) {
   ASSERT_EQ(stress.surface_names(), (std::vector<std::string>{"floor", "roof"}));
   EXPECT_NEAR(stress.surface_force(0)[2], -weight, 1e-6 * weight);
   EXPECT_NEAR(norm(stress.surface_force(1)), 0.0, 1e-12);
+  // Each triangle an element: their normal stresses times their areas are the weight, with no
+  // shear on a level floor, and the roof's triangles carry nothing.
+  double normal_load = 0, shear_load = 0, roof_load = 0;
+  ASSERT_EQ(stress.elements().size(), 72u + 8u);
+  for (const auto& e : stress.elements()) {
+    (e.patch_name == "floor" ? normal_load : roof_load) += stress.normal_stress(e) * e.area;
+    shear_load += std::abs(stress.tangential_stress(e)) * e.area;
+  }
+  EXPECT_NEAR(normal_load, weight, 1e-6 * weight);
+  EXPECT_LT(shear_load, 1e-6 * weight);
+  EXPECT_EQ(roof_load, 0.0);
 }
 
 // Rolling and sliding down a triangulated incline (tilted gravity on a triangulated floor,
@@ -385,7 +436,9 @@ TEST(Mesh, BuiltInShapesAreClosedBelowTheTopWithTheirMeasures) {
         }
       }
     for (const auto& [key, uses] : edges)
-      if (uses != 2) EXPECT_TRUE(uses == 1 && key[2] == 30000000 && key[5] == 30000000) << name << ": an open edge";
+      if (uses != 2) {
+        EXPECT_TRUE(uses == 1 && key[2] == 30000000 && key[5] == 30000000) << name << ": an open edge";
+      }
     EXPECT_EQ(std::count_if(surfaces.begin(), surfaces.end(), [](const MeshSurface& m) { return m.gate; }), 1) << name;
     const Container<3> container = build_mesh_container(surfaces, 15);
     const SlabWalls walls(container, 0.0, 30.0, 1.0);
@@ -414,8 +467,9 @@ TEST(Mesh, GradualAndLatticeFillingPlaceParticlesInsideTheMesh) {
     auto check_new = [&] {
       const Particles<3>& p = sim.particles();
       for (std::size_t i = 0; i < p.size(); ++i)
-        if (seen.insert(p.id[i]).second)  // new: where it was placed
+        if (seen.insert(p.id[i]).second) {  // new: where it was placed
           EXPECT_TRUE(walls.admits(p.position[i], 0.5 * sim.engine().cutoff_ratio() * p.diameter[i] - 1e-9));
+        }
     };
     for (check_new(); sim.phase() == Phase::fill; check_new()) sim.step();
     EXPECT_EQ(sim.inserted(), 300u);

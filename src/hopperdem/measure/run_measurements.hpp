@@ -236,7 +236,8 @@ private:
   // Janssen (vertical section and base), the slice method (converging section), and the
   // hydrostatic line, at one wall element (PHYSICS §2–3).
   Lines wall_theory(const typename WallStress<D>::Element& e) const {
-    if (!container_.has_outlet() || bulk_density_ <= 0) return {};
+    // The lines know the analytic hopper (a mesh's measures need not be one).
+    if (!container_.has_outlet() || container_.kind == ContainerKind::mesh || bulk_density_ <= 0) return {};
     const Settings& s = settings_;
     const double mu = s.particle_pair.friction, mu_w = s.wall_pair.friction;
     const double h = 0.5 * (e.height_low + e.height_high), depth = surface_ - h;

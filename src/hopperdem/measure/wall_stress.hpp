@@ -5,8 +5,9 @@
 // steps of a time window and divided by the number of steps and the element's area.
 // Normal stress is positive in compression; tangential stress is the component along the
 // wall's generating line, positive when the material pulls the wall down (or, on a flat
-// base, towards the axis). Beside the elements, the mean total force on each surface (a mesh
-// container's surfaces: the load on an insert; the gate's while it is shut).
+// base, towards the axis). A mesh's triangles are an element each, their tangential
+// direction straight down their plane. Beside the elements, the mean total force on each
+// surface (a mesh container's surfaces: the load on an insert; the gate's while it is shut).
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -39,11 +40,18 @@ public:
       patch_surface_.push_back(patch.surface);
     }
     frames_.resize(container.patches.size());  // the gate keeps count = 0: not measured
+    std::vector<int> triangles_of_surface(surface_names_.size(), 0);
     for (std::size_t p = 0; p < container.patches.size(); ++p) {
       const WallPatch<D>& patch = container.patches[p];
-      // Not the gate, nor (so far) a mesh's triangles: their stress is per triangle and
-      // surface, not along a patch.
-      if (patch.is_gate || patch.smooth_region >= 0) continue;
+      if (patch.is_gate) continue;
+      if constexpr (D == 3)
+        if (const auto* t = std::get_if<Triangle>(&patch.shape)) {  // a mesh's: one element each
+          frames_[p] = triangle_frame(*t, patch.plane_normal, static_cast<int>(elements_.size()));
+          const Bounds<3> box = t->bounds();
+          elements_.push_back({static_cast<int>(p), surface_names_[patch.surface], triangles_of_surface[patch.surface]++,
+                               box.lower[2], box.upper[2], 0.5 * norm(cross(t->b - t->a, t->c - t->a))});
+          continue;
+        }
       Frame frame = frame_of(patch);
       frame.first = static_cast<int>(elements_.size());
       frame.count = std::max(1, static_cast<int>(std::round(frame.length / element_size)));
@@ -67,8 +75,8 @@ public:
       if (r.wall && r.b < patch_surface_.size()) surface_sums_[patch_surface_[r.b]] -= r.force_on_a;
       if (!r.wall || r.b >= frames_.size() || frames_[r.b].count == 0) continue;
       const Frame& f = frames_[r.b];
-      const auto [s, tangent] = locate(f, r.point);
-      const int e = std::min(f.count - 1, static_cast<int>(s / (f.length / f.count)));
+      const auto [s, tangent] = f.length > 0 ? locate(f, r.point) : std::pair{0.0, f.slope};
+      const int e = f.length > 0 ? std::min(f.count - 1, static_cast<int>(s / (f.length / f.count))) : 0;
       Element& element = elements_[f.first + e];
       const Vec<D> on_wall = -r.force_on_a;
       element.normal_sum += dot(on_wall, r.normal);
@@ -116,8 +124,25 @@ private:
     bool revolved = false;
     double width = 0;        // 3D rectangle: extent across the generating line
     Vec<D> rect_origin{}, rect_axis{};  // 3D rectangle: start point and unit direction
+    Vec<D> slope{};  // a triangle (length 0, one element): its downward direction in its plane
     int first = 0, count = 0;
   };
+
+  // A triangle's one element; its tangential direction straight down its plane, or on a
+  // horizontal triangle towards the axis.
+  static Frame triangle_frame(const Triangle& t, const Vec3& normal, int element) {
+    Frame f;
+    f.first = element;
+    f.count = 1;
+    Vec3 down = Vec3{{0, 0, -1}} + normal[2] * normal;
+    if (norm(down) < 1e-9) {
+      const Vec3 centre = (1.0 / 3.0) * (t.a + t.b + t.c);
+      down = Vec3{{-centre[0], -centre[1], 0.0}};
+      if (norm(down) < 1e-9) down = Vec3{{1.0, 0.0, 0.0}};
+    }
+    f.slope = (1.0 / norm(down)) * down;
+    return f;
+  }
 
   static Frame orient(Frame f) {
     const Vec2 d = f.end - f.start;

@@ -525,6 +525,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
   const bool vector = settings_.vector_pass && vector_pass_covers(settings_.law);
   if (wall_candidates_revision_ != neighbors_.revision()) find_wall_candidates();
   const bool listed = patches.size() > 64;  // candidates in lists, else in a bit mask
+  const bool meshed = container_.kind == ContainerKind::mesh;
 
 #pragma omp parallel num_threads(threads_) reduction(|| : overfull)
   {
@@ -532,6 +533,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
     ContactCounters counters;  // on this thread's stack (no false sharing), merged below
     auto& records = thread_records_[t];
     std::array<Candidate, WallHistory<D>::kCapacity + 1> candidates;
+    std::vector<Candidate> in_reach;  // a particle's patches within its reach, before merging
     // The batch's contacts: whose, which of its wall histories, where, and the lever arm.
     struct Owner {
       std::uint32_t particle;
@@ -586,11 +588,37 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
       // nearer one stands. Triangles of a region facing other ways (across a narrow tube) are
       // other contacts.
       const Vec<D>& x = p.position[i];
-      auto consider = [&](std::size_t w) {
+      auto within_reach = [&](std::size_t w, auto&& use) {
         if (!patches[w].active) return;
         const Vec<D> point = patches[w].nearest(x);
-        const double distance2 = norm2(point - x);
-        if (distance2 >= reach * reach) return;
+        if (const double distance2 = norm2(point - x); distance2 < reach * reach)
+          use(Candidate{static_cast<int>(w), point, distance2});
+      };
+      // The patches it may touch, in order (most particles: none).
+      auto each_patch = [&](auto&& use) {
+        if (listed)
+          for (std::uint32_t k = candidate_start_[q]; k < candidate_start_[q + 1]; ++k) use(candidate_patches_[k]);
+        else
+          for (std::uint64_t near = wall_candidates_[i]; near; near &= near - 1)
+            use(static_cast<std::size_t>(std::countr_zero(near)));
+      };
+      // A triangle whose nearest point is on its edge or corner, and on a nearer triangle of
+      // its surface, is no contact: the surface comes closer beside it (all the facets near a
+      // cone's apex, the face beyond a convex edge).
+      auto shadowed = [&](const Candidate& c) {
+        const WallPatch<D>& patch = patches[c.patch];
+        if (patch.smooth_region < 0) return false;  // an analytic patch
+        if constexpr (D == 3)
+          if (norm2(cross(x - c.point, patch.plane_normal)) < 1e-18 * c.distance2) return false;  // inside the face
+        return std::any_of(in_reach.begin(), in_reach.end(), [&](const Candidate& nearer) {
+          return nearer.distance2 < c.distance2 && patches[nearer.patch].surface == patch.surface &&
+                 norm2(patches[nearer.patch].nearest(c.point) - c.point) < 1e-18;
+        });
+      };
+      auto consider = [&](const Candidate& candidate) {
+        const auto w = static_cast<std::size_t>(candidate.patch);
+        const Vec<D>& point = candidate.point;
+        const double distance2 = candidate.distance2;
         const int region = patches[w].smooth_region;
         for (int c = 0; c < found; ++c) {
           const WallPatch<D>& earlier = patches[candidates[c].patch];
@@ -604,13 +632,16 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
         }
         candidates[found++] = {static_cast<int>(w), point, distance2};
       };
-      // The patches it may touch, in order (most particles: none).
-      if (listed)
-        for (std::uint32_t k = candidate_start_[q]; k < candidate_start_[q + 1] && found <= WallHistory<D>::kCapacity; ++k)
-          consider(candidate_patches_[k]);
-      else
-        for (std::uint64_t near = wall_candidates_[i]; near && found <= WallHistory<D>::kCapacity; near &= near - 1)
-          consider(static_cast<std::size_t>(std::countr_zero(near)));
+      if (meshed) {  // all within reach first: a triangle may be shadowed by one listed after it
+        in_reach.clear();
+        each_patch([&](std::size_t w) { within_reach(w, [&](const Candidate& c) { in_reach.push_back(c); }); });
+        for (const Candidate& c : in_reach)
+          if (found <= WallHistory<D>::kCapacity && !shadowed(c)) consider(c);
+      } else {
+        each_patch([&](std::size_t w) {
+          if (found <= WallHistory<D>::kCapacity) within_reach(w, consider);
+        });
+      }
       if (found > WallHistory<D>::kCapacity) {
         overfull = true;
         found = WallHistory<D>::kCapacity;
