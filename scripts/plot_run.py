@@ -270,7 +270,8 @@ def mesh_section(directory: Path) -> list[tuple[np.ndarray, int]]:
     for triangle, index in zip(points[corners], surface):
         ends = []
         for a, b in ((0, 1), (1, 2), (2, 0)):
-            ya, yb = triangle[a, 1], triangle[b, 1]
+            # a hair off y = 0, so that no corner lies on the plane (meshes often have them there)
+            ya, yb = triangle[a, 1] - 1e-9, triangle[b, 1] - 1e-9
             if (ya < 0) != (yb < 0):  # this edge crosses y = 0
                 t = ya / (ya - yb)
                 x = triangle[a] + t * (triangle[b] - triangle[a])
@@ -484,10 +485,23 @@ def plot_wall_stress(run: Run, window: str):
     present = list(dict.fromkeys(rows.text("patch")))
     patches = [p for p in PATCH_ORDER if p in present] + [p for p in present if p not in PATCH_ORDER]
     labelled = set()
+    meshed = run.get("container", "kind") == "mesh"
     for patch in patches:
         p = rows.select(rows.text("patch") == patch)
         p = p.select(np.argsort(p.num("height")))
         height = p.num("height")
+        if meshed:  # one point per triangle, faint, and the area-weighted mean of 2σ height bands
+            faint = dict(marker=".", markersize=3, linestyle="none", alpha=0.3)
+            line, = normal.plot(p.num("normal_stress"), height, **faint)
+            tangential.plot(p.num("tangential_stress"), height, color=line.get_color(), **faint)
+            area, band = p.num("area"), np.floor(height / 2.0)
+            bands = np.unique(band)
+            mid = [float(np.mean(height[band == b])) for b in bands]
+            for ax, column in ((normal, "normal_stress"), (tangential, "tangential_stress")):
+                mean = [np.sum((p.num(column) * area)[band == b]) / np.sum(area[band == b]) for b in bands]
+                ax.plot(mean, mid, color=line.get_color(), marker="o", markersize=3,
+                        label=f"{patch} (2σ bands)" if ax is normal else None)
+            continue
         normal.plot(p.num("normal_stress"), height, label=patch, **patch_style(patch))
         tangential.plot(p.num("tangential_stress"), height, label=patch, **patch_style(patch))
         for column, linestyle, name in THEORIES:
@@ -507,7 +521,7 @@ def plot_wall_stress(run: Run, window: str):
     tangential.set_xlabel(f"tangential wall stress [{run.stress_unit}]\n(> 0: material pulls wall down)")
     normal.set_ylabel(HEIGHT_AXIS)
     handles, names = normal.get_legend_handles_labels()
-    order = sorted(range(len(names)), key=lambda i: names[i] not in patches)  # patches first
+    order = sorted(range(len(names)), key=lambda i: names[i].split(" ")[0] not in patches)  # patches first
     normal.legend([handles[i] for i in order], [names[i] for i in order], fontsize="small")
     return fig
 

@@ -16,10 +16,12 @@ the snapshots. Standard library only; the data are deterministic for a given --s
 from __future__ import annotations
 
 import argparse
+import base64
 import csv
 import json
 import math
 import random
+import struct
 from pathlib import Path
 
 SPACING = 1.1          # lattice spacing [σ]
@@ -251,6 +253,43 @@ def wall_stress_rows(hopper: Hopper, dim: int, summary: dict, rng: random.Random
     return rows
 
 
+def write_walls_vtp(path: Path, hopper: Hopper, segments: int = 16) -> None:
+    """The hopper as a mesh container's walls.vtp (binary arrays: base64 of a UInt64 byte count
+    and the values): surface 0 the walls (rings at the outlet, the transition and the top),
+    surface 1 the gate (a fan over the orifice)."""
+    rings = [(hopper.orifice / 2, 0.0), (hopper.diameter / 2, hopper.transition), (hopper.diameter / 2, hopper.height)]
+    def corner(radius, height, k):
+        angle = 2 * math.pi * k / segments
+        return (radius * math.cos(angle), radius * math.sin(angle), height)
+    triangles, surface = [], []
+    for (r0, z0), (r1, z1) in zip(rings, rings[1:]):
+        for k in range(segments):
+            a, b = corner(r0, z0, k), corner(r0, z0, k + 1)
+            c, d = corner(r1, z1, k + 1), corner(r1, z1, k)
+            triangles += [(a, b, c), (a, c, d)]
+            surface += [0, 0]
+    for k in range(segments):
+        triangles.append(((0.0, 0.0, 0.0), corner(hopper.orifice / 2, 0.0, k), corner(hopper.orifice / 2, 0.0, k + 1)))
+        surface.append(1)
+
+    def array(kind, name, components, fmt, values):
+        raw = struct.pack(f"<{len(values)}{fmt}", *values)
+        data = base64.b64encode(struct.pack("<Q", len(raw)) + raw).decode()
+        return (f'        <DataArray type="{kind}" Name="{name}" NumberOfComponents="{components}" '
+                f'format="binary">{data}</DataArray>\n')
+    points = [x for t in triangles for corner_point in t for x in corner_point]
+    n = len(triangles)
+    path.write_text(
+        '<?xml version="1.0"?>\n<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" '
+        'header_type="UInt64">\n  <PolyData>\n'
+        f'    <Piece NumberOfPoints="{3 * n}" NumberOfVerts="0" NumberOfLines="0" NumberOfStrips="0" '
+        f'NumberOfPolys="{n}">\n      <CellData>\n' + array("UInt64", "surface", 1, "Q", surface) +
+        "      </CellData>\n      <Points>\n" + array("Float64", "Points", 3, "d", points) +
+        "      </Points>\n      <Polys>\n" + array("Int64", "connectivity", 1, "q", list(range(3 * n))) +
+        array("Int64", "offsets", 1, "q", [3 * (t + 1) for t in range(n)]) +
+        "      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n")
+
+
 def frange(start: float, stop: float, step: float):
     value = start
     while value < stop - 1e-9:
@@ -265,6 +304,7 @@ def main() -> None:
     parser.add_argument("--particles", type=int, default=60)
     parser.add_argument("--flat", action="store_true", help="flat-bottomed hopper (half-angle 90°)")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--mesh", action="store_true", help="3D: as a mesh container (walls.vtp)")
     args = parser.parse_args()
     dim, rng, out = args.dimension, random.Random(args.seed), args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -297,6 +337,10 @@ def main() -> None:
         "measurement": {"contact_region": {"lateral_max": 2.5, "height_min": 1.0,
                                            "height_max": 5.0}},
     }
+    if args.mesh:
+        summary["container"] = {"kind": "mesh", "shape": "cone", "gate": 1,
+                                "surfaces": [{"name": "walls", "gate": False}, {"name": "gate", "gate": True}]}
+        write_walls_vtp(out / "walls.vtp", hopper)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
 
     rows, inside, discharged, k = [], len(particles), 0.0, 0

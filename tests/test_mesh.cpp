@@ -442,6 +442,8 @@ TEST(Mesh, BuiltInShapesAreClosedBelowTheTopWithTheirMeasures) {
     EXPECT_EQ(std::count_if(surfaces.begin(), surfaces.end(), [](const MeshSurface& m) { return m.gate; }), 1) << name;
     const Container<3> container = build_mesh_container(surfaces, 15);
     const SlabWalls walls(container, 0.0, 30.0, 1.0);
+    EXPECT_TRUE(container.contains(at(20, 0, -1), 0.0)) << name << ": below the outlet, falling, is no escape";
+    EXPECT_FALSE(container.contains(at(20, 0, 1), 0.0)) << name;
     for (const Vec3& x : c.inside) EXPECT_TRUE(walls.admits(x, 0.5)) << name << " " << x[0] << " " << x[1] << " " << x[2];
     for (const Vec3& x : c.outside) EXPECT_FALSE(walls.admits(x, 0.0)) << name << " " << x[0] << " " << x[1] << " " << x[2];
     double nearest = INFINITY;

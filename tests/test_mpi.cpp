@@ -82,8 +82,7 @@ TEST(Ranks, ParticlesConservedThroughFillSettleAndDischarge3D) { check_conservat
 // particles at the same places as one rank, to rounding (the forces on a particle are summed
 // in another order), as across thread counts.
 template <int D>
-void check_agreement() {
-  Settings s = scenes::small_hopper(D);
+void check_agreement(Settings s = scenes::small_hopper(D)) {
   s.open = 3.0;
   s.stop = 4.0;
   Simulation<D> spread(s), serial(s, Communicator::single());
@@ -133,6 +132,16 @@ void check_agreement() {
 }
 TEST(Ranks, ShortRunAgreesWithOneRank2D) { check_agreement<2>(); }
 TEST(Ranks, ShortRunAgreesWithOneRank3D) { check_agreement<3>(); }
+// The same in a mesh container (the pyramid: its triangles, like the analytic patches, on
+// every rank; each particle's contacts with them its owner's).
+TEST(Ranks, ShortRunInAMeshPyramidAgreesWithOneRank) {
+  Settings s = scenes::small_hopper(3);
+  s.container = ContainerKind::mesh;
+  s.hopper.half_angle = 30.0;
+  s.mesh_shape.kind = BuiltinShape::pyramid;
+  s.mesh_surfaces = builtin_mesh(s.hopper, s.mesh_shape);
+  check_agreement<3>(s);
+}
 
 // The slabs are cut by work, not by particle count: a dense bed (every sphere touching its
 // lattice neighbours: 1 + 6 · 0.25 units) below sparse spheres that touch nothing (1 unit).

@@ -25,7 +25,7 @@ struct BoxShape {
 };
 
 // mesh: triangulated surfaces (geometry/mesh.hpp), 3D, their outlet plane at height 0; the
-// experiment's filling and measurements know the hopper and the box only, so far.
+// theory lines of the measurements know the analytic hopper only.
 enum class ContainerKind { hopper, box, mesh };
 
 template <int D>

@@ -91,6 +91,7 @@ template <int D>
 bool Container<D>::contains(const Vec<D>& x, double tolerance) const {
   const double h = x[D - 1];
   if (kind == ContainerKind::mesh) {  // across, the walls' bounding box; open above and below
+    if (h < 0.0) return true;          // below the outlet: discharged, falling to removal
     for (int k = 0; k < D - 1; ++k)
       if (x[k] < lower[k] - tolerance || x[k] > upper[k] + tolerance) return false;
     return true;

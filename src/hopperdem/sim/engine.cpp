@@ -611,8 +611,10 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
         if constexpr (D == 3)
           if (norm2(cross(x - c.point, patch.plane_normal)) < 1e-18 * c.distance2) return false;  // inside the face
         return std::any_of(in_reach.begin(), in_reach.end(), [&](const Candidate& nearer) {
-          return nearer.distance2 < c.distance2 && patches[nearer.patch].surface == patch.surface &&
-                 norm2(patches[nearer.patch].nearest(c.point) - c.point) < 1e-18;
+          const WallPatch<D>& other = patches[nearer.patch];
+          return nearer.distance2 < c.distance2 && other.surface == patch.surface &&
+                 std::abs(dot(c.point - nearer.point, other.plane_normal)) < 1e-9 &&  // in its plane, first
+                 norm2(other.nearest(c.point) - c.point) < 1e-18;
         });
       };
       auto consider = [&](const Candidate& candidate) {
