@@ -154,8 +154,8 @@ MeshSurface disc_gate(const Vec3& centre, double radius, int segments, double ce
   return {"gate", std::move(gate.mesh), true};
 }
 
-// The 2D hopper's profile, half-widths B/2 at height 0 and D/2 from the top of the
-// converging section up, as the corners of its two trapezoids (x, z).
+// The 2D hopper's profile: the half-widths B/2 (at height 0) and D/2 (from the top of the
+// converging section up), and the heights of that top and of the walls' top.
 struct Profile {
   double orifice, width, transition, height;
   explicit Profile(const HopperShape& s)

@@ -302,9 +302,9 @@ std::vector<SurfaceMaterialSpec> mesh_materials(const toml::node* node, const st
 std::vector<MaterialPair> surface_pairs(const Settings& s, const std::vector<SurfaceMaterialSpec>& materials,
                                         const std::string& source) {
   std::vector<MaterialPair> pairs(s.mesh_surfaces.size(), s.wall_pair);
+  std::vector<std::string> names;
+  for (const MeshSurface& surface : s.mesh_surfaces) names.push_back(surface.name);
   for (const SurfaceMaterialSpec& material : materials) {
-    std::vector<std::string> names;
-    for (const MeshSurface& surface : s.mesh_surfaces) names.push_back(surface.name);
     const auto found = std::find(names.begin(), names.end(), material.surface);
     if (found == names.end())
       fail(source, fmt::format("[mesh.materials.{}] names no surface (the surfaces: {})", material.surface,
