@@ -14,6 +14,8 @@ Writes into DIR (default RUN_DIR/plots/):
     slice_load.png           Fig. 11    mean and largest normal contact force per slice
     dt_histogram.png         Fig. 15    histogram of |delta_t|/delta_max in the contact region
     solid_fraction.png                  solid fraction per slice
+    residence_time.png                  residence time from t_open: E(t), FIFO index, and a map of the bed
+    layers.png                          the static bed in coloured layers, followed to the later snapshots
 
 One line is printed per figure written; a figure whose inputs are missing or empty is
 skipped with a note. Exit status 0, or 1 when RUN_DIR or its summary.json is missing.
@@ -663,6 +665,100 @@ def plot_dt_histogram(run: Run):
     return fig
 
 
+def fifo_index(insertion_order, discharge_time) -> float:
+    """Spearman's rank correlation between the order particles came in (their ids: the inserter
+    numbers them as it adds them) and the order they left: +1 first in, first out (mass flow
+    drains the bed from the bottom, where the first came to rest), -1 last in, first out (the
+    funnel of funnel flow takes the top first); NaN for fewer than two particles or no spread."""
+    first = np.argsort(np.argsort(np.asarray(insertion_order, dtype=float), kind="stable"))
+    second = np.argsort(np.argsort(np.asarray(discharge_time, dtype=float), kind="stable"))
+    if len(first) < 2 or np.ptp(first) == 0 or np.ptp(second) == 0:
+        return float("nan")
+    return float(np.corrcoef(first, second)[0, 1])
+
+
+def residence(run: Run):
+    """The static bed at t_open (its particles, Table) and each one's residence time from
+    t_open to its discharge (NaN: still inside at the end)."""
+    bed = run.particles(run.snapshot("static"))
+    if not bed.has("id"):
+        raise Missing("the static snapshot has no id column")
+    out = run.table("discharge.csv", "id", "time")
+    opened = run.get("phases", "open", default=0.0)
+    left = dict(zip(out.num("id").astype(np.int64), out.num("time")))
+    times = np.array([left.get(int(i), np.nan) - opened for i in bed.num("id")])
+    return bed, times
+
+
+def plot_residence(run: Run):
+    """Residence time from t_open to discharge: its distribution E(t) (the discharged part of
+    the static bed) with the mean, spread and first-in-first-out index, and the static bed's
+    cross-section coloured by when each particle left (grey: still inside at the end)."""
+    bed, times = residence(run)
+    gone = np.isfinite(times)
+    if not gone.any():
+        raise Missing("no particle of the static bed was discharged")
+    fifo = fifo_index(bed.num("id")[gone], times[gone])
+    fig, (spread, section) = figure(2, "Residence time from t_open to discharge", size=(5.2, 4.6),
+                                    colour_bar=True)
+    spread.hist(times[gone], bins=min(40, max(5, int(np.sqrt(gone.sum())))), density=True,
+                color="tab:blue", alpha=0.8)
+    mean, sd = float(np.mean(times[gone])), float(np.std(times[gone]))
+    spread.axvline(mean, color="k", linestyle="--", label=f"mean {mean:.3g}, sd {sd:.3g}")
+    spread.set_xlabel("residence time t − t_open [√(σ/g)]")
+    spread.set_ylabel("E(t)")
+    spread.set_title(f"{gone.sum()} of {len(times)} discharged; FIFO index {fifo:+.2f}", fontsize="medium")
+    spread.legend(fontsize="small")
+    discs = section_discs(run, bed)
+    keep = np.abs(bed.num("y")) < bed.num("diameter") / 2 if run.dim == 3 else np.ones(len(bed), bool)
+    shown = times[keep]
+    norm = Normalize(0.0, float(np.nanmax(times[gone])))
+    done = np.isfinite(shown)
+    draw_discs(section, *(d[~done] for d in discs[:3]), facecolor="0.85", edgecolor="0.6", linewidth=0.2)
+    draw_discs(section, *(d[done] for d in discs[:3]), shown[done], cmap="viridis_r", norm=norm,
+               edgecolor="k", linewidth=0.2)
+    box = view_box(run, *discs[:3], bed_only=True)
+    draw_hopper(section, run, box[3])
+    frame(section, run, box)
+    section.set_title("the static bed, by when it left", fontsize="medium")
+    fig.colorbar(ScalarMappable(norm=norm, cmap="viridis_r"), ax=section, label="residence time", shrink=0.8)
+    return fig
+
+
+def plot_layers(run: Run):
+    """The static bed in coloured horizontal layers, as experimenters fill a hopper, and the
+    same particles (by id) in the discharge snapshot and at the end: how the layers deform."""
+    bed = run.particles(run.snapshot("static"))
+    if not bed.has("id"):
+        raise Missing("the static snapshot has no id column")
+    heights = bed.num(run.height)
+    edges = np.linspace(np.min(heights), np.max(heights) + 1e-9, 9)
+    layer = dict(zip(bed.num("id").astype(np.int64), np.digitize(heights, edges) % 2))
+    # The static snapshot, then three of the discharge's, evenly spread to its last.
+    rows = run.table("snapshots.csv", "time", "phase", "particles")
+    later = [k for k in range(len(rows)) if rows.text("phase")[k] in ("discharge", "done") and rows.text("particles")[k]]
+    picked = [later[round(f * (len(later) - 1))] for f in (1 / 3, 2 / 3, 1)] if later else []
+    snapshots = [run.snapshot("static")] + [{"time": rows.text("time")[k], "particles": rows.text("particles")[k]}
+                                              for k in dict.fromkeys(picked)]
+    panels = []
+    for snapshot in snapshots:
+        particles = run.particles(snapshot)
+        discs = section_discs(run, particles)
+        keep = np.abs(particles.num("y")) < particles.num("diameter") / 2 if run.dim == 3 else np.ones(len(particles), bool)
+        ids = particles.num("id")[keep].astype(np.int64) if particles.has("id") else np.array([], np.int64)
+        colour = [["tab:orange", "tab:blue"][layer[i]] if i in layer else "0.85" for i in ids]
+        panels.append((snapshot, discs, colour))
+    box = view_box(run, *(np.concatenate([d[i] for _, d, _ in panels]) for i in range(3)), bed_only=True)
+    fig, axes = figure(len(panels), "Coloured layers of the static bed", size=panel_size(box), sharey=True)
+    for ax, (snapshot, discs, colour) in zip(axes, panels):
+        if len(colour) == len(discs[0]):
+            draw_discs(ax, *discs[:3], facecolor=colour, edgecolor="k", linewidth=0.2)
+        draw_hopper(ax, run, box[3])
+        frame(ax, run, box)
+        ax.set_title(f"t = {_to_float(snapshot.get('time', '')):.4g}", fontsize="medium")
+    return fig
+
+
 FIGURES = (
     ("discharge.png", plot_discharge),
     ("wall_stress_static.png", functools.partial(plot_wall_stress, window="static")),
@@ -672,6 +768,8 @@ FIGURES = (
     ("slice_load.png", plot_slice_load),
     ("dt_histogram.png", plot_dt_histogram),
     ("solid_fraction.png", plot_solid_fraction),
+    ("residence_time.png", plot_residence),
+    ("layers.png", plot_layers),
 )
 
 
