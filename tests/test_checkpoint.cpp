@@ -22,7 +22,17 @@ namespace fs = std::filesystem;
 
 // Small hoppers that fill gradually, settle, discharge and stop, with snapshots, contact lists
 // and both wall-stress windows on the way: every kind of state a checkpoint must carry.
+// kSlidingGate: the 3D hopper as a mesh pyramid whose gate slides out over 2 time units (the
+// gate's own position and motion are state too).
+constexpr int kSlidingGate = 4;
 std::string scenario_text(int dimension) {
+  if (dimension == kSlidingGate)
+    return "[simulation]\ndimension = 3\nseed = 5\n[particles]\ncount = 150\n"
+           "[container]\nkind = \"mesh\"\n[mesh]\nshape = \"pyramid\"\ngate_speed = 2\n"
+           "[hopper]\ndiameter = 7\norifice = 4\nhalf_angle = 30\nheight = 14\n[time]\nopen = 3\nstop = 5\n"
+           "[fill]\nrate = 150\ninitial_speed = 3\n"
+           "[measure]\nstatic_window = [-0.5, 0]\ndynamic_window = [0.5, 1.5]\n"
+           "[output]\nsnapshot_interval = 1\nsnapshot_csv = true\ncontact_csv = true\ntimeseries_interval = 0.05\n";
   if (dimension == 2)
     return "[simulation]\ndimension = 2\nseed = 5\n[particles]\ncount = 80\n"
            "[hopper]\ndiameter = 10\norifice = 5\nheight = 24\n[time]\nopen = 6\nstop = 9\n"
@@ -142,6 +152,8 @@ TEST_P(Resume, InterruptedAgainAndAgainOnTwoThreadsIsBitIdentical) {
 
 INSTANTIATE_TEST_SUITE_P(Dimensions, Resume, ::testing::Values(2, 3),
                          [](const auto& info) { return std::to_string(info.param) + "D"; });
+INSTANTIATE_TEST_SUITE_P(Mesh, Resume, ::testing::Values(kSlidingGate),
+                         [](const auto&) { return std::string("SlidingGate"); });
 
 class DamagedCheckpoint : public ::testing::Test {
 protected:

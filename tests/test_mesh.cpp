@@ -319,6 +319,34 @@ TEST(Mesh, EachSurfaceSlidesWithItsOwnFriction) {
   }
 }
 
+// A sliding gate is a moving wall: a sphere resting on it is dragged by friction until it
+// rolls on it, at 2/7 of the gate's speed (angular momentum about the contact line is kept,
+// m u R = I ω, and rolling means u + R ω = V), whatever the friction law; and the gate is gone
+// once it has moved its own width.
+TEST(Mesh, SphereOnASlidingGateRollsAtTwoSeventhsOfItsSpeed) {
+  TriangleMesh plate = floor_mesh(10, 10, 0.2);  // 20 wide: it slides 20 before it is gone
+  TriangleMesh far_floor = floor_mesh(40, 1);     // far below: the walls' bounds hold the sphere's way
+  for (Vec3& x : far_floor.vertices) x[2] = -20;
+  Settings s = mesh_box({{"gate", plate, true}, {"far", far_floor}});
+  s.law = HookeLaw{2000.0};
+  s.gravity = {0.0, 0.0, -1.0};
+  s.wall_pair = {0.3, 0.37, 0.5, 0.5};
+  s.open = 0.01;
+  s.gate_speed = 0.5;
+  s.gate_direction = {1.0, 0.0, 0.0};
+  Simulation<3> sim(s);
+  // Near the leading edge: the plate slides on under it, at 5/7 V relative (10 + 8 = 18 in 50).
+  sim.add_particle(at(8.0, 0.3, 0.5 - 0.5 / 2000.0), Vec3{}, Vec3{}, 1.0);
+  sim.run_until(2.0);  // slipping ends at V / (7/2 μ g) = 0.48
+  EXPECT_NEAR(sim.particles().velocity[0][0], 2.0 / 7.0 * 0.5, 0.005 * 2.0 / 7.0 * 0.5);
+  EXPECT_NEAR(sim.particles().position[0][2], 0.5, 0.01);  // on the plate all along
+  sim.run_until(39.9);
+  EXPECT_TRUE(sim.container().patches[0].active);
+  EXPECT_NEAR(sim.container().patches[0].bounds().lower[0], -10.0 + 0.5 * (39.9 - 0.01), 0.01);
+  sim.run_until(40.2);  // 20 / 0.5 after t_open
+  EXPECT_FALSE(sim.container().patches[0].active);
+}
+
 // Oblique impacts without damping or friction, on a face (across the diagonal its two
 // triangles share), on a convex edge and on a convex corner of a cube: the sphere leaves with
 // the kinetic energy it came with (no energy gained where triangles meet).
@@ -643,6 +671,9 @@ step = 0.0005
   expect_refused("[container]\nkind = \"mesh\"\n[mesh]\nshape = \"cone\"\n" + surface + "gate = true\n" + rest,
                  "has its gate");
   expect_refused("[mesh]\nshape = \"pyramid\"\n", "mesh.shape is only read with container.kind = \"mesh\"");
+  expect_refused("[mesh]\ngate_speed = 1\n", "mesh.gate_speed = 1 slides a mesh's gate");
+  expect_refused("[container]\nkind = \"mesh\"\n[mesh]\nshape = \"cone\"\ngate_direction = [0, 0, 0]\n" + rest,
+                 "mesh.gate_direction = [0, 0, 0] must be three numbers, not all zero");
   expect_refused("[simulation]\ndimension = 2\n[container]\nkind = \"mesh\"\n" + surface + rest, "dimension = 3");
   expect_refused("[container]\nkind = \"mesh\"\n[[mesh.surfaces]]\nfile = \"none.stl\"\n" + rest, "no such file");
   expect_refused(surface + rest, "only read with container.kind = \"mesh\"");

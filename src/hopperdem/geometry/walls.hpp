@@ -132,6 +132,7 @@ struct Triangle {
     return within_box(x, box.lower, box.upper, reach);
   }
   Bounds<3> bounds() const { return bounds_of<3>({a, b, c}); }
+  void translate(const Vec3& d) { a += d, b += d, c += d; }
 };
 
 template <int D>
@@ -150,6 +151,7 @@ struct WallPatch {
   // one region that face nearly the same way touches the region once (Engine::wall_forces).
   int smooth_region = -1;
   Vec<D> plane_normal{};  // a mesh triangle's unit normal (either way round: windings vary)
+  Vec<D> velocity{};      // a sliding gate's; the other walls stand still
 
   Vec<D> nearest(const Vec<D>& x) const {
     return visit([&](const auto& s) { return s.nearest(x); });

@@ -14,7 +14,7 @@
 namespace hopperdem::io {
 
 // 2: the experiment's state before the engine's; 3: a spread engine saved rank by rank
-inline constexpr std::uint32_t kCheckpointFormatVersion = 3;
+inline constexpr std::uint32_t kCheckpointFormatVersion = 4;
 
 // A checked checkpoint file. Its payload lies in the bytes read (a mapping of the file, not a
 // copy: a checkpoint of millions of particles is large, and every rank of a resumed run reads it).

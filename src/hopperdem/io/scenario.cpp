@@ -416,9 +416,25 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                                    : fmt::format("mesh.shape = \"{}\" has its gate: no [[mesh.surfaces]] may be one",
                                                  shape));
     s.feature_angle = real("mesh.feature_angle");
+    s.gate_speed = real("mesh.gate_speed");
+    const std::vector<double> direction = get<std::vector<double>>(v, "mesh.gate_direction");
+    const double length = direction.size() == 3 ? std::hypot(direction[0], direction[1], direction[2]) : 0.0;
+    if (!(length > 0.0) || !std::isfinite(length))
+      fail(source, fmt::format("mesh.gate_direction = [{}] must be three numbers, not all zero",
+                               fmt::join(direction, ", ")));
+    s.gate_direction = {direction[0] / length, direction[1] / length, direction[2] / length};
+    if (s.gate_speed > 0.0 && std::none_of(s.mesh_surfaces.begin(), s.mesh_surfaces.end(),
+                                           [](const MeshSurface& m) { return m.gate; }))
+      fail(source, fmt::format("mesh.gate_speed = {} needs a gate: a mesh.shape, or a [[mesh.surfaces]] entry "
+                               "with gate = true",
+                               s.gate_speed));
     if (const std::string problem = outlet_problem(build_mesh_container(s.mesh_surfaces, s.feature_angle));
         !problem.empty())
       fail(source, "container.kind = \"mesh\": " + problem);
+  } else if (real("mesh.gate_speed") > 0.0) {
+    fail(source, fmt::format("mesh.gate_speed = {} slides a mesh's gate: it needs container.kind = \"mesh\" (the "
+                             "analytic hoppers' gate is removed at time.open)",
+                             real("mesh.gate_speed")));
   } else if (!meshes.empty() || shape != "none" || !materials.empty()) {
     fail(source, fmt::format("{} only read with container.kind = \"mesh\" (here \"{}\")",
                              !meshes.empty() ? "[[mesh.surfaces]] are" : shape != "none" ? "mesh.shape is" : "[mesh.materials] are",

@@ -87,6 +87,10 @@ std::vector<SettingSpec> make_registry() {
            "mesh.shape = insert: half-angle of its cone from the vertical"),
       real("mesh.eccentricity", 0, 0, -kInf, true, kInf, true, "sigma",
            "mesh.shape = eccentric: offset of the orifice centre from the axis, along x"),
+      non_negative("mesh.gate_speed", 0, 0, "sqrt(g sigma)",
+                   "a mesh's gate slides out at time.open at this speed along mesh.gate_direction, and is gone "
+                   "once it has moved its own width; 0: removed at once"),
+      list("mesh.gate_direction", {1, 0, 0}, {1, 0, 0}, "", "the direction the gate slides (normalised)"),
       real("mesh.feature_angle", 15, 15, 0.0, true, 90.0, false, "degrees",
            "mesh edges folded by less than this are smooth: a sphere touching both faces there (with normals "
            "closer than this) touches once"),

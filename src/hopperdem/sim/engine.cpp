@@ -135,9 +135,21 @@ void Engine<D>::transfer(Archive& archive) {
   std::vector<char> active;  // the gate's state
   for (const auto& patch : container_.patches) active.push_back(patch.active);
   archive(active);
+  archive(gate_velocity_);  // a sliding gate's
+  archive(gate_moved_);
+  archive(gate_travel_left_);
+  archive(wall_travel_since_rebuild_);
   if constexpr (Archive::loading) {
     if (active.size() != container_.patches.size()) archive.fail("wall patches of another container");
     for (std::size_t w = 0; w < active.size(); ++w) container_.patches[w].active = active[w] != 0;
+    if (gate_travel_left_ > 0.0 || norm2(gate_moved_) > 0.0) {  // the container was built with the gate shut
+      gate_start_.clear();
+      for (auto& patch : container_.patches) {
+        gate_start_.push_back(patch.shape);
+        if (patch.is_gate) patch.velocity = gate_velocity_;
+      }
+      place_gate();
+    }
   }
   if (!spread) {
     particles_.transfer(archive);
@@ -252,6 +264,7 @@ void Engine<D>::step() {
   auto t0 = Clock::now();
   half_kick();
   drift();
+  if (gate_travel_left_ > 0.0) move_gate(dt);
   stage_times_.integration += seconds_since(t0);
 
   t0 = Clock::now();
@@ -272,10 +285,62 @@ void Engine<D>::step() {
 }
 
 template <int D>
+void Engine<D>::slide_gate(const Vec<D>& velocity) {
+  Bounds<D> gate{};
+  bool first = true;
+  for (const auto& patch : container_.patches)
+    if (patch.is_gate) {
+      if (first) gate = patch.bounds(), first = false;
+      gate.include(patch.bounds());
+    }
+  const double speed = norm(velocity);
+  if (first || speed <= 0.0) return;
+  double width = 0.0;  // the gate's extent along the way it slides
+  for (int k = 0; k < D; ++k) width += std::abs(velocity[k] / speed) * (gate.upper[k] - gate.lower[k]);
+  gate_velocity_ = velocity;
+  gate_travel_left_ = width;
+  gate_start_.clear();
+  for (auto& patch : container_.patches) {
+    gate_start_.push_back(patch.shape);
+    if (patch.is_gate) patch.velocity = velocity;
+  }
+}
+
+template <int D>
+void Engine<D>::place_gate() {
+  if constexpr (D == 3)
+    for (std::size_t w = 0; w < container_.patches.size(); ++w)
+      if (container_.patches[w].is_gate) {
+        Triangle moved = std::get<Triangle>(gate_start_[w]);  // a mesh's (io/scenario checks)
+        moved.translate(gate_moved_);
+        container_.patches[w].shape = moved;
+      }
+  patch_grid_stale_ = true;
+}
+
+template <int D>
+void Engine<D>::move_gate(double dt) {
+  const Vec<D> step = dt * gate_velocity_;
+  gate_moved_ += step;
+  place_gate();
+  gate_travel_left_ -= norm(step);
+  wall_travel_since_rebuild_ += norm(step);
+  if (gate_travel_left_ <= 0.0) {  // out of the way: gone
+    gate_travel_left_ = 0.0;
+    gate_velocity_ = {};
+    for (auto& patch : container_.patches)
+      if (patch.is_gate) patch.active = false, patch.velocity = {};
+  }
+}
+
+template <int D>
 void Engine<D>::update_neighbors() {
-  // Every rank rebuilds when any must: the ghosts and migration go with the rebuild.
-  const bool rebuild = domain_.comm().any(neighbors_.needs_rebuild(particles_, threads_, owned()));
+  // Every rank rebuilds when any must: the ghosts and migration go with the rebuild. A moving
+  // wall counts as a particle does: the wall candidates hold for half a skin of its travel.
+  const bool rebuild = domain_.comm().any(neighbors_.needs_rebuild(particles_, threads_, owned())) ||
+                       wall_travel_since_rebuild_ > 0.5 * neighbors_.skin();
   if (rebuild) {
+    wall_travel_since_rebuild_ = 0.0;
     rebuild_neighbors(settings_.sort_interval > 0 && neighbors_.rebuilds() % settings_.sort_interval == 0);
   } else {
     if (domain_.active()) domain_.update_ghosts(particles_);
@@ -685,7 +750,8 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
                                           shape,
                                           cutoff_ratio_ * shape.sigma,
                                           p.mass[i],  // m_eff = m_i (SPEC §4)
-                                          p.velocity[i] + cross(p.angular_velocity[i], lever * normal)};
+                                          p.velocity[i] + cross(p.angular_velocity[i], lever * normal) -
+                                              patches[contact.patch].velocity};
         fresh.patch[c] = static_cast<std::int32_t>(contact.patch);  // its δ_t comes with the batch
         const std::size_t m = patch_material_[contact.patch];
         owners_of[m][batches[m].count] = {static_cast<std::uint32_t>(i), c, contact.patch, contact.point, lever};
@@ -745,7 +811,9 @@ void Engine<D>::find_listed_wall_candidates() {
   const double skin = neighbors_.skin();
   double widest = 0.0;
   for (std::size_t i = 0; i < n; ++i) widest = std::max(widest, 0.5 * cutoff_ratio_ * p.diameter[i] + skin);
-  if (patch_grid_.empty() || widest > patch_grid_.reach()) patch_grid_ = PatchGrid<D>(patches, std::max(widest, 0.5 * cutoff_ratio_ + skin));
+  if (patch_grid_.empty() || patch_grid_stale_ || widest > patch_grid_.reach())
+    patch_grid_ = PatchGrid<D>(patches, std::max(widest, 0.5 * cutoff_ratio_ + skin));
+  patch_grid_stale_ = false;
   near_wall_.clear();
   candidate_start_.assign(1, 0);
   candidate_patches_.clear();

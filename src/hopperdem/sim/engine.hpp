@@ -60,6 +60,9 @@ public:
   void remove_flagged(const std::vector<char>& remove);
   // The forces of the configuration as it stands: the first half-kick needs them.
   void start();
+  // At t_open: a mesh's gate slides out at `velocity`, switched off once it has moved its own
+  // width along it (its triangles move with the step; contacts feel the wall's velocity).
+  void slide_gate(const Vec<D>& velocity);
   // One velocity Verlet step; throws SimulationError when the integration has blown up.
   void step();
 
@@ -120,6 +123,8 @@ private:
   void find_wall_candidates();
   void find_listed_wall_candidates();
   void check_health() const;
+  void move_gate(double dt);
+  void place_gate();  // where it started, moved by gate_moved_: the same bits after a resume
   std::vector<typename NeighborList<D>::Carried> live_histories() const;
   void restart_spread(const std::vector<typename NeighborList<D>::Carried>& histories);
 
@@ -141,6 +146,13 @@ private:
   // candidate_start_[q + 1]), found through the grid
   PatchGrid<D> patch_grid_;
   std::vector<std::uint32_t> candidate_start_, candidate_patches_;
+  // A sliding gate: its velocity, how far it has moved (what a checkpoint restores), the way it
+  // has left to go, and how far walls have moved since the last neighbour rebuild (a rebuild
+  // is due when that reaches half the skin, as for a particle; the patch grid is stale).
+  Vec<D> gate_velocity_{}, gate_moved_{};
+  std::vector<WallShape<D>> gate_start_;  // by patch (empty but for a mesh's gate)
+  double gate_travel_left_ = 0.0, wall_travel_since_rebuild_ = 0.0;
+  bool patch_grid_stale_ = false;
   std::uint64_t wall_candidates_revision_ = ~std::uint64_t{0};
 
   ContactCounters counters_;

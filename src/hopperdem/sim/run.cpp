@@ -129,8 +129,8 @@ public:
     if (writer_) {
       fs::create_directories(directory_ / "snapshots");
       for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
-      if constexpr (D == 3)
-        if (sim_.container().kind == ContainerKind::mesh) write_walls();
+      if constexpr (D == 3)  // as built, the gate shut (a resumed run's may have slid: the file is there)
+        if (sim_.container().kind == ContainerKind::mesh && !state) write_walls();
     }
     show_progress_ = writer_ && options.progress && isatty(fileno(stderr));
     next_row_ = s.timeseries_interval;

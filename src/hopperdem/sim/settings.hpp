@@ -54,6 +54,10 @@ struct Settings {
   MeshShape mesh_shape;                    // container mesh: the built-in surfaces, if any
   std::vector<MeshSurface> mesh_surfaces;  // container mesh (3D): the built-in's, then the files'
   double feature_angle = 15.0;             // degrees: a mesh's edges folded less are smooth
+  // A mesh's gate slides out at t_open at this speed along this unit direction (0: it is
+  // removed at once, as the analytic hoppers' gate).
+  double gate_speed = 0.0;
+  std::vector<double> gate_direction{1.0, 0.0, 0.0};
 
   // contact
   NormalLaw law = ContinuousLaw{};

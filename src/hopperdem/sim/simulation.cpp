@@ -233,12 +233,21 @@ void Simulation<D>::advance_phase() {
     phase_ = Phase::discharge;
     bool gate = false;
     for (auto& patch : engine_.container().patches)  // a mesh's gate is many triangles
-      if (patch.is_gate) patch.active = false, gate = true;
+      if (patch.is_gate) {
+        gate = true;
+        if (settings_.gate_speed <= 0.0) patch.active = false;
+      }
+    if (gate && settings_.gate_speed > 0.0) {
+      Vec<D> velocity{};
+      for (int k = 0; k < D; ++k) velocity[k] = settings_.gate_speed * settings_.gate_direction[k];
+      engine_.slide_gate(velocity);
+    }
     double mass = 0.0;
     for (std::size_t i = 0; i < engine_.owned(); ++i) mass += engine_.particles().mass[i];
     inside_mass_at_open_ += engine_.domain().comm().sum(mass);
     const double per_particle = engine_.particles().empty() ? 0.0 : translational_kinetic_energy() / engine_.particles().size();
-    note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3", gate ? "gate opened" : "t_open reached",
+    note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3",
+                     !gate ? "t_open reached" : settings_.gate_speed > 0.0 ? "gate sliding out" : "gate opened",
                      per_particle));
     if (per_particle > 0.01)
       note("warning: the bed is not near-static at t_open (kinetic energy per particle > 0.01 mg\u03c3); "
