@@ -755,7 +755,8 @@ def plot_layers(run: Run):
             draw_discs(ax, *discs[:3], facecolor=colour, edgecolor="k", linewidth=0.2)
         draw_hopper(ax, run, box[3])
         frame(ax, run, box)
-        ax.set_title(f"t = {_to_float(snapshot.get('time', '')):.4g}", fontsize="medium")
+        ax.set_title(f"t = {_to_float(snapshot.get('time', '')):.4g}\n{len(discs[0])} "
+                     f"{'discs' if run.dim == 2 else 'spheres cut'}", fontsize="medium")
     return fig
 
 
