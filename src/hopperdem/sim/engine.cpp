@@ -143,11 +143,7 @@ void Engine<D>::transfer(Archive& archive) {
     if (active.size() != container_.patches.size()) archive.fail("wall patches of another container");
     for (std::size_t w = 0; w < active.size(); ++w) container_.patches[w].active = active[w] != 0;
     if (gate_travel_left_ > 0.0 || norm2(gate_moved_) > 0.0) {  // the container was built with the gate shut
-      gate_start_.clear();
-      for (auto& patch : container_.patches) {
-        gate_start_.push_back(patch.shape);
-        if (patch.is_gate) patch.velocity = gate_velocity_;
-      }
+      hold_gate_start();
       place_gate();
     }
   }
@@ -299,10 +295,15 @@ void Engine<D>::slide_gate(const Vec<D>& velocity) {
   for (int k = 0; k < D; ++k) width += std::abs(velocity[k] / speed) * (gate.upper[k] - gate.lower[k]);
   gate_velocity_ = velocity;
   gate_travel_left_ = width;
+  hold_gate_start();
+}
+
+template <int D>
+void Engine<D>::hold_gate_start() {
   gate_start_.clear();
   for (auto& patch : container_.patches) {
     gate_start_.push_back(patch.shape);
-    if (patch.is_gate) patch.velocity = velocity;
+    if (patch.is_gate) patch.velocity = gate_velocity_;
   }
 }
 

@@ -125,6 +125,7 @@ private:
   void check_health() const;
   void move_gate(double dt);
   void place_gate();  // where it started, moved by gate_moved_: the same bits after a resume
+  void hold_gate_start();  // the patches as they are (the gate shut), and the gate's velocity on its own
   std::vector<typename NeighborList<D>::Carried> live_histories() const;
   void restart_spread(const std::vector<typename NeighborList<D>::Carried>& histories);
 
