@@ -16,6 +16,9 @@ Writes into DIR (default RUN_DIR/plots/):
     solid_fraction.png                  solid fraction per slice
     residence_time.png                  residence time from t_open: E(t), FIFO index, and a map of the bed
     layers.png                          the static bed in coloured layers, followed to the later snapshots
+    fields_static.png                   coarse-grained fields of the static window: speed with
+    fields_dynamic.png                  streamlines, solid fraction, pressure, shear stress
+    flow_pattern.png                    stagnant zone and verdict; Jenike's boundary with the run's point
 
 One line is printed per figure written; a figure whose inputs are missing or empty is
 skipped with a note. Exit status 0, or 1 when RUN_DIR or its summary.json is missing.
@@ -251,10 +254,53 @@ def vtp_array(xml: str, name: str, dtype: str) -> np.ndarray:
     the little-endian values)."""
     match = re.search(rf'<DataArray[^>]*Name="{name}"[^>]*>([^<]*)</DataArray>', xml)
     if not match:
-        raise Missing(f"walls.vtp has no {name} array")
+        raise Missing(f"the VTK file has no {name} array")
     raw = base64.b64decode(match.group(1).strip())
     count = int.from_bytes(raw[:8], "little")
     return np.frombuffer(raw[8:8 + count], dtype=dtype)
+
+
+class FieldMap:
+    """A fields_WINDOW.vti map: `lateral` (r, or x) and `height` of its pixel centres, and each
+    array as rows × columns (× components)."""
+
+    def __init__(self, path: Path):
+        if not path.is_file():
+            raise Missing(f"{path.name} not found (fields.enabled = false, or the window was not reached)")
+        xml = path.read_text()
+        image = re.search(r'<ImageData WholeExtent="([^"]+)" Origin="([^"]+)" Spacing="([^"]+)"', xml)
+        if not image:
+            raise Missing(f"{path.name} is not VTK image data")
+        extent = [int(v) for v in image.group(1).split()]
+        origin = [float(v) for v in image.group(2).split()]
+        spacing = [float(v) for v in image.group(3).split()]
+        self.plane = extent[5] == 0  # a 2D run's x–y map; else x–z (r–z) with one y
+        self.columns = extent[1] + 1
+        self.rows = (extent[3] if self.plane else extent[5]) + 1
+        self.lateral = origin[0] + spacing[0] * np.arange(self.columns)
+        self.height = origin[1 if self.plane else 2] + spacing[0] * np.arange(self.rows)
+        self.spacing = spacing[0]
+        self._xml = xml
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        values = vtp_array(self._xml, name, "<f8")
+        components = values.size // (self.rows * self.columns)
+        shape = (self.rows, self.columns) if components == 1 else (self.rows, self.columns, components)
+        return values.reshape(shape)
+
+    def vertical_velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lateral, vertical) velocity components of the map's plane."""
+        velocity = self["velocity"]
+        return velocity[..., 0], velocity[..., 1 if self.plane else 2]
+
+
+def full_section(run: Run, lateral: np.ndarray, *fields: np.ndarray, odd: tuple[int, ...] = ()):
+    """An r–z map mirrored to −r, so that it shows the whole section as the particle pictures
+    do (the fields at positions `odd`, radial components, change sign); other maps unchanged."""
+    if run.get("fields", "grid") != "axisymmetric":
+        return (lateral, *fields)
+    mirrored = [np.concatenate([(-f if k in odd else f)[:, ::-1], f], axis=1) for k, f in enumerate(fields)]
+    return (np.concatenate([-lateral[::-1], lateral]), *mirrored)
 
 
 @functools.lru_cache(maxsize=None)
@@ -760,6 +806,127 @@ def plot_layers(run: Run):
     return fig
 
 
+def bed_rows(solid: np.ndarray, height: np.ndarray) -> float:
+    """The height just above the highest row with bed in it (solid fraction above 0.05)."""
+    filled = np.nonzero(np.nanmax(solid, axis=1) > 0.05)[0]
+    return float(height[filled[-1]] + 1.0) if filled.size else float(height[-1])
+
+
+def plot_fields(run: Run, window: str):
+    """A window's coarse-grained fields (fields_WINDOW.vti): speed with streamlines of the mean
+    velocity, solid fraction, pressure and shear stress (compression positive)."""
+    field = FieldMap(run.dir / f"fields_{window}.vti")
+    vx, vz = field.vertical_velocity()
+    lateral, speed, solid, pressure, shear, vx, vz = full_section(
+        run, field.lateral, field["speed"], field["solid_fraction"], field["pressure"], field["shear_stress"], vx, vz,
+        odd=(4,))
+    top = bed_rows(solid, field.height)
+    rows = field.height <= top
+    height = field.height[rows]
+    extent = (lateral[0] - field.spacing / 2, lateral[-1] + field.spacing / 2,
+              height[0] - field.spacing / 2, height[-1] + field.spacing / 2)
+    width = extent[1] - extent[0]
+    fig, axes = figure(4, f"Coarse-grained fields, {window} window "
+                          f"(w = {run.get('fields', 'width', default=0.5)}σ, "
+                          f"{run.get('fields', 'samples', window, default='?')} snapshots)",
+                       size=(max(2.6, 1.2 + 2.4 * width / max(top, 1.0)), 4.8), sharey=True)
+    bed = solid[rows] > 0.1
+    shown = [("speed", np.where(bed, speed[rows], np.nan), SPEED_AXIS, "viridis"),
+             ("solid fraction", solid[rows], "ν", "cividis"),
+             ("pressure", np.where(bed, pressure[rows], np.nan), f"p [{run.stress_unit}]", "magma"),
+             ("shear stress", np.where(bed, shear[rows], np.nan), f"τ = √J₂ [{run.stress_unit}]", "magma")]
+    for ax, (title, values, unit, cmap) in zip(axes, shown):
+        finite = values[np.isfinite(values)]
+        if title == "speed" and finite.size and finite.max() > 0:
+            from matplotlib.colors import LogNorm
+            norm = LogNorm(max(finite.max() * 1e-3, finite[finite > 0].min() if (finite > 0).any() else 1e-6),
+                           finite.max())
+        else:
+            norm = Normalize(*(np.percentile(finite, [0, 100]) if finite.size else (0, 1)))
+        image = ax.imshow(values, origin="lower", extent=extent, cmap=cmap, norm=norm, interpolation="nearest",
+                          aspect="equal")
+        if title == "speed" and np.isfinite(vx[rows]).any():
+            ax.streamplot(lateral, height, np.nan_to_num(vx[rows]), np.nan_to_num(vz[rows]), color="w",
+                          linewidth=0.5, density=1.2, arrowsize=0.6)
+        draw_hopper(ax, run, top)
+        ax.set_xlim(extent[0], extent[1])
+        ax.set_ylim(min(0.0, extent[2]), top)
+        ax.set_title(title, fontsize="medium")
+        ax.set_xlabel(("r" if run.get("fields", "grid") == "axisymmetric" else "x") + " [σ]")
+        fig.colorbar(image, ax=ax, label=unit, shrink=0.7, location="bottom")
+    axes[0].set_ylabel(HEIGHT_AXIS)
+    return fig
+
+
+def plot_flow_pattern(run: Run):
+    """The flow pattern of the dynamic window: the mean speed over the outlet's, with the
+    stagnant zone outlined and the verdict; and Jenike's mass-flow boundary for cones
+    (PHYSICS §5) at the run's δ, with the run's (φ_w, α)."""
+    pattern = run.get("flow_pattern")
+    if pattern is None:
+        raise Missing("summary.json has no flow_pattern (fields off, or no discharging window)")
+    field = FieldMap(run.dir / "fields_dynamic.vti")
+    lateral, speed, solid = full_section(run, field.lateral, field["speed"], field["solid_fraction"])
+    top = bed_rows(solid, field.height)
+    rows = field.height <= top
+    bulk = run.get("measurement", "bulk_solid_fraction", default=0.0)
+    bed = solid[rows] >= 0.5 * bulk
+    relative = np.where(bed, speed[rows] / max(pattern["outlet_speed"], 1e-12), np.nan)
+    extent = (lateral[0] - field.spacing / 2, lateral[-1] + field.spacing / 2,
+              field.height[rows][0] - field.spacing / 2, field.height[rows][-1] + field.spacing / 2)
+    fig, (ax, jenike) = figure(2, f"Flow pattern: {pattern['verdict']}", size=(4.6, 4.6))
+    from matplotlib.colors import LogNorm
+    image = ax.imshow(relative, origin="lower", extent=extent, cmap="viridis", interpolation="nearest",
+                      norm=LogNorm(1e-3, 1.0), aspect="equal")
+    threshold = pattern["stagnant_speed_fraction"]
+    if np.nanmin(relative) < threshold < np.nanmax(relative):
+        ax.contour(lateral, field.height[rows], np.nan_to_num(relative, nan=1.0), levels=[threshold],
+                   colors="w", linewidths=1.2)
+    orifice = run.get("hopper", "orifice", default=0.0) / 2
+    for angle, style, colour, label in ((pattern.get("boundary_angle"), "-", "tab:red", "stagnant boundary"),
+                                        (pattern.get("rose_tanaka_beta"), "--", "tab:orange", "Rose & Tanaka β")):
+        if angle:
+            run_out = (top / math.tan(math.radians(angle)))
+            for side in (-1, 1):
+                ax.plot([side * orifice, side * (orifice + run_out)], [0, top], color=colour, linestyle=style,
+                        linewidth=1.2, label=f"{label} {angle:.0f}°" if side > 0 else None)
+    draw_hopper(ax, run, top)
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(min(0.0, extent[2]), top)
+    ax.set_xlabel("lateral [σ]")
+    ax.set_ylabel(HEIGHT_AXIS)
+    ax.legend(fontsize="x-small", loc="upper right")
+    ax.set_title(f"|v| / outlet's ({pattern['outlet_speed']:.2f}); white: {threshold:g}, "
+                 f"stagnant {100 * pattern['stagnant_fraction']:.1f} %", fontsize="small")
+    fig.colorbar(image, ax=ax, label="|v| / |v_outlet|", shrink=0.7)
+    delta = pattern.get("internal_friction_angle") or 0.0
+    wall = pattern.get("wall_friction_angle", 0.0)
+    alpha = run.get("hopper", "half_angle", default=90.0)
+    if delta > 0:
+        phi = np.linspace(0.0, delta, 100)
+        sin_delta = math.sin(math.radians(delta))
+        beta = 0.5 * (phi + np.degrees(np.arcsin(np.minimum(1.0, np.sin(np.radians(phi)) / sin_delta))))
+        critical = 90.0 - 0.5 * math.degrees(math.acos(min(1.0, (1 - sin_delta) / (2 * sin_delta)))) - beta
+        jenike.fill_between(phi, 0, critical, color="tab:blue", alpha=0.15, label="mass flow (cone)")
+        jenike.plot(phi, critical, color="tab:blue", label=f"Jenike's boundary, δ = {delta:.1f}°")
+        if run.dim == 2:
+            jenike.fill_between(phi, critical + 8, critical + 12, color="tab:green", alpha=0.2,
+                                label="plane flow: 8–12° more (rule of thumb)")
+    jenike.plot([wall], [alpha], "o", color="tab:red", label=f"this run: φ_w = {wall:.1f}°, α = {alpha:g}°")
+    verdict = run.get("flow_pattern", "jenike", "verdict")
+    jenike.set_title(f"Jenike: {verdict}" if verdict else "Jenike's closed form is for cones", fontsize="medium")
+    jenike.set_xlabel("wall friction angle φ_w [°]")
+    jenike.set_ylabel("hopper half-angle α [°]")
+    jenike.set_ylim(0, 100)
+    jenike.set_xlim(0, max(delta, wall) + 5)
+    jenike.legend(fontsize="x-small", loc="lower left")
+    source = pattern.get("internal_friction_angle_source", "")
+    jenike.text(0.02, 0.97, f"δ {source}; mass-flow index "
+                + ", ".join(f"{m['index']:.2f}" for m in pattern.get("mass_flow_index", [])),
+                transform=jenike.transAxes, fontsize="x-small", va="top")
+    return fig
+
+
 FIGURES = (
     ("discharge.png", plot_discharge),
     ("wall_stress_static.png", functools.partial(plot_wall_stress, window="static")),
@@ -771,6 +938,9 @@ FIGURES = (
     ("solid_fraction.png", plot_solid_fraction),
     ("residence_time.png", plot_residence),
     ("layers.png", plot_layers),
+    ("fields_static.png", functools.partial(plot_fields, window="static")),
+    ("fields_dynamic.png", functools.partial(plot_fields, window="dynamic")),
+    ("flow_pattern.png", plot_flow_pattern),
 )
 
 

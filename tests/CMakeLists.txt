@@ -13,6 +13,7 @@ add_executable(hopperdem_tests
   test_neighbors_geometry.cpp
   test_theory.cpp
   test_measure.cpp
+  test_coarse_grain.cpp
   test_checkpoint.cpp
 )
 target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)

@@ -253,6 +253,52 @@ def wall_stress_rows(hopper: Hopper, dim: int, summary: dict, rng: random.Random
     return rows
 
 
+def array(kind, name, components, fmt, values) -> str:
+    """One DataArray as hopperdem writes them (base64 of a UInt64 byte count and the values)."""
+    raw = struct.pack(f"<{len(values)}{fmt}", *values)
+    data = base64.b64encode(struct.pack("<Q", len(raw)) + raw).decode()
+    return (f'        <DataArray type="{kind}" Name="{name}" NumberOfComponents="{components}" '
+            f'format="binary">{data}</DataArray>\n')
+
+
+def write_fields_vti(path: Path, hopper: Hopper, dim: int, grid: str, bed: float, fraction: float) -> None:
+    """A window's fields as hopperdem writes them: point data on an image, a 2D run's in the x–y
+    plane, a 3D run's in x–z (an r–z map from r = 0); the bed below `bed` flows down into the
+    orifice, and rests in the corners beside a flat bottom."""
+    h = 0.5
+    lateral = list(frange(h / 2 if grid == "axisymmetric" else -hopper.diameter / 2 + h / 2, hopper.diameter / 2, h))
+    heights = list(frange(h / 2, hopper.height, h))
+    columns = {name: [] for name in ("density", "solid_fraction", "velocity", "speed", "kinetic_stress",
+                                     "contact_stress", "stress", "pressure", "shear_stress", "mobilised_friction",
+                                     "boundary_force")}
+    for z in heights:
+        for x in lateral:
+            inside = z < bed and abs(x) < hopper.half_width(z)
+            dead = hopper.half_angle >= 90 and abs(x) - hopper.orifice / 2 > 1.5 * z
+            nu = fraction if inside else 0.0
+            speed = 0.0 if not inside else (1e-4 if dead else 0.3 + 1.5 * math.exp(-z / 3))
+            vx = -0.1 * speed * x / max(abs(x) + z, 1.0)
+            pressure = (bed - z) * fraction if inside else 0.0
+            columns["density"].append(nu * 1.9)
+            columns["solid_fraction"].append(nu)
+            columns["velocity"] += [vx, 0.0, -speed] if dim == 3 else [vx, -speed, 0.0]
+            columns["speed"].append(speed)
+            for name in ("kinetic_stress", "contact_stress", "stress"):
+                columns[name] += [pressure if i == j else 0.0 for i in range(3) for j in range(3)]
+            columns["pressure"].append(pressure)
+            columns["shear_stress"].append(0.3 * pressure)
+            columns["mobilised_friction"].append(0.4 if inside else math.nan)
+            columns["boundary_force"] += [0.0, 0.0, 0.0]
+    nx, nz = len(lateral), len(heights)
+    extent = f"0 {nx - 1} 0 {nz - 1} 0 0" if dim == 2 else f"0 {nx - 1} 0 0 0 {nz - 1}"
+    origin = f"{lateral[0]} {h / 2} 0" if dim == 2 else f"{lateral[0]} 0 {h / 2}"
+    body = "".join(array("Float64", name, len(values) // (nx * nz), "d", values) for name, values in columns.items())
+    path.write_text('<?xml version="1.0"?>\n<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" '
+                    f'header_type="UInt64">\n  <ImageData WholeExtent="{extent}" Origin="{origin}" '
+                    f'Spacing="{h} {h} {h}">\n    <Piece Extent="{extent}">\n      <PointData>\n{body}'
+                    "      </PointData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n")
+
+
 def write_walls_vtp(path: Path, hopper: Hopper, segments: int = 16) -> None:
     """The hopper as a mesh container's walls.vtp (binary arrays: base64 of a UInt64 byte count
     and the values): surface 0 the walls (rings at the outlet, the transition and the top),
@@ -272,11 +318,6 @@ def write_walls_vtp(path: Path, hopper: Hopper, segments: int = 16) -> None:
         triangles.append(((0.0, 0.0, 0.0), corner(hopper.orifice / 2, 0.0, k), corner(hopper.orifice / 2, 0.0, k + 1)))
         surface.append(1)
 
-    def array(kind, name, components, fmt, values):
-        raw = struct.pack(f"<{len(values)}{fmt}", *values)
-        data = base64.b64encode(struct.pack("<Q", len(raw)) + raw).decode()
-        return (f'        <DataArray type="{kind}" Name="{name}" NumberOfComponents="{components}" '
-                f'format="binary">{data}</DataArray>\n')
     points = [x for t in triangles for corner_point in t for x in corner_point]
     n = len(triangles)
     path.write_text(
@@ -341,6 +382,23 @@ def main() -> None:
         summary["container"] = {"kind": "mesh", "shape": "cone", "gate": 1,
                                 "surfaces": [{"name": "walls", "gate": False}, {"name": "gate", "gate": True}]}
         write_walls_vtp(out / "walls.vtp", hopper)
+    grid = "plane" if dim == 2 else ("slice" if args.mesh else "axisymmetric")
+    fraction = 0.8 if dim == 2 else 0.6
+    summary["measurement"]["bulk_solid_fraction"] = fraction
+    summary["fields"] = {"grid": grid, "width": 0.5, "spacing": 0.5, "samples": {"static": 8, "dynamic": 8}}
+    for window in ("static", "dynamic"):
+        write_fields_vti(out / f"fields_{window}.vti", hopper, dim, grid, 0.8 * hopper.height, fraction)
+    flat = hopper.half_angle >= 90
+    summary["flow_pattern"] = {
+        "verdict": "funnel flow" if flat else "mass flow", "outlet_speed": 1.8, "stagnant_speed_fraction": 0.05,
+        "stagnant_fraction": 0.1 if flat else 0.0, "wall_stagnant_height": 3.0 if flat else 0.0,
+        "boundary_angle": 56.3 if flat else None, "rose_tanaka_beta": 45.0,
+        "mass_flow_index": [{"height": 5.0, "index": 0.6}, {"height": 10.0, "index": 0.9}],
+        "internal_friction_angle": 25.0, "internal_friction_angle_source": "measured",
+        "wall_friction_angle": 16.7}
+    if dim == 3 and not args.mesh:
+        summary["flow_pattern"]["jenike"] = {"critical_half_angle": 36.5, "half_angle": hopper.half_angle,
+                                             "verdict": "funnel flow" if hopper.half_angle > 36.5 else "mass flow"}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
 
     rows, inside, discharged, k = [], len(particles), 0.0, 0

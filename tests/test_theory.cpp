@@ -202,6 +202,15 @@ TEST(RoseTanaka, HopperFactor) {
   EXPECT_THROW(rose_tanaka_factor(0.0), std::invalid_argument);
 }
 
+// PHYSICS §5's worked case: δ = 40°, φ_w = 20° gives α_c = 27.0° (β = 26.07°, ½ arccos 0.2779 =
+// 36.93°); a smoother wall allows a wider cone; φ_w beyond δ is clipped to δ.
+TEST(Jenike, CriticalHalfAngleOfACone) {
+  EXPECT_NEAR(jenike_critical_half_angle(40.0, 20.0), 27.0, 0.05);
+  EXPECT_GT(jenike_critical_half_angle(40.0, 10.0), jenike_critical_half_angle(40.0, 20.0));
+  EXPECT_DOUBLE_EQ(jenike_critical_half_angle(40.0, 50.0), jenike_critical_half_angle(40.0, 40.0));
+  EXPECT_THROW(jenike_critical_half_angle(0.0, 10.0), std::invalid_argument);
+}
+
 TEST(ParticleDensity, UnitMassSphereAndDisc) {
   // 6/π = 1.909859 (mass 1 / volume π/6), 4/π = 1.273240 (mass 1 / area π/4 at unit thickness).
   EXPECT_NEAR(particle_density(3), 1.909859317103, 1e-11);

@@ -536,6 +536,22 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   if (s.region_top <= s.region_bottom)
     fail(source, fmt::format("measure.region_top = {} must exceed measure.region_bottom = {}", s.region_top,
                              s.region_bottom));
+  s.fields.enabled = get<bool>(v, "fields.enabled");
+  s.fields.width = real("fields.width");
+  s.fields.cutoff = real("fields.cutoff");
+  s.fields.spacing = real("fields.spacing");
+  s.fields.interval = real("fields.interval");
+  const std::string grid = text("fields.grid");
+  s.fields.grid = grid == "axisymmetric" ? FieldGrid::axisymmetric
+                  : grid == "plane"      ? FieldGrid::plane
+                  : grid == "slice"      ? FieldGrid::slice
+                                         : FieldGrid::automatic;
+  if ((s.dimension == 2) != (s.fields.grid == FieldGrid::plane) && s.fields.grid != FieldGrid::automatic)
+    fail(source, fmt::format("fields.grid = \"{}\" does not fit a {}D run: 2D maps are \"plane\", 3D maps "
+                             "\"axisymmetric\" or \"slice\" (or \"automatic\")",
+                             grid, s.dimension));
+  s.fields.stagnant_fraction = real("fields.stagnant_fraction");
+  s.fields.internal_friction_angle = real("fields.internal_friction_angle");
   s.beverloo_coefficient = real("theory.beverloo_coefficient");
   s.beverloo_k = real("theory.beverloo_k");
   s.rose_tanaka_beta = real("theory.rose_tanaka_beta");

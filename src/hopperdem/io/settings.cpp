@@ -220,6 +220,21 @@ std::vector<SettingSpec> make_registry() {
                "packing and delta_t histogram region: lateral distance from the axis up to this"),
       non_negative("measure.region_bottom", 2, 2, "sigma", "packing region: lowest height"),
       positive("measure.region_top", 10, 9, "sigma", "packing region: highest height"),
+      boolean("fields.enabled", true,
+              "coarse-grained fields (density, velocity, stresses) over the static and dynamic windows: "
+              "fields_static.vti, fields_dynamic.vti and the flow pattern in summary.json"),
+      positive("fields.width", 0.5, 0.5, "sigma", "the Gaussian kernel's standard deviation w"),
+      real("fields.cutoff", 3, 3, 1.0, true, 10.0, true, "widths", "the kernel is cut off this many widths out"),
+      positive("fields.spacing", 0.5, 0.5, "sigma", "pixel size of the field maps"),
+      positive("fields.interval", 0.25, 0.25, "sqrt(sigma/g)", "time between the snapshots a window averages"),
+      choice("fields.grid", "automatic", {"automatic", "axisymmetric", "plane", "slice"},
+             "the map: r-z averaged about the axis (3D hopper, cone, insert), the x-y plane (2D), or the x-z "
+             "slice through the middle (other 3D shapes); automatic picks by container"),
+      real("fields.stagnant_fraction", 0.05, 0.05, 0.0, false, 1.0, false, "",
+           "the dynamic window's stagnant zone: mean speed below this fraction of the outlet's"),
+      real("fields.internal_friction_angle", 0, 0, 0.0, true, 90.0, false, "degree",
+           "delta for Jenike's mass-flow boundary; 0 = measured: the 90th percentile of the flowing bed's mobilised "
+           "friction (s1 - s3)/(s1 + s3) = sin delta, away from walls and outlet"),
       positive("theory.beverloo_coefficient", 1.03, 0.58, "",
                "C of Beverloo's law; 3D 0.58 (PHYSICS section 1); 2D 1.03, the value behind the paper's own "
                "2D prediction (W = 28 at solid fraction 0.83, k = 1.4)"),

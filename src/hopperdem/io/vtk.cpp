@@ -154,6 +154,27 @@ void write_triangles_vtp(const std::filesystem::path& path, std::span<const doub
   write_file_atomically(path, xml);
 }
 
+void write_vti(const std::filesystem::path& path, const std::array<int, 3>& points,
+               const std::array<double, 3>& origin, const std::array<double, 3>& spacing,
+               const std::vector<ImageArray>& arrays) {
+  const std::size_t count = static_cast<std::size_t>(points[0]) * points[1] * points[2];
+  const std::string extent = fmt::format("0 {} 0 {} 0 {}", points[0] - 1, points[1] - 1, points[2] - 1);
+  std::string xml = fmt::format(
+      "<?xml version=\"1.0\"?>\n"
+      "<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+      "  <ImageData WholeExtent=\"{0}\" Origin=\"{1} {2} {3}\" Spacing=\"{4} {5} {6}\">\n"
+      "    <Piece Extent=\"{0}\">\n      <PointData>\n",
+      extent, origin[0], origin[1], origin[2], spacing[0], spacing[1], spacing[2]);
+  for (const ImageArray& a : arrays) {
+    if (a.values.size() != count * static_cast<std::size_t>(a.components))
+      throw std::invalid_argument(fmt::format("write_vti: array {} has {} values, not {} x {}", a.name,
+                                              a.values.size(), count, a.components));
+    append_data_array(xml, "Float64", a.name, a.components, doubles(a.values, 1.0));
+  }
+  xml += "      </PointData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n";
+  write_file_atomically(path, xml);
+}
+
 void write_pvtp(const std::filesystem::path& path, const std::vector<std::string>& pieces) {
   // The arrays of write_vtp, declared once for every piece.
   std::string xml =

@@ -1,6 +1,7 @@
 #pragma once
 // Particle snapshots as VTK XML PolyData (.vtp, binary, base64-inlined) and a .pvd index
 // that ParaView opens as a time series. Also a plain CSV snapshot.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -31,6 +32,17 @@ void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& s
 // triangle; `surface` each triangle's surface number (cell data, to colour them by).
 void write_triangles_vtp(const std::filesystem::path& path, std::span<const double> points,
                          std::span<const std::uint64_t> corners, std::span<const std::uint64_t> surface);
+
+// A map of fields as VTK ImageData (.vti, point data): points[0] × points[1] × points[2] points
+// at origin + index × spacing, x fastest; each array `components` values per point.
+struct ImageArray {
+  std::string name;
+  int components = 1;
+  std::span<const double> values;
+};
+void write_vti(const std::filesystem::path& path, const std::array<int, 3>& points,
+               const std::array<double, 3>& origin, const std::array<double, 3>& spacing,
+               const std::vector<ImageArray>& arrays);
 
 // Collects (time, file) pairs and rewrites the .pvd after each addition, so a crashed run
 // still leaves an index of the snapshots it wrote.

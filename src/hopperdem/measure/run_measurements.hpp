@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include "hopperdem/measure/field_map.hpp"
 #include "hopperdem/measure/fields.hpp"
 #include "hopperdem/measure/theory.hpp"
 #include "hopperdem/measure/wall_stress.hpp"
@@ -23,11 +24,20 @@ class RunMeasurements {
 public:
   using json = nlohmann::ordered_json;
 
-  RunMeasurements(const Settings& s, const Container<D>& c)
-      : settings_(s), container_(c), windows_{Window{"static", s.open + s.static_window[0], s.open + s.static_window[1],
+  // `threads`: those the fields are summed on.
+  RunMeasurements(const Settings& s, const Container<D>& c, int threads = 1)
+      : settings_(s), container_(c), threads_(threads), windows_{Window{"static", s.open + s.static_window[0], s.open + s.static_window[1],
                                                      WallStress<D>(c, s.wall_element)},
                                               Window{"dynamic", s.open + s.dynamic_window[0],
-                                                     s.open + s.dynamic_window[1], WallStress<D>(c, s.wall_element)}} {}
+                                                     s.open + s.dynamic_window[1], WallStress<D>(c, s.wall_element)}} {
+    if (!s.fields.enabled) return;
+    field_grid_ = field_grid_geometry(s.fields, resolve_field_grid<D>(s.fields.grid, s), c);
+    const auto points = field_sample_points<D>(field_grid_);
+    for (auto& w : windows_) {
+      w.fields.emplace(GaussianKernel<D>(s.fields.width, s.fields.cutoff), points, field_grid_.pixels());
+      w.next_field_sample = w.start + s.fields.interval;
+    }
+  }
 
   Region region() const { return {settings_.region_lateral, settings_.region_bottom, settings_.region_top}; }
 
@@ -38,11 +48,24 @@ public:
     return false;
   }
 
+  // Whether the step ending at time t is one the fields average (it must list every contact,
+  // and, under MPI, gather the particles).
+  bool wants_fields(double t) const {
+    for (const auto& w : windows_)
+      if (w.fields && t > w.start && t <= w.end + 0.5 * settings_.step && t >= w.next_field_sample - 0.5 * settings_.step)
+        return true;
+    return false;
+  }
+
   // `sim`: a Simulation<D> or the state gathered from its ranks (OutputState<D>).
   template <class Run>
   void after_step(const Run& sim) {
     for (auto& w : windows_) {
       if (!(sim.time() > w.start && sim.time() <= w.end + 0.5 * settings_.step)) continue;
+      if (w.fields && sim.time() >= w.next_field_sample - 0.5 * settings_.step) {
+        w.fields->add(sim.particles(), sim.contact_records(), threads_);
+        while (w.next_field_sample <= sim.time() + 0.5 * settings_.step) w.next_field_sample += settings_.fields.interval;
+      }
       w.stress.add(sim.contact_records());
       w.max_normal_force = std::max(w.max_normal_force, sim.counters().largest_normal_force);
       w.max_tangential_force = std::max(w.max_tangential_force, sim.counters().largest_tangential_force());
@@ -79,6 +102,14 @@ public:
       engagement_[label] = {{"contacts", contacts},
                             {"sliding_fraction", static_cast<double>(sliding) / contacts},
                             {"mean_displacement_ratio", ratio_sum / contacts}};
+  }
+
+  // Each window's time-averaged fields (none before its first sample, or with fields off).
+  std::vector<std::pair<std::string, FieldImage>> field_images() const {
+    std::vector<std::pair<std::string, FieldImage>> images;
+    for (const auto& w : windows_)
+      if (w.fields && w.fields->samples() > 0) images.emplace_back(w.name, derive_fields(field_grid_, *w.fields));
+    return images;
   }
 
   // wall_stress.csv: both windows, with the theory lines at each element.
@@ -141,6 +172,20 @@ public:
           {"particles", packing_.particles}}},
         {"tangential_engagement", engagement_}};
     for (const auto& w : windows_) summary["wall_stress"][w.name] = window_summary(w);
+    if (!s.fields.enabled) return;
+    const char* grids[] = {"automatic", "axisymmetric", "plane", "slice"};
+    summary["fields"] = {{"grid", grids[static_cast<int>(field_grid_.kind)]},
+                         {"width", s.fields.width},
+                         {"cutoff_widths", s.fields.cutoff},
+                         {"spacing", s.fields.spacing},
+                         {"columns", field_grid_.columns},
+                         {"rows", field_grid_.rows}};
+    for (const auto& w : windows_) summary["fields"]["samples"][w.name] = w.fields->samples();
+    const Window& dynamic = windows_[1];
+    if (container_.has_outlet() && dynamic.fields->samples() > 0 && bulk_density_ > 0) {
+      const FlowPattern f = flow_pattern(derive_fields(field_grid_, *dynamic.fields), s, bulk_density_ / density);
+      summary["flow_pattern"] = flow_pattern_summary(f, s, D, field_grid_.kind == FieldGrid::axisymmetric);
+    }
   }
 
   // Saves or loads the accumulators (the windows' sums, the static bed's measures).
@@ -150,6 +195,10 @@ public:
       w.stress.transfer(archive);
       archive(w.max_normal_force);
       archive(w.max_tangential_force);
+      if (w.fields) {
+        w.fields->transfer(archive);
+        archive(w.next_field_sample);
+      }
     }
     archive(surface_);
     archive(bulk_density_);
@@ -168,6 +217,8 @@ private:
     double start, end;
     WallStress<D> stress;
     double max_normal_force = 0, max_tangential_force = 0;
+    std::optional<CoarseGrainer<D>> fields;  // with fields.enabled
+    double next_field_sample = 0;
   };
   struct Lines {
     std::optional<double> active, passive, hydrostatic;
@@ -272,7 +323,9 @@ private:
 
   const Settings& settings_;
   const Container<D>& container_;
+  int threads_;
   std::array<Window, 2> windows_;
+  FieldGridGeometry field_grid_;
   double surface_ = 0, bulk_density_ = 0;
   PackingMeasures packing_;
   json engagement_ = json::object();

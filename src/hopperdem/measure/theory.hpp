@@ -2,6 +2,7 @@
 // Engineering predictions a hopper simulation is compared with (shared/PHYSICS.md §1–3), in
 // reduced units (g = 1 unless passed). Angles are in radians unless a name says degrees;
 // mu = tan φ_i is the internal friction and mu_w = tan φ_w the wall friction.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -149,6 +150,21 @@ inline double rose_tanaka_factor(double half_angle_degrees, double beta_degrees 
   if (half_angle_degrees >= 90.0 - beta_degrees) return 1.0;
   const double to_radians = std::numbers::pi / 180.0;
   return std::pow(std::tan(half_angle_degrees * to_radians) * std::tan(beta_degrees * to_radians), -0.35);
+}
+
+// Jenike's mass-flow boundary for a conical hopper in closed form (PHYSICS §5, Leung et al.
+// 2019, eqs. 5–6): the largest half-angle α_c (degrees) at which a cone still discharges in mass
+// flow, for the effective angle of internal friction δ and the wall friction angle φ_w
+// (clipped to δ).
+inline double jenike_critical_half_angle(double internal_friction_degrees, double wall_friction_degrees) {
+  if (!(internal_friction_degrees > 0.0 && internal_friction_degrees < 90.0))
+    throw std::invalid_argument("theory: internal_friction_degrees must lie in (0, 90)");
+  const double to_radians = std::numbers::pi / 180.0;
+  const double sin_delta = std::sin(internal_friction_degrees * to_radians);
+  const double phi_w = std::clamp(wall_friction_degrees, 0.0, internal_friction_degrees) * to_radians;
+  const double beta = 0.5 * (phi_w + std::asin(std::min(1.0, std::sin(phi_w) / sin_delta)));
+  const double critical = 0.5 * std::numbers::pi - 0.5 * std::acos(std::clamp((1 - sin_delta) / (2 * sin_delta), -1.0, 1.0)) - beta;
+  return critical / to_radians;
 }
 
 // Particle density in reduced units: unit-mass sphere of diameter 1 (6/π), or unit-mass disc of unit

@@ -114,7 +114,7 @@ public:
                 "index,time,label,height_low,height_high,particles,solid_fraction,contacts,coordination,"
                 "mean_normal_load,max_normal_load"),
         pvd_(directory_ / "particles.pvd"),
-        measurements_(scenario.settings, sim_.container()) {
+        measurements_(scenario.settings, sim_.container(), sim_.threads()) {
     const Settings& s = scenario.settings;
     // The paper's three states (Fig. 4): filling, the static bed at t_open, discharging.
     labels_ = {{0.5 * s.open, "fill"},
@@ -219,11 +219,13 @@ public:
       const bool snapshot_due =
           next_snapshot_ < snapshot_times_.size() && next + 0.5 * s.step >= snapshot_times_[next_snapshot_];
       using Recording = typename Simulation<D>::Recording;
-      sim_.record_contacts(snapshot_due                              ? Recording::all
+      const bool fields_due = measurements_.wants_fields(next);
+      sim_.record_contacts(snapshot_due || fields_due              ? Recording::all
                            : measurements_.wants_contacts(next) ? Recording::walls
                                                                 : Recording::none);
       sim_.step();
-      if (snapshot_due || measurements_.wants_contacts(next)) measurements_.after_step(sim_.output_state(false, true));
+      if (snapshot_due || measurements_.wants_contacts(next))
+        measurements_.after_step(sim_.output_state(fields_due, true));
       const double t = sim_.time() + 0.5 * s.step;
       for (; events_written_ < sim_.discharge_events().size(); ++events_written_) {
         const auto& e = sim_.discharge_events()[events_written_];
@@ -303,6 +305,37 @@ private:
     if (!writer_) return;
     for (const CsvTable* table : {&timeseries_, &discharge_, &snapshot_index_csv_, &slices_}) table->write();
     io::write_file_atomically(directory_ / "wall_stress.csv", measurements_.wall_stress_csv());
+    for (const auto& [window, image] : measurements_.field_images()) write_fields(directory_ / ("fields_" + window + ".vti"), image);
+  }
+
+  // A window's fields as VTK image data: an r–z map in the x–z plane (y = 0), a slice at its
+  // y, a 2D plane in x–y; vectors padded to three components and tensors to nine, as VTK wants.
+  static void write_fields(const fs::path& path, const FieldImage& image) {
+    const FieldGridGeometry& g = image.grid;
+    const bool plane = image.dimension == 2;
+    const std::array<int, 3> points = plane ? std::array<int, 3>{g.columns, g.rows, 1} : std::array<int, 3>{g.columns, 1, g.rows};
+    const std::array<double, 3> origin = plane ? std::array<double, 3>{g.first_lateral, g.first_height, 0.0}
+                                               : std::array<double, 3>{g.first_lateral, g.slice_y, g.first_height};
+    const int d = image.dimension;
+    std::vector<std::vector<double>> padded;
+    padded.reserve(image.arrays.size());  // the spans below point into it
+    std::vector<io::ImageArray> arrays;
+    for (const FieldArray& a : image.arrays) {
+      if (a.components == 1 || d == 3) {
+        arrays.push_back({a.name, a.components, a.values});
+        continue;
+      }
+      const bool tensor = a.components == d * d;
+      std::vector<double>& out = padded.emplace_back();
+      for (std::size_t px = 0; px < g.pixels(); ++px)
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < (tensor ? 3 : 1); ++j) {
+            const bool inside = i < d && (!tensor || j < d);
+            out.push_back(inside ? a.values[px * a.components + (tensor ? i * d + j : i)] : 0.0);
+          }
+      arrays.push_back({a.name, tensor ? 9 : 3, out});
+    }
+    io::write_vti(path, points, origin, {g.spacing, g.spacing, g.spacing}, arrays);
   }
 
   void write_timeseries_row() {

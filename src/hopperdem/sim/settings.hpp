@@ -36,6 +36,19 @@ struct FillSettings {
   std::string file;              // initial particles (FillMethod::file)
 };
 
+// Coarse-grained fields (measure/coarse_grain.hpp) over the static and dynamic windows.
+enum class FieldGrid { automatic, axisymmetric, plane, slice };
+struct FieldSettings {
+  bool enabled = true;
+  double width = 0.5;     // the Gaussian's standard deviation, σ
+  double cutoff = 3.0;    // its support, in widths
+  double spacing = 0.5;   // pixel size, σ
+  double interval = 0.25; // time between the snapshots averaged
+  FieldGrid grid = FieldGrid::automatic;
+  double stagnant_fraction = 0.05;      // stagnant: mean speed below this fraction of the outlet's
+  double internal_friction_angle = 0;   // δ for Jenike's boundary, degrees; 0: measured from the fields
+};
+
 struct Settings {
   int dimension = 3;
   std::uint64_t seed = 1;
@@ -106,6 +119,8 @@ struct Settings {
   std::vector<double> dynamic_window{1, 3};  // relative to t_open
   double slice_thickness = 2.0;
   double region_lateral = 4.0, region_bottom = 2.0, region_top = 9.0;  // packing / histogram region
+
+  FieldSettings fields;
 
   // theory (PHYSICS §1)
   double beverloo_coefficient = 0.58;

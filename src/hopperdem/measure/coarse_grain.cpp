@@ -1,0 +1,172 @@
+#include "hopperdem/measure/coarse_grain.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <unordered_map>
+
+namespace hopperdem {
+namespace {
+
+// A vector in a sample point's basis (a rotation about the vertical axis; 2D: unchanged).
+template <int D>
+Vec<D> rotated(const Vec<D>& v, const SamplePoint<D>& q) {
+  if constexpr (D == 2) return v;
+  else return {{q.cos * v[0] + q.sin * v[1], -q.sin * v[0] + q.cos * v[1], v[2]}};
+}
+
+template <int D>
+void add_outer(Tensor<D>& t, const Vec<D>& a, const Vec<D>& b, double weight) {
+  for (int i = 0; i < D; ++i)
+    for (int j = 0; j < D; ++j) t[i * D + j] += weight * a[i] * b[j];
+}
+
+}  // namespace
+
+template <int D>
+CoarseGrainer<D>::CoarseGrainer(GaussianKernel<D> kernel, std::vector<SamplePoint<D>> points, std::size_t pixels)
+    : kernel_(kernel), points_(std::move(points)), sums_(pixels) {
+  Vec<D> hi{};
+  for (int k = 0; k < D; ++k) origin_[k] = hi[k] = points_.empty() ? 0.0 : points_[0].position[k];
+  for (const auto& q : points_)
+    for (int k = 0; k < D; ++k) {
+      origin_[k] = std::min(origin_[k], q.position[k]);
+      hi[k] = std::max(hi[k], q.position[k]);
+    }
+  const double cell = 0.5 * kernel_.cutoff();
+  std::size_t count = 1;
+  for (int k = 0; k < D; ++k) {
+    cells_[k] = static_cast<int>(std::floor((hi[k] - origin_[k]) / cell)) + 1;
+    count *= cells_[k];
+  }
+  auto cell_of = [&](const Vec<D>& x) {
+    std::size_t index = 0;
+    for (int k = D - 1; k >= 0; --k)
+      index = index * cells_[k] + std::clamp(static_cast<int>((x[k] - origin_[k]) / cell), 0, cells_[k] - 1);
+    return index;
+  };
+  cell_start_.assign(count + 1, 0);
+  for (const auto& q : points_) ++cell_start_[cell_of(q.position) + 1];
+  for (std::size_t c = 0; c < count; ++c) cell_start_[c + 1] += cell_start_[c];
+  std::vector<SamplePoint<D>> sorted(points_.size());  // in cell order: a cell's points lie together
+  std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+  for (const auto& q : points_) sorted[fill[cell_of(q.position)]++] = q;
+  points_ = std::move(sorted);
+}
+
+template <int D>
+template <class Visit>
+void CoarseGrainer<D>::for_points_near(const Vec<D>& lo, const Vec<D>& hi, std::pair<int, int> layers,
+                                       Visit&& visit) const {
+  const double cell = 0.5 * kernel_.cutoff(), reach = kernel_.cutoff();
+  std::array<int, D> first, last;
+  for (int k = 0; k < D; ++k) {
+    first[k] = std::max(0, static_cast<int>(std::floor((lo[k] - reach - origin_[k]) / cell)));
+    last[k] = std::min(cells_[k] - 1, static_cast<int>(std::floor((hi[k] + reach - origin_[k]) / cell)));
+  }
+  first[D - 1] = std::max(first[D - 1], layers.first);
+  last[D - 1] = std::min(last[D - 1], layers.second - 1);
+  for (int k = 0; k < D; ++k)
+    if (first[k] > last[k]) return;
+  std::array<int, D> c = first;
+  while (true) {
+    std::size_t index = 0;
+    for (int k = D - 1; k >= 0; --k) index = index * cells_[k] + c[k];
+    for (std::uint32_t n = cell_start_[index]; n < cell_start_[index + 1]; ++n) visit(points_[n]);
+    int k = 0;
+    while (k < D && ++c[k] > last[k]) c[k] = first[k], ++k;
+    if (k == D) return;
+  }
+}
+
+template <int D>
+void CoarseGrainer<D>::add(const Particles<D>& p, const std::vector<ContactRecord<D>>& records, int threads) {
+  ++samples_;
+  std::unordered_map<ParticleId, std::size_t> index_of;
+  index_of.reserve(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) index_of.emplace(p.id[i], i);
+  // The contacts' ends: a (a particle) and the other (particle b or the wall's contact point).
+  std::vector<std::pair<std::size_t, Vec<D>>> ends(records.size(), {SIZE_MAX, Vec<D>{}});
+  for (std::size_t n = 0; n < records.size(); ++n) {
+    const auto& r = records[n];
+    const auto a = index_of.find(r.a);
+    if (a == index_of.end()) continue;
+    if (r.wall) {
+      ends[n] = {a->second, r.point};
+    } else if (const auto b = index_of.find(r.b); b != index_of.end()) {
+      ends[n] = {a->second, p.position[b->second]};
+    }
+  }
+  // Each thread owns a band of cell layers (heights): a pixel's points share a height, so each
+  // pixel is summed by one thread, its terms in the same order for any thread count.
+  const int layers = cells_[D - 1];
+  threads = std::clamp(threads, 1, layers);
+#pragma omp parallel for num_threads(threads) schedule(static, 1)
+  for (int band = 0; band < threads; ++band) {
+    const std::pair<int, int> mine{layers * band / threads, layers * (band + 1) / threads};
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec<D>& x = p.position[i];
+      for_points_near(x, x, mine, [&](const SamplePoint<D>& q) {
+        const double phi = kernel_.at(norm2(x - q.position));
+        if (phi == 0.0) return;
+        CgSums<D>& s = sums_[q.pixel];
+        const double mass = q.weight * p.mass[i] * phi;
+        const Vec<D> v = rotated(p.velocity[i], q);
+        s.density += mass;
+        for (int k = 0; k < D; ++k) s.momentum[k] += mass * v[k];
+        add_outer<D>(s.momentum_flux, v, v, mass);
+      });
+    }
+    for (std::size_t n = 0; n < records.size(); ++n) {
+      if (ends[n].first == SIZE_MAX) continue;
+      const ContactRecord<D>& r = records[n];
+      const Vec<D>& xa = p.position[ends[n].first];
+      const Vec<D>& other = ends[n].second;
+      const Vec<D> branch = xa - other;  // from the other end to a
+      Vec<D> lo, hi;
+      for (int k = 0; k < D; ++k) lo[k] = std::min(xa[k], other[k]), hi[k] = std::max(xa[k], other[k]);
+      const auto line = kernel_.branch(branch);
+      for_points_near(lo, hi, mine, [&](const SamplePoint<D>& q) {
+        const double psi = kernel_.along(xa - q.position, line);
+        const double phi = r.wall ? kernel_.at(norm2(r.point - q.position)) : 0.0;
+        if (psi == 0.0 && phi == 0.0) return;
+        CgSums<D>& s = sums_[q.pixel];
+        const Vec<D> f = rotated(r.force_on_a, q);
+        add_outer<D>(s.contact_stress, f, rotated(branch, q), q.weight * psi);
+        for (int k = 0; k < D; ++k) s.boundary_force[k] += q.weight * phi * f[k];
+      });
+    }
+  }
+}
+
+template <int D>
+CgSums<D> CoarseGrainer<D>::mean(std::size_t k) const {
+  CgSums<D> m = sums_[k];
+  if (samples_ == 0) return m;
+  const double scale = 1.0 / static_cast<double>(samples_);
+  m.density *= scale;
+  for (int k = 0; k < D; ++k) m.momentum[k] *= scale, m.boundary_force[k] *= scale;
+  for (auto& x : m.momentum_flux) x *= scale;
+  for (auto& x : m.contact_stress) x *= scale;
+  return m;
+}
+
+template <int D>
+std::vector<CgSums<D>> coarse_grain_at(const GaussianKernel<D>& kernel, const std::vector<Vec<D>>& points,
+                                       const Particles<D>& particles, const std::vector<ContactRecord<D>>& records) {
+  std::vector<SamplePoint<D>> samples;
+  for (std::uint32_t k = 0; k < points.size(); ++k) samples.push_back({points[k], k});
+  CoarseGrainer<D> grainer(kernel, std::move(samples), points.size());
+  grainer.add(particles, records);
+  std::vector<CgSums<D>> out;
+  for (std::size_t k = 0; k < points.size(); ++k) out.push_back(grainer.sums(k));
+  return out;
+}
+
+template class CoarseGrainer<2>;
+template class CoarseGrainer<3>;
+template std::vector<CgSums<2>> coarse_grain_at(const GaussianKernel<2>&, const std::vector<Vec<2>>&,
+                                                const Particles<2>&, const std::vector<ContactRecord<2>>&);
+template std::vector<CgSums<3>> coarse_grain_at(const GaussianKernel<3>&, const std::vector<Vec<3>>&,
+                                                const Particles<3>&, const std::vector<ContactRecord<3>>&);
+
+}  // namespace hopperdem

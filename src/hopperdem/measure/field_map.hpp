@@ -1,0 +1,85 @@
+#pragma once
+// Coarse-grained fields on a map of the hopper (issue 12): the pixels of an r–z half-plane
+// (axisymmetric containers, fields averaged over the azimuth), of the x–y plane (2D), or of the
+// x–z slice through the middle (other 3D shapes); a map's sums over a time window, its derived
+// fields (velocity, stresses, pressure, shear stress, mobilised friction), and the flow pattern
+// read from them: the stagnant zone, its boundary angle, the mass-flow index and the verdict,
+// beside Jenike's mass-flow boundary for cones.
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hopperdem/geometry/container.hpp"
+#include "hopperdem/measure/coarse_grain.hpp"
+#include "hopperdem/sim/settings.hpp"
+
+namespace hopperdem {
+
+// The map's geometry: columns × rows square pixels of side `spacing`; column i's centre at
+// lateral = first_lateral + i·spacing (r, or x), row k's at height = first_height + k·spacing.
+struct FieldGridGeometry {
+  FieldGrid kind = FieldGrid::plane;
+  int columns = 0, rows = 0;
+  double spacing = 0.5, first_lateral = 0, first_height = 0;
+  double slice_y = 0;  // the slice's plane (3D slice)
+  std::size_t pixels() const { return static_cast<std::size_t>(columns) * rows; }
+  double lateral(int i) const { return first_lateral + i * spacing; }
+  double height(int k) const { return first_height + k * spacing; }
+};
+
+// The grid `automatic` resolves to for a container: 2D plane; 3D axisymmetric for the
+// analytic hopper and the built-in cone and insert; a slice otherwise.
+template <int D>
+FieldGrid resolve_field_grid(FieldGrid asked, const Settings& s);
+
+template <int D>
+FieldGridGeometry field_grid_geometry(const FieldSettings& f, FieldGrid kind, const Container<D>& c);
+
+// The sample points of a grid (3D axisymmetric: rings of points about the axis, about one per
+// pixel spacing along each ring, each carrying its rotation into (r, θ, z)).
+template <int D>
+std::vector<SamplePoint<D>> field_sample_points(const FieldGridGeometry& g);
+
+// One named array of a map: `components` values per pixel, row-major (rows of columns).
+struct FieldArray {
+  std::string name;
+  int components = 1;
+  std::vector<double> values;
+};
+
+// The time-averaged fields of a window, derived from its sums. Stresses are compression-
+// positive; where the solid fraction is below 1 %, velocity and stress ratios are NaN.
+struct FieldImage {
+  FieldGridGeometry grid;
+  int dimension = 3;
+  std::uint64_t samples = 0;
+  std::vector<FieldArray> arrays;
+  const FieldArray& array(const std::string& name) const;
+};
+
+template <int D>
+FieldImage derive_fields(const FieldGridGeometry& grid, const CoarseGrainer<D>& grainer);
+
+// The flow pattern of a discharging window (summary.json "flow_pattern").
+struct FlowPattern {
+  double outlet_speed = 0;
+  double stagnant_fraction = 0;       // of the bed's volume (area in 2D)
+  double wall_stagnant_height = 0;    // height of wall the bed rests against (mean over the sides)
+  std::optional<double> boundary_angle;  // of the stagnant zone's boundary, from the horizontal
+  std::vector<std::pair<double, double>> mass_flow_index;  // (height, wall speed / axis speed)
+  double internal_friction_angle = 0;  // δ, set, or measured: the 90th percentile of the flowing bed's
+                                       // mobilised friction (σ1 − σ3)/(σ1 + σ3) = sin δ where it yields
+  bool measured_internal_friction = true;
+  std::string verdict;  // "mass flow" or "funnel flow"
+  std::vector<int> stagnant;  // per pixel: 1 stagnant bed, 0 flowing bed, -1 outside the bed
+};
+
+FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk_solid_fraction);
+
+// The "flow_pattern" block: the pattern, Rose & Tanaka's β beside the boundary angle, and (for
+// cones) Jenike's critical half-angle for the run's μ_w and δ with its own verdict.
+nlohmann::ordered_json flow_pattern_summary(const FlowPattern& f, const Settings& s, int dimension, bool axisymmetric);
+
+}  // namespace hopperdem
