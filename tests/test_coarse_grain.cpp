@@ -277,8 +277,8 @@ TEST(FieldMap, FlowPatternReadsADeadZoneItsAngleAndTheVerdict) {
   EXPECT_EQ(f.verdict, "funnel flow");
   EXPECT_NEAR(f.outlet_speed, 2.0, 1e-12);
   ASSERT_TRUE(f.boundary_angle.has_value());
-  EXPECT_NEAR(*f.boundary_angle, 45.0, 2.0);
-  EXPECT_NEAR(f.wall_stagnant_height, 7.0, 0.5);  // the dead zone meets the wall (x = 10) at z = 7
+  EXPECT_NEAR(*f.boundary_angle, 45.0, 2.5);  // to a pixel: 0.5σ over 7σ is 2.1°
+  EXPECT_NEAR(f.dead_zone_height, 7.0, 0.6);  // the dead zone meets the wall (x = 10) at z = 7
   EXPECT_NEAR(f.internal_friction_angle, 30.0, 1e-9);  // asin 0.5
   ASSERT_EQ(f.mass_flow_index.size(), 3u);
   EXPECT_NEAR(f.mass_flow_index[1].second, 1.0, 1e-12);  // at mid-height wall and axis move alike

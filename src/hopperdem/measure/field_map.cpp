@@ -215,13 +215,15 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
     f.internal_friction_angle = s.fields.internal_friction_angle;
     f.measured_internal_friction = false;
   }
-  // Per side (r ≥ 0 only when axisymmetric): the bed's outermost pixel of each row (its wall
-  // pixel), whether it is stagnant, and the stagnant zone's inner edge (the innermost lateral
-  // beyond which the row is stagnant out to the wall).
-  std::vector<std::pair<double, double>> edge;  // (lateral distance of the edge, height)
-  int sides = 0, wall_stagnant = 0;
+  // The dead zone, per side (r ≥ 0 only when axisymmetric): going up from the bed's lowest
+  // row, the rows whose outermost bed pixel (against the wall) is stagnant. Its boundary angle
+  // is that of the line from the orifice's edge to where the dead zone ends on the wall.
+  int sides = 0;
+  double dead_height = 0, angle = 0;
   for (const int side : axisymmetric ? std::vector<int>{1} : std::vector<int>{-1, 1}) {
     ++sides;
+    double top = 0, wall = 0;
+    bool started = false;
     for (int k = 0; k <= top_row; ++k) {
       int outer = -1;
       for (int i = 0; i < g.columns; ++i) {
@@ -230,24 +232,17 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
             (outer < 0 || std::abs(x) > std::abs(g.lateral(outer))))
           outer = i;
       }
-      if (outer < 0 || f.stagnant[pixel(outer, k)] != 1) continue;
-      ++wall_stagnant;
-      int inner = outer;
-      for (int step = outer - side; step >= 0 && step < g.columns && side * g.lateral(step) >= 0; step -= side) {
-        if (f.stagnant[pixel(step, k)] != 1) break;
-        inner = step;
-      }
-      const double lateral = std::abs(g.lateral(inner)) - 0.5 * g.spacing;
-      if (lateral > half_orifice && inner != outer) edge.emplace_back(lateral, g.height(k));
+      if (outer < 0 && !started) continue;
+      started = true;
+      if (outer < 0 || f.stagnant[pixel(outer, k)] != 1) break;
+      top = g.height(k) + 0.5 * g.spacing;
+      wall = std::abs(g.lateral(outer)) + 0.5 * g.spacing;
     }
+    dead_height += top;
+    if (top > 0 && wall > half_orifice) angle += std::atan2(top, wall - half_orifice) / kDegree;
   }
-  f.wall_stagnant_height = wall_stagnant * g.spacing / sides;
-  if (edge.size() >= 3) {  // least-squares height against lateral distance: the boundary's slope
-    double sx = 0, sz = 0, sxx = 0, sxz = 0;
-    for (const auto& [x, z] : edge) sx += x, sz += z, sxx += x * x, sxz += x * z;
-    const double count = static_cast<double>(edge.size()), denominator = count * sxx - sx * sx;
-    if (denominator > 0) f.boundary_angle = std::atan(std::abs((count * sxz - sx * sz) / denominator)) / kDegree;
-  }
+  f.dead_zone_height = dead_height / sides;
+  if (angle > 0) f.boundary_angle = angle / sides;
   // Mass-flow index at a quarter, half and three quarters of the bed's height: the speed of
   // the wall pixel over the speed on the axis.
   if (top_row > 0)
@@ -263,8 +258,8 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
         f.mass_flow_index.emplace_back(g.height(k), speed[pixel(wall, k)] / speed[pixel(axis, k)]);
     }
   // Jenike's distinction: in mass flow all of the bed moves, in funnel flow some rests against
-  // the wall. A stagnant strip of the wall one particle tall is taken as such a dead zone.
-  f.verdict = f.wall_stagnant_height >= 1.0 ? "funnel flow" : "mass flow";
+  // the wall. A dead zone one particle tall makes it funnel flow.
+  f.verdict = f.dead_zone_height >= 1.0 ? "funnel flow" : "mass flow";
   return f;
 }
 
@@ -273,7 +268,7 @@ nlohmann::ordered_json flow_pattern_summary(const FlowPattern& f, const Settings
                                 {"outlet_speed", f.outlet_speed},
                                 {"stagnant_speed_fraction", s.fields.stagnant_fraction},
                                 {"stagnant_fraction", f.stagnant_fraction},
-                                {"wall_stagnant_height", f.wall_stagnant_height},
+                                {"dead_zone_height", f.dead_zone_height},
                                 {"boundary_angle", f.boundary_angle ? nlohmann::ordered_json(*f.boundary_angle) : nullptr},
                                 {"rose_tanaka_beta", s.rose_tanaka_beta}};
   for (const auto& [height, index] : f.mass_flow_index) out["mass_flow_index"].push_back({{"height", height}, {"index", index}});

@@ -66,8 +66,8 @@ FieldImage derive_fields(const FieldGridGeometry& grid, const CoarseGrainer<D>& 
 struct FlowPattern {
   double outlet_speed = 0;
   double stagnant_fraction = 0;       // of the bed's volume (area in 2D)
-  double wall_stagnant_height = 0;    // height of wall the bed rests against (mean over the sides)
-  std::optional<double> boundary_angle;  // of the stagnant zone's boundary, from the horizontal
+  double dead_zone_height = 0;  // how far up the wall, from the bed's bottom, it rests (mean over the sides)
+  std::optional<double> boundary_angle;  // from the horizontal: the orifice's edge to the dead zone's top
   std::vector<std::pair<double, double>> mass_flow_index;  // (height, wall speed / axis speed)
   double internal_friction_angle = 0;  // δ, set, or measured: the 90th percentile of the flowing bed's
                                        // mobilised friction (σ1 − σ3)/(σ1 + σ3) = sin δ where it yields

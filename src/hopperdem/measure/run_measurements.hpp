@@ -26,10 +26,11 @@ public:
 
   // `threads`: those the fields are summed on.
   RunMeasurements(const Settings& s, const Container<D>& c, int threads = 1)
-      : settings_(s), container_(c), threads_(threads), windows_{Window{"static", s.open + s.static_window[0], s.open + s.static_window[1],
-                                                     WallStress<D>(c, s.wall_element)},
-                                              Window{"dynamic", s.open + s.dynamic_window[0],
-                                                     s.open + s.dynamic_window[1], WallStress<D>(c, s.wall_element)}} {
+      : settings_(s), container_(c), threads_(threads),
+        windows_{Window{"static", s.open + s.static_window[0], s.open + s.static_window[1],
+                        WallStress<D>(c, s.wall_element), 0, 0, std::nullopt, 0},
+                 Window{"dynamic", s.open + s.dynamic_window[0], s.open + s.dynamic_window[1],
+                        WallStress<D>(c, s.wall_element), 0, 0, std::nullopt, 0}} {
     if (!s.fields.enabled) return;
     field_grid_ = field_grid_geometry(s.fields, resolve_field_grid<D>(s.fields.grid, s), c);
     const auto points = field_sample_points<D>(field_grid_);
