@@ -5,6 +5,7 @@
 //   hopperdem settings                         reference of every setting (Markdown)
 //   hopperdem plot RUN_DIR                     pictures of a run (also at the end of `run`)
 //   hopperdem reproduce [--figure ID]...       the paper's figures with a report
+//   hopperdem sweep SCENARIO --vary KEY=SPEC... a grid of runs: sweep.csv, fits, pictures
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -23,6 +24,7 @@
 #include "hopperdem/parallel/communicator.hpp"
 #include "hopperdem/sim/run.hpp"
 #include "reproduce.hpp"
+#include "sweep.hpp"
 
 namespace {
 
@@ -129,6 +131,20 @@ int main(int argc, char** argv) {
                      "keep finished runs already in the output folder and resume interrupted ones");
   reproduce->add_flag("--no-plot", [&](std::int64_t) { reproduce_options.plots = false; }, "skip the pictures");
 
+  hopperdem::app::SweepOptions sweep_options;
+  std::string sweep_scenario, sweep_out = sweep_options.output_directory.string();
+  CLI::App* sweep = app.add_subcommand("sweep", "run a scenario over a grid of settings: sweep.csv, fits, pictures");
+  sweep->add_option("scenario", sweep_scenario, "scenario file (TOML)")->required();
+  sweep->add_option("--vary", sweep_options.vary,
+                    "a setting and its values: KEY=start:stop:step (stop included) or KEY=a,b,c (repeatable: the grid)")
+      ->required();
+  sweep->add_option("--set", sweep_options.overrides, "override a setting for every run: key.path=value (repeatable)");
+  sweep->add_option("--out,-o", sweep_out, "output folder")->capture_default_str();
+  sweep->add_option("--jobs,-j", sweep_options.runs.jobs, "runs side by side")->check(CLI::PositiveNumber);
+  sweep->add_flag("--reuse", sweep_options.runs.reuse,
+                  "keep finished runs already in the output folder and resume interrupted ones");
+  sweep->add_flag("--no-plot", [&](std::int64_t) { sweep_options.runs.plots = false; }, "skip each run's pictures");
+
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -160,6 +176,11 @@ int main(int argc, char** argv) {
       else if (reproduce_out == "results/reproduce") reproduce_out = "results/" + reproduce_options.study;
       reproduce_options.output_directory = reproduce_out;
       return hopperdem::app::reproduce(reproduce_options, self);
+    }
+    if (app.got_subcommand("sweep")) {
+      sweep_options.scenario = sweep_scenario;
+      sweep_options.output_directory = sweep_out;
+      return hopperdem::app::sweep(sweep_options, self);
     }
     hopperdem::RunOptions options;
     options.progress = !quiet;

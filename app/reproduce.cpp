@@ -1,10 +1,9 @@
 #include "reproduce.hpp"
 
+#include "child_runs.hpp"
+#include "sweep.hpp"
+
 #include <fmt/format.h>
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -23,8 +22,6 @@
 #include "hopperdem/measure/theory.hpp"
 #include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/sim/run.hpp"
-
-extern char** environ;
 
 namespace hopperdem::app {
 
@@ -52,33 +49,12 @@ bool plot_run(const fs::path& project, const fs::path& run_directory, std::strin
 namespace {
 
 // ------------------------------------------------------------------ the runs
-struct RunSpec {
-  std::string name;      // folder under runs/
-  std::string scenario;  // file under examples/paper/
-  std::vector<std::string> overrides;
-};
-
 struct Check {
   std::string quantity;
   std::optional<double> paper, ours;
   std::string tolerance;    // in words
   std::optional<bool> pass; // none: reported only
 };
-
-using Summaries = std::map<std::string, json>;
-
-std::optional<double> number(const Summaries& s, const std::string& run, const std::string& path) {
-  auto it = s.find(run);
-  if (it == s.end()) return std::nullopt;
-  const json* node = &it->second;
-  std::stringstream parts(path);
-  for (std::string key; std::getline(parts, key, '.');) {
-    if (!node->is_object() || !node->contains(key)) return std::nullopt;
-    node = &(*node)[key];
-  }
-  if (!node->is_number()) return std::nullopt;
-  return node->get<double>();
-}
 
 Check relative(const std::string& quantity, std::optional<double> paper, std::optional<double> ours, double tolerance) {
   Check c{quantity, paper, ours, fmt::format("±{:.0f} %", 100 * tolerance), std::nullopt};
@@ -98,19 +74,6 @@ std::optional<double> ratio(std::optional<double> a, std::optional<double> b) {
   return std::nullopt;
 }
 
-// Beverloo × Rose & Tanaka with the run's overlap-corrected solid fraction in the region
-// (SPEC §6, the paper's choice), from the summary's measurements and constants.
-std::optional<double> beverloo(const Summaries& s, const std::string& run) {
-  const auto fraction = number(s, run, "measurement.packing.overlap_corrected");
-  const auto dimension = number(s, run, "dimension"), orifice = number(s, run, "hopper.orifice");
-  const auto coefficient = number(s, run, "theory.beverloo.coefficient"), k = number(s, run, "theory.beverloo.k");
-  const auto diameter = number(s, run, "theory.beverloo.mean_diameter");
-  if (!fraction || !dimension || !orifice || !coefficient || !k || !diameter) return std::nullopt;
-  const int d = static_cast<int>(*dimension);
-  return theory::beverloo_rate(d, *coefficient, *fraction * theory::particle_density(d), *orifice, *k, *diameter) *
-         number(s, run, "theory.rose_tanaka_factor").value_or(1.0);
-}
-
 struct Figure {
   std::string id, title;
   std::vector<RunSpec> runs;
@@ -120,47 +83,53 @@ struct Figure {
 
 const char* kRate = "discharge.mean_rate";
 
+// Fig. 16: B swept at both hopper angles, in 2D and in 3D, as `hopperdem sweep` would.
+const std::vector<Variation>& sweep_variations(int dimension) {
+  static const std::vector<Variation> two{{"hopper.half_angle", {"90", "19"}}, {"hopper.orifice", {"4", "6", "8", "10", "12"}}};
+  static const std::vector<Variation> three{{"hopper.half_angle", {"90", "19"}}, {"hopper.orifice", {"5", "7", "9", "11"}}};
+  return dimension == 2 ? two : three;
+}
+
 std::vector<RunSpec> sweep_runs() {
   std::vector<RunSpec> runs;
-  for (const char* angle : {"90", "19"}) {
-    for (int b : {4, 6, 8, 10, 12})
-      runs.push_back({fmt::format("fig16-2d-a{}-b{}", angle, b), "fig16-2d-sweep.toml",
-                      {fmt::format("hopper.orifice={}", b), fmt::format("hopper.half_angle={}", angle)}});
-    for (int b : {5, 7, 9, 11})
-      runs.push_back({fmt::format("fig16-3d-a{}-b{}", angle, b), "fig16-3d-sweep.toml",
-                      {fmt::format("hopper.orifice={}", b), fmt::format("hopper.half_angle={}", angle)}});
-  }
+  for (int dimension : {2, 3})
+    for (RunSpec& run : grid_runs(fmt::format("fig16-{}d/", dimension), fmt::format("fig16-{}d-sweep.toml", dimension),
+                                  sweep_variations(dimension)))
+      runs.push_back(std::move(run));
   return runs;
+}
+
+std::vector<Job> sweep_jobs(const fs::path& out) {
+  std::vector<Job> jobs;
+  for (const RunSpec& run : sweep_runs()) jobs.push_back({run, out / "runs" / run.name});
+  return jobs;
 }
 
 std::vector<Check> sweep_checks(const Summaries& s) {
   std::vector<Check> checks;
-  for (int dimension : {2, 3})
-    for (const char* angle : {"90", "19"}) {
-      std::vector<double> bs, ws;
-      double density = 0, diameter = 0.95, rose_tanaka = 1;
-      const std::vector<int> values = dimension == 2 ? std::vector<int>{4, 6, 8, 10, 12} : std::vector<int>{5, 7, 9, 11};
-      const std::string series = fmt::format("{}D {}", dimension, std::string(angle) == "90" ? "FF" : "MF");
-      for (int b : values) {
-        const std::string run = fmt::format("fig16-{}d-a{}-b{}", dimension, angle, b);
-        const auto w = number(s, run, kRate);
-        checks.push_back(relative(fmt::format("{} B = {}: W against Beverloo{} (overlap-corrected density)", series, b,
-                                              std::string(angle) == "90" ? "" : " × Rose & Tanaka"),
-                                  beverloo(s, run), w, 0.2));
-        if (!w) continue;
-        bs.push_back(b);
-        ws.push_back(*w);
-        density +=
-            number(s, run, "measurement.packing.overlap_corrected").value_or(0) * theory::particle_density(dimension);
-        rose_tanaka = number(s, run, "theory.rose_tanaka_factor").value_or(1);
-      }
-      if (bs.size() < 3) continue;
-      const theory::BeverlooFit fit = theory::fit_beverloo(dimension, bs, ws, density / bs.size(), diameter, rose_tanaka);
-      checks.push_back(reported(series + ": fitted Beverloo C", dimension == 3 ? 0.58 : 1.03, fit.coefficient));
-      checks.push_back(reported(series + ": fitted Beverloo k", 1.4, fit.k));
+  auto series_name = [](int dimension, const std::string& angle) {
+    return fmt::format("{}D {}", dimension, angle == "90" ? "FF" : "MF");
+  };
+  for (const RunSpec& run : sweep_runs()) {
+    const std::string angle = run.overrides[0].substr(run.overrides[0].find('=') + 1);
+    const std::string b = run.overrides[1].substr(run.overrides[1].find('=') + 1);
+    const int dimension = run.name.rfind("fig16-2d", 0) == 0 ? 2 : 3;
+    checks.push_back(relative(fmt::format("{} B = {}: W against Beverloo{} (overlap-corrected density)",
+                                          series_name(dimension, angle), b, angle == "90" ? "" : " × Rose & Tanaka"),
+                              beverloo(s, run.name), number(s, run.name, kRate), 0.2));
+  }
+  for (int dimension : {2, 3}) {
+    std::vector<Job> jobs;
+    for (const RunSpec& run : sweep_runs())
+      if (run.name.rfind(fmt::format("fig16-{}d", dimension), 0) == 0) jobs.push_back({run, {}});
+    for (const auto& fit : beverloo_fits(jobs, sweep_variations(dimension), s)) {
+      const std::string series = series_name(dimension, fit["settings"]["hopper.half_angle"].get<std::string>());
+      checks.push_back(reported(series + ": fitted Beverloo C", dimension == 3 ? 0.58 : 1.03, fit["coefficient"].get<double>()));
+      checks.push_back(reported(series + ": fitted Beverloo k", 1.4, fit["k"].get<double>()));
       checks.push_back(at_least(series + fmt::format(": R² of W^(1/{}) against B", dimension == 3 ? 2.5 : 1.5),
-                                fit.r2, 0.98, "Beverloo's exponent"));
+                                fit["r2"].get<double>(), 0.98, "Beverloo's exponent"));
     }
+  }
   return checks;
 }
 
@@ -366,88 +335,6 @@ std::vector<Variant> convention_variants() {
            {"simulation.seed=2"}}};
 }
 
-// ------------------------------------------------------------------ running
-struct Job {
-  RunSpec spec;
-  fs::path directory;
-};
-
-// Runs the jobs, at most `jobs` at a time, each as `hopperdem run` with its log beside it.
-void run_all(const std::vector<Job>& all, const ReproduceOptions& options, const fs::path& self,
-             const fs::path& scenarios) {
-  using Clock = std::chrono::steady_clock;
-  std::map<pid_t, std::pair<const Job*, Clock::time_point>> running;
-  std::size_t next = 0, done = 0;
-  const std::size_t total = all.size();
-  // A run, or with --reuse the resumption of an interrupted one (its checkpoint holds the rest).
-  auto launch = [&](const Job& job, bool resume) {
-    fs::create_directories(job.directory.parent_path());
-    std::vector<std::string> args = {self.string(), "run", (scenarios / job.spec.scenario).string(), "--out",
-                                     job.directory.string(), "--quiet"};
-    if (resume) args = {self.string(), "resume", job.directory.string(), "--quiet"};
-    if (!options.plots) args.push_back("--no-plot");
-    if (!resume) {
-      // Side-by-side runs share the cores instead of each taking all of them.
-      args.push_back("--set");
-      args.push_back(fmt::format("simulation.threads={}", std::max(1, resolve_threads(0) / options.jobs)));
-      for (const auto& o : job.spec.overrides) {
-        args.push_back("--set");
-        args.push_back(o);
-      }
-    }
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    const std::string log = job.directory.string() + ".log";
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-    pid_t pid = 0;
-    if (posix_spawn(&pid, self.c_str(), &actions, nullptr, argv.data(), environ) != 0)
-      throw std::runtime_error("cannot start " + self.string());
-    posix_spawn_file_actions_destroy(&actions);
-    running[pid] = {&job, Clock::now()};
-    std::cout << fmt::format("  {}  {}\n", resume ? "resumed" : "started", job.spec.name) << std::flush;
-  };
-  while (done < total) {
-    while (next < total && static_cast<int>(running.size()) < options.jobs) {
-      const Job& job = all[next++];
-      const std::string status = options.reuse ? run_status(job.directory) : "";
-      if (status == "finished") {
-        ++done;
-        std::cout << fmt::format("[{}/{}] {} (kept from an earlier run)\n", done, total, job.spec.name);
-        continue;
-      }
-      launch(job, status == "interrupted" && fs::exists(job.directory / "checkpoint.bin"));
-    }
-    if (running.empty()) continue;
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
-    auto it = running.find(pid);
-    if (it == running.end()) continue;
-    const Job& job = *it->second.first;
-    const double seconds = std::chrono::duration<double>(Clock::now() - it->second.second).count();
-    running.erase(it);
-    ++done;
-    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-    std::cout << fmt::format("[{}/{}] {} {} in {:.0f} s{}\n", done, total, job.spec.name, ok ? "finished" : "FAILED",
-                             seconds, ok ? "" : " (see " + job.directory.string() + ".log)")
-              << std::flush;
-  }
-}
-
-Summaries load_summaries(const std::vector<Job>& jobs) {
-  Summaries s;
-  for (const auto& job : jobs) {
-    std::ifstream in(job.directory / "summary.json");
-    json summary = json::parse(in, nullptr, false);
-    // An interrupted run's measurements are partial: its figure is reported as missing.
-    if (summary.is_object() && summary.value("status", "") == "finished") s[job.spec.name] = std::move(summary);
-  }
-  return s;
-}
-
 // ------------------------------------------------------------------ the report
 std::string show(std::optional<double> v) {
   if (!v || std::isnan(*v)) return "–";
@@ -528,21 +415,6 @@ std::string provenance(const fs::path& project) {
   return fmt::format("hopperdem {} ({} build), commit {}", HOPPERDEM_VERSION, HOPPERDEM_BUILD_TYPE, commit);
 }
 
-// Fig. 16's picture: sweep.csv (one row per run) and scripts/plot_sweep.py.
-void plot_sweep(const Summaries& s, const fs::path& out, const fs::path& project) {
-  std::string csv = "dimension,half_angle,orifice,rate,beverloo\n";
-  for (const auto& run : sweep_runs()) {
-    const auto w = number(s, run.name, kRate), predicted = beverloo(s, run.name);
-    csv += fmt::format("{},{},{},{},{}\n", show(number(s, run.name, "dimension")),
-                       show(number(s, run.name, "hopper.half_angle")), show(number(s, run.name, "hopper.orifice")),
-                       w ? fmt::format("{}", *w) : "", predicted ? fmt::format("{}", *predicted) : "");
-  }
-  io::write_file_atomically(out / "sweep.csv", csv);
-  const std::string command = fmt::format("/usr/bin/python3 '{}' '{}' '{}' > /dev/null", (project / "scripts" / "plot_sweep.py").string(),
-                                          (out / "sweep.csv").string(), (out / "sweep.png").string());
-  if (std::system(command.c_str()) != 0) std::cerr << "warning: the Fig. 16 picture could not be drawn\n";
-}
-
 int reproduce_figures(const ReproduceOptions& options, const fs::path& self, const fs::path& project) {
   std::vector<Figure> chosen;
   for (auto& f : figures())
@@ -559,14 +431,15 @@ int reproduce_figures(const ReproduceOptions& options, const fs::path& self, con
         jobs.push_back({r, options.output_directory / "runs" / r.name});
   std::cout << fmt::format("reproduce: {} figures, {} runs, {} at a time (the 3D runs take several minutes each)\n",
                            chosen.size(), jobs.size(), options.jobs);
-  run_all(jobs, options, self, project / "examples" / "paper");
+  run_all(jobs, options.children(), self, project / "examples" / "paper");
   const Summaries summaries = load_summaries(jobs);
   if (std::any_of(chosen.begin(), chosen.end(), [](const Figure& f) { return f.id == "16"; }))
-    plot_sweep(summaries, options.output_directory, project);
+    write_sweep(options.output_directory, project, sweep_jobs(options.output_directory),
+                {sweep_variations(2)[0], {"hopper.orifice", {"4", "5", "6", "7", "8", "9", "10", "11", "12"}}}, summaries);
   std::vector<Section> sections;
   for (const auto& f : chosen) {
     Section section{f.id, f.title, {}, f.checks(summaries)};
-    if (f.id == "16") section.pictures.push_back({"sweep.png", "discharge rate against orifice size"});
+    if (f.id == "16") section.pictures.push_back({"sweep_orifice.png", "discharge rate against orifice size"});
     for (const auto& [run, png] : f.pictures)
       section.pictures.push_back({"runs/" + run + "/plots/" + png, run + ": " + png});
     sections.push_back(std::move(section));
@@ -587,7 +460,7 @@ int reproduce_conventions(const ReproduceOptions& options, const fs::path& self,
     jobs.push_back({{"3d-" + v.name, "fig16-3d-sweep.toml", v.overrides_3d}, options.output_directory / "runs" / ("3d-" + v.name)});
   }
   std::cout << fmt::format("conventions study: {} runs, {} at a time\n", jobs.size(), options.jobs);
-  run_all(jobs, options, self, project / "examples" / "paper");
+  run_all(jobs, options.children(), self, project / "examples" / "paper");
   const Summaries s = load_summaries(jobs);
   std::vector<Section> sections;
   for (int dimension : {2, 3}) {

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "child_runs.hpp"
+
 namespace hopperdem::app {
 
 struct ReproduceOptions {
@@ -17,6 +19,7 @@ struct ReproduceOptions {
   bool reuse = false;   // keep finished runs found in the output folder
   bool plots = true;
   std::string study;    // "" or "conventions"
+  ChildRunOptions children() const { return {jobs, reuse, plots}; }
 };
 
 // Returns the process exit code: 0 when every run finished (verdicts may still fail).

@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -94,7 +95,8 @@ protected:
 
   // The outputs a resumed run must reproduce byte for byte.
   void expect_same_outputs(const fs::path& expected, const fs::path& actual) {
-    for (const char* name : {"timeseries.csv", "discharge.csv", "slices.csv", "snapshots.csv", "wall_stress.csv"})
+    for (const char* name : {"timeseries.csv", "discharge.csv", "slices.csv", "snapshots.csv", "wall_stress.csv",
+                             "fields_static.vti", "fields_dynamic.vti"})
       EXPECT_TRUE(read_file(expected / name) == read_file(actual / name)) << name << " differs";
     EXPECT_TRUE(read_file(expected / "snapshots" / "snapshot_00020.vtp") ==
                 read_file(actual / "snapshots" / "snapshot_00020.vtp"));
@@ -250,10 +252,14 @@ TEST_F(CommandLine, RunWritesEveryOutput) {
   const fs::path out = dir_ / "out";
   const Result r = run("run " + scenario("").string() + " --out " + out.string() + " --set simulation.seed=7");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* name : {"run.json", "timeseries.csv", "discharge.csv", "summary.json", "particles.pvd"})
+  for (const char* name : {"run.json", "timeseries.csv", "discharge.csv", "summary.json", "particles.pvd",
+                           "fields_static.vti", "fields_dynamic.vti"})
     EXPECT_TRUE(fs::exists(out / name)) << name;
   const auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
   EXPECT_EQ(summary["status"], "finished");
+  EXPECT_EQ(summary["fields"]["grid"], "plane");
+  EXPECT_GT(summary["fields"]["samples"]["dynamic"].get<int>(), 0);
+  EXPECT_TRUE(summary["flow_pattern"]["verdict"].is_string()) << summary.dump(2);
   EXPECT_EQ(summary["particles"]["inserted"], 60);
   EXPECT_EQ(summary["particles"]["inserted"].get<int>(),
             summary["particles"]["discharged"].get<int>() + summary["particles"]["remaining"].get<int>());
@@ -263,6 +269,42 @@ TEST_F(CommandLine, RunWritesEveryOutput) {
   EXPECT_EQ(record["seed"], 7);
   EXPECT_EQ(record["settings"]["simulation"]["seed"], 7);
   EXPECT_TRUE(fs::exists(out / "snapshots" / "snapshot_00001.vtp"));
+}
+
+// A sweep over three orifices: one run each, sweep.csv with a row per run, Beverloo fitted
+// over them in sweep.json, the picture; a second call with --reuse keeps them all.
+TEST_F(CommandLine, SweepRunsTheGridAndFitsBeverloo) {
+  const fs::path out = dir_ / "sweep";
+  const std::string command = "sweep " + scenario("").string() + " --vary hopper.orifice=4:6:1 --no-plot --jobs 2 --out " +
+                              out.string();
+  const Result r = run(command);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = read_file(out / "sweep.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;
+  EXPECT_NE(csv.find("orifice-4,finished,4,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("orifice-6,finished,6,"), std::string::npos) << csv;
+  const auto report = nlohmann::json::parse(std::ifstream(out / "sweep.json"));
+  ASSERT_EQ(report["beverloo_fits"].size(), 1u) << report.dump(2);
+  EXPECT_TRUE(report["beverloo_fits"][0]["r2"].is_number());
+  EXPECT_TRUE(fs::exists(out / "sweep_orifice.png")) << read_file(out / "plot.log");
+  const Result again = run(command + " --reuse");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("(kept from an earlier run)"), std::string::npos) << again.output;
+}
+
+TEST_F(CommandLine, SweepRefusesABadVariationBeforeAnyRun) {
+  const fs::path out = dir_ / "sweep";
+  auto expect_refused = [&](const std::string& vary, const std::string& fragment) {
+    const Result r = run("sweep " + scenario("").string() + " --vary " + vary + " --out " + out.string());
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find(fragment), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out / "runs"));
+  };
+  expect_refused("hopper.orifice=6:4:1", "--vary hopper.orifice=6:4:1: a range needs step > 0 and stop >= start");
+  expect_refused("hopper.orifice=4:x:1", "'x' is not a number");
+  expect_refused("hopper.orifice", "expected KEY=start:stop:step or KEY=a,b,c");
+  expect_refused("hopper.orfice=4,5", "hopper.orfice");
+  expect_refused("hopper.orifice=4,12", "orifice");  // B = 12 is not smaller than D = 10
 }
 
 // SIGTERM (and SIGINT) ends the step, checkpoints, writes the outputs so far, marks the run

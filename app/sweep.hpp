@@ -1,0 +1,52 @@
+#pragma once
+// `hopperdem sweep SCENARIO --vary KEY=SPEC ...`: the grid of the varied settings, each point a
+// child run (child_runs.hpp) in OUT/runs/NAME, then sweep.csv (one row per run: its settings
+// and its summary's numbers), sweep.json (Beverloo fitted over each series of orifices) and a
+// picture per varied key (scripts/plot_sweep.py). `reproduce` builds Fig. 16 with it.
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "child_runs.hpp"
+
+namespace hopperdem::app {
+
+struct Variation {
+  std::string key;
+  std::vector<std::string> values;
+};
+
+// "key=start:stop:step" (numbers, stop included) or "key=a,b,c"; throws InputError naming the
+// argument and what is allowed.
+Variation parse_variation(const std::string& text);
+
+// One run per point of the grid, the first variation slowest: its overrides key=value, its
+// name the keys' last parts with their values ("half_angle-19_orifice-6"), after `prefix`.
+std::vector<RunSpec> grid_runs(const std::string& prefix, const std::filesystem::path& scenario,
+                               const std::vector<Variation>& vary, const std::vector<std::string>& common = {});
+
+// sweep.csv: run, status, the varied keys' values, then the summary's numbers.
+std::string sweep_csv(const std::vector<Job>& jobs, const std::vector<Variation>& vary, const Summaries& s);
+
+// Beverloo's C and k fitted to each series of finished runs that differ only in
+// hopper.orifice (three or more), with the series' settings, dimension and R².
+nlohmann::ordered_json beverloo_fits(const std::vector<Job>& jobs, const std::vector<Variation>& vary, const Summaries& s);
+
+// Writes sweep.csv and sweep.json into `out` and draws sweep_KEY.png for each varied key.
+void write_sweep(const std::filesystem::path& out, const std::filesystem::path& project, const std::vector<Job>& jobs,
+                 const std::vector<Variation>& vary, const Summaries& s);
+
+struct SweepOptions {
+  std::filesystem::path scenario;
+  std::vector<std::string> vary;       // --vary arguments
+  std::vector<std::string> overrides;  // --set, for every run
+  std::filesystem::path output_directory = "results/sweep";
+  ChildRunOptions runs;
+};
+
+// Returns the exit code: 0 when every run finished, 3 when some did not.
+int sweep(const SweepOptions& options, const std::filesystem::path& self);
+
+}  // namespace hopperdem::app
