@@ -14,7 +14,7 @@ Writes into DIR (default RUN_DIR/plots/):
     slice_load.png           Fig. 11    mean and largest normal contact force per slice
     dt_histogram.png         Fig. 15    histogram of |delta_t|/delta_max in the contact region
     solid_fraction.png                  solid fraction per slice
-    residence_time.png                  residence time from t_open: E(t), FIFO index, and a map of the bed
+    residence_time.png                  residence time from t_open and from insertion: E(t), FIFO index, a map of the bed
     layers.png                          the static bed in coloured layers, followed to the later snapshots
     fields_static.png                   coarse-grained fields of the static window: speed with
     fields_dynamic.png                  streamlines, solid fraction, pressure, shear stress
@@ -737,21 +737,28 @@ def residence(run: Run):
 
 
 def plot_residence(run: Run):
-    """Residence time from t_open to discharge: its distribution E(t) (the discharged part of
-    the static bed) with the mean, spread and first-in-first-out index, and the static bed's
-    cross-section coloured by when each particle left (grey: still inside at the end)."""
+    """Residence time to discharge: its distribution E(t) from t_open (the discharged part of
+    the static bed) and from each particle's insertion, with the means, spreads and the
+    first-in-first-out index, and the static bed's cross-section coloured by when each
+    particle left (grey: still inside at the end)."""
     bed, times = residence(run)
     gone = np.isfinite(times)
     if not gone.any():
         raise Missing("no particle of the static bed was discharged")
     fifo = fifo_index(bed.num("id")[gone], times[gone])
-    fig, (spread, section) = figure(2, "Residence time from t_open to discharge", size=(5.2, 4.6),
-                                    colour_bar=True)
-    spread.hist(times[gone], bins=min(40, max(5, int(np.sqrt(gone.sum())))), density=True,
-                color="tab:blue", alpha=0.8)
+    fig, (spread, section) = figure(2, "Residence time", size=(5.2, 4.6), colour_bar=True)
+    bins = min(40, max(5, int(np.sqrt(gone.sum()))))
+    spread.hist(times[gone], bins=bins, density=True, color="tab:blue", alpha=0.8, label="from t_open")
     mean, sd = float(np.mean(times[gone])), float(np.std(times[gone]))
-    spread.axvline(mean, color="k", linestyle="--", label=f"mean {mean:.3g}, sd {sd:.3g}")
-    spread.set_xlabel("residence time t − t_open [√(σ/g)]")
+    spread.axvline(mean, color="tab:blue", linestyle="--", label=f"mean {mean:.3g}, sd {sd:.3g}")
+    out = run.table("discharge.csv", "time")
+    if out.has("inserted"):  # from each particle's insertion (the filling's history included)
+        stay = out.num("time") - out.num("inserted")
+        spread.hist(stay, bins=bins, density=True, histtype="step", color="tab:orange", linewidth=1.5,
+                    label="from insertion")
+        spread.axvline(float(np.mean(stay)), color="tab:orange", linestyle="--",
+                       label=f"mean {np.mean(stay):.3g}, sd {np.std(stay):.3g}")
+    spread.set_xlabel("residence time [√(σ/g)]")
     spread.set_ylabel("E(t)")
     spread.set_title(f"{gone.sum()} of {len(times)} discharged; FIFO index {fifo:+.2f}", fontsize="medium")
     spread.legend(fontsize="small")

@@ -356,8 +356,8 @@ def main() -> None:
     # discharge record: lowest particles first, at a steady rate after the outlet opens
     order = sorted(range(len(particles)), key=lambda i: particles[i]["pos"][-1])
     times = sorted(OPEN + 0.3 + k / RATE + rng.uniform(-0.15, 0.15) for k in range(len(order)))
-    write_csv(out / "discharge.csv", ["id", "time", "mass"],
-              [[i, t, masses[i]] for i, t in zip(order, times)])
+    write_csv(out / "discharge.csv", ["id", "time", "mass", "inserted"],
+              [[i, t, masses[i], FILL_END * i / len(particles)] for i, t in zip(order, times)])
     window = (OPEN + 2.0, OPEN + 2.0 + 0.6 * len(order) / RATE)
     in_window = sum(masses[i] for i, t in zip(order, times) if window[0] <= t < window[1])
 

@@ -209,7 +209,9 @@ TEST_F(SettledBed, FieldsAreTheSameOnAnyNumberOfThreads) {
   const FieldGridGeometry grid = field_grid_geometry(FieldSettings{}, FieldGrid::plane, sim_->container());
   std::vector<std::vector<CgSums<2>>> results;
   for (const int threads : {1, 3}) {
-    CoarseGrainer<2> grainer(GaussianKernel<2>(0.5, 3.0), field_sample_points<2>(grid), grid.pixels());
+    const GaussianKernel<2> kernel(0.5, 3.0);
+    CoarseGrainer<2> grainer(kernel, std::make_shared<const SampleGrid<2>>(kernel.cutoff(), field_sample_points<2>(grid)),
+                             grid.pixels());
     grainer.add(sim_->particles(), sim_->contact_records(), threads);
     results.emplace_back();
     for (std::size_t k = 0; k < grid.pixels(); ++k) results.back().push_back(grainer.sums(k));
@@ -235,7 +237,9 @@ TEST(FieldMap, RingsAverageTheAzimuthInTheirOwnBasis) {
         const Vec3 x{{0.7 * i, 0.7 * j, 0.7 * k}};
         p.add(id++, x, Vec3{{-omega * x[1], omega * x[0], 0.0}}, {}, 0.7);
       }
-  CoarseGrainer<3> grainer(GaussianKernel<3>(0.7, 5.0), field_sample_points<3>(grid), grid.pixels());
+  const GaussianKernel<3> kernel(0.7, 5.0);
+  CoarseGrainer<3> grainer(kernel, std::make_shared<const SampleGrid<3>>(kernel.cutoff(), field_sample_points<3>(grid)),
+                           grid.pixels());
   grainer.add(p, {});
   const FieldImage image = derive_fields(grid, grainer);
   const auto& density = image.array("density").values;

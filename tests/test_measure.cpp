@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "hopperdem/measure/fields.hpp"
+#include "hopperdem/measure/residence.hpp"
 #include "hopperdem/measure/theory.hpp"
 #include "hopperdem/measure/wall_stress.hpp"
 #include "hopperdem/sim/run.hpp"
@@ -152,6 +153,24 @@ TEST(BeverlooFit, RecoversTheConstants) {
     EXPECT_NEAR(fit.k, 1.5, 1e-9);
     EXPECT_NEAR(fit.r2, 1.0, 1e-12);
   }
+}
+
+// Residence times and the first-in-first-out index on event lists whose answers are known:
+// Spearman's ρ is +1 in order, −1 reversed, 1 − 6Σd²/(n(n²−1)) = 0.6 with every rank off by one.
+TEST(Residence, MeansSpreadAndFirstInFirstOut) {
+  const std::vector<DischargeEvent> in_order{{1, 11, 1, 0}, {2, 12, 1, 1}, {3, 13, 1, 2}, {4, 14, 1, 3}};
+  const auto r = residence_summary(in_order, 10.0);
+  EXPECT_EQ(r["discharged"], 4);
+  EXPECT_DOUBLE_EQ(r["from_open"]["mean"].get<double>(), 2.5);
+  EXPECT_DOUBLE_EQ(r["from_open"]["sd"].get<double>(), std::sqrt(1.25));
+  EXPECT_DOUBLE_EQ(r["from_insertion"]["mean"].get<double>(), 11.0);
+  EXPECT_DOUBLE_EQ(r["from_insertion"]["sd"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(r["fifo_index"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(spearman({1, 2, 3, 4}, {40, 30, 20, 10}), -1.0);
+  EXPECT_NEAR(spearman({1, 2, 3, 4}, {2, 1, 4, 3}), 0.6, 1e-12);
+  EXPECT_TRUE(std::isnan(spearman({1}, {5})));
+  EXPECT_EQ(ranks({3, 1, 3, 2}), (std::vector<double>{3.5, 1, 3.5, 2}));  // ties share their mean rank
+  EXPECT_FALSE(residence_summary({}, 1.0).contains("fifo_index"));
 }
 
 }  // namespace

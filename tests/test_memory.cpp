@@ -47,8 +47,8 @@ TEST(MemoryEstimate, MatchesThePeakResidentMemoryOfARun) {
   settings.stop = 30.0;  // the packed scene never stops by the clock: a real run's time series
   const MemoryEstimate estimate = estimate_memory(settings);
   ASSERT_GT(peak, 0.0);
-  // The engine alone: the outputs are the runner's.
-  const double engine = estimate.total() - estimate.outputs;
+  // The engine alone: the outputs and the fields are the runner's.
+  const double engine = estimate.total() - estimate.outputs - estimate.fields;
   EXPECT_NEAR(engine / peak, 1.0, 1.0 / 3.0) << "estimate " << estimate.describe() << ", measured "
                                              << format_bytes(peak) << ", " << pairs / n << " pairs per particle";
 }

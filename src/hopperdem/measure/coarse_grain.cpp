@@ -23,45 +23,42 @@ void add_outer(Tensor<D>& t, const Vec<D>& a, const Vec<D>& b, double weight) {
 }  // namespace
 
 template <int D>
-CoarseGrainer<D>::CoarseGrainer(GaussianKernel<D> kernel, std::vector<SamplePoint<D>> points, std::size_t pixels)
-    : kernel_(kernel), points_(std::move(points)), sums_(pixels) {
+SampleGrid<D>::SampleGrid(double cutoff, std::vector<SamplePoint<D>> points)
+    : cutoff_(cutoff), cell_(0.5 * cutoff) {
   Vec<D> hi{};
-  for (int k = 0; k < D; ++k) origin_[k] = hi[k] = points_.empty() ? 0.0 : points_[0].position[k];
-  for (const auto& q : points_)
+  for (int k = 0; k < D; ++k) origin_[k] = hi[k] = points.empty() ? 0.0 : points[0].position[k];
+  for (const auto& q : points)
     for (int k = 0; k < D; ++k) {
       origin_[k] = std::min(origin_[k], q.position[k]);
       hi[k] = std::max(hi[k], q.position[k]);
     }
-  const double cell = 0.5 * kernel_.cutoff();
   std::size_t count = 1;
   for (int k = 0; k < D; ++k) {
-    cells_[k] = static_cast<int>(std::floor((hi[k] - origin_[k]) / cell)) + 1;
+    cells_[k] = static_cast<int>(std::floor((hi[k] - origin_[k]) / cell_)) + 1;
     count *= cells_[k];
   }
   auto cell_of = [&](const Vec<D>& x) {
     std::size_t index = 0;
     for (int k = D - 1; k >= 0; --k)
-      index = index * cells_[k] + std::clamp(static_cast<int>((x[k] - origin_[k]) / cell), 0, cells_[k] - 1);
+      index = index * cells_[k] + std::clamp(static_cast<int>((x[k] - origin_[k]) / cell_), 0, cells_[k] - 1);
     return index;
   };
   cell_start_.assign(count + 1, 0);
-  for (const auto& q : points_) ++cell_start_[cell_of(q.position) + 1];
+  for (const auto& q : points) ++cell_start_[cell_of(q.position) + 1];
   for (std::size_t c = 0; c < count; ++c) cell_start_[c + 1] += cell_start_[c];
-  std::vector<SamplePoint<D>> sorted(points_.size());  // in cell order: a cell's points lie together
+  points_.resize(points.size());
   std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-  for (const auto& q : points_) sorted[fill[cell_of(q.position)]++] = q;
-  points_ = std::move(sorted);
+  for (const auto& q : points) points_[fill[cell_of(q.position)]++] = q;
 }
 
 template <int D>
 template <class Visit>
-void CoarseGrainer<D>::for_points_near(const Vec<D>& lo, const Vec<D>& hi, std::pair<int, int> layers,
-                                       Visit&& visit) const {
-  const double cell = 0.5 * kernel_.cutoff(), reach = kernel_.cutoff();
+void SampleGrid<D>::for_points_near(const Vec<D>& lo, const Vec<D>& hi, std::pair<int, int> layers,
+                                    Visit&& visit) const {
   std::array<int, D> first, last;
   for (int k = 0; k < D; ++k) {
-    first[k] = std::max(0, static_cast<int>(std::floor((lo[k] - reach - origin_[k]) / cell)));
-    last[k] = std::min(cells_[k] - 1, static_cast<int>(std::floor((hi[k] + reach - origin_[k]) / cell)));
+    first[k] = std::max(0, static_cast<int>(std::floor((lo[k] - cutoff_ - origin_[k]) / cell_)));
+    last[k] = std::min(cells_[k] - 1, static_cast<int>(std::floor((hi[k] + cutoff_ - origin_[k]) / cell_)));
   }
   first[D - 1] = std::max(first[D - 1], layers.first);
   last[D - 1] = std::min(last[D - 1], layers.second - 1);
@@ -77,6 +74,10 @@ void CoarseGrainer<D>::for_points_near(const Vec<D>& lo, const Vec<D>& hi, std::
     if (k == D) return;
   }
 }
+
+template <int D>
+CoarseGrainer<D>::CoarseGrainer(GaussianKernel<D> kernel, std::shared_ptr<const SampleGrid<D>> grid, std::size_t pixels)
+    : kernel_(kernel), grid_(std::move(grid)), sums_(pixels) {}
 
 template <int D>
 void CoarseGrainer<D>::add(const Particles<D>& p, const std::vector<ContactRecord<D>>& records, int threads) {
@@ -98,14 +99,14 @@ void CoarseGrainer<D>::add(const Particles<D>& p, const std::vector<ContactRecor
   }
   // Each thread owns a band of cell layers (heights): a pixel's points share a height, so each
   // pixel is summed by one thread, its terms in the same order for any thread count.
-  const int layers = cells_[D - 1];
+  const int layers = grid_->layers();
   threads = std::clamp(threads, 1, layers);
 #pragma omp parallel for num_threads(threads) schedule(static, 1)
   for (int band = 0; band < threads; ++band) {
     const std::pair<int, int> mine{layers * band / threads, layers * (band + 1) / threads};
     for (std::size_t i = 0; i < p.size(); ++i) {
       const Vec<D>& x = p.position[i];
-      for_points_near(x, x, mine, [&](const SamplePoint<D>& q) {
+      grid_->for_points_near(x, x, mine, [&](const SamplePoint<D>& q) {
         const double phi = kernel_.at(norm2(x - q.position));
         if (phi == 0.0) return;
         CgSums<D>& s = sums_[q.pixel];
@@ -125,7 +126,7 @@ void CoarseGrainer<D>::add(const Particles<D>& p, const std::vector<ContactRecor
       Vec<D> lo, hi;
       for (int k = 0; k < D; ++k) lo[k] = std::min(xa[k], other[k]), hi[k] = std::max(xa[k], other[k]);
       const auto line = kernel_.branch(branch);
-      for_points_near(lo, hi, mine, [&](const SamplePoint<D>& q) {
+      grid_->for_points_near(lo, hi, mine, [&](const SamplePoint<D>& q) {
         const double psi = kernel_.along(xa - q.position, line);
         const double phi = r.wall ? kernel_.at(norm2(r.point - q.position)) : 0.0;
         if (psi == 0.0 && phi == 0.0) return;
@@ -155,13 +156,16 @@ std::vector<CgSums<D>> coarse_grain_at(const GaussianKernel<D>& kernel, const st
                                        const Particles<D>& particles, const std::vector<ContactRecord<D>>& records) {
   std::vector<SamplePoint<D>> samples;
   for (std::uint32_t k = 0; k < points.size(); ++k) samples.push_back({points[k], k});
-  CoarseGrainer<D> grainer(kernel, std::move(samples), points.size());
+  CoarseGrainer<D> grainer(kernel, std::make_shared<const SampleGrid<D>>(kernel.cutoff(), std::move(samples)),
+                           points.size());
   grainer.add(particles, records);
   std::vector<CgSums<D>> out;
   for (std::size_t k = 0; k < points.size(); ++k) out.push_back(grainer.sums(k));
   return out;
 }
 
+template class SampleGrid<2>;
+template class SampleGrid<3>;
 template class CoarseGrainer<2>;
 template class CoarseGrainer<3>;
 template std::vector<CgSums<2>> coarse_grain_at(const GaussianKernel<2>&, const std::vector<Vec<2>>&,

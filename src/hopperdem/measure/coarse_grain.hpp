@@ -19,6 +19,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <numbers>
 #include <span>
 #include <vector>
@@ -99,11 +100,34 @@ struct CgSums {
   Vec<D> boundary_force{};
 };
 
-// Accumulates the fields of snapshots at a fixed set of sample points, into their pixels.
+// Sample points binned in cubic cells of half a kernel's cutoff (compressed rows, the points
+// in cell order): a contact's segment then visits about half the points that cells of the
+// cutoff would give. Shared by the windows that sample the same map.
+template <int D>
+class SampleGrid {
+public:
+  SampleGrid(double cutoff, std::vector<SamplePoint<D>> points);
+  std::size_t size() const { return points_.size(); }
+  int layers() const { return cells_[D - 1]; }
+  // Calls visit(point) for the points in cells touching [lo − cutoff, hi + cutoff] whose layer
+  // (cell row in height) lies in [layers.first, layers.second).
+  template <class Visit>
+  void for_points_near(const Vec<D>& lo, const Vec<D>& hi, std::pair<int, int> layers, Visit&& visit) const;
+
+private:
+  double cutoff_, cell_;
+  std::vector<SamplePoint<D>> points_;
+  Vec<D> origin_{};
+  std::array<int, D> cells_{};
+  std::vector<std::uint32_t> cell_start_;  // cell c's points: points_[cell_start_[c], cell_start_[c + 1])
+};
+
+// Accumulates the fields of snapshots at a grid's sample points, into their pixels.
 template <int D>
 class CoarseGrainer {
 public:
-  CoarseGrainer(GaussianKernel<D> kernel, std::vector<SamplePoint<D>> points, std::size_t pixels);
+  // `grid` must be binned for this kernel's cutoff.
+  CoarseGrainer(GaussianKernel<D> kernel, std::shared_ptr<const SampleGrid<D>> grid, std::size_t pixels);
 
   // Adds one snapshot: every particle, every contact record (pairs and walls). The sums are
   // the same bits on any number of threads.
@@ -129,20 +153,10 @@ public:
   }
 
 private:
-  // Calls visit(point) for the sample points in cells touching [lo − c, hi + c] whose layer
-  // (cell row in height) lies in [layers.first, layers.second).
-  template <class Visit>
-  void for_points_near(const Vec<D>& lo, const Vec<D>& hi, std::pair<int, int> layers, Visit&& visit) const;
-
   GaussianKernel<D> kernel_;
-  std::vector<SamplePoint<D>> points_;
+  std::shared_ptr<const SampleGrid<D>> grid_;
   std::vector<CgSums<D>> sums_;
   std::uint64_t samples_ = 0;
-  // The points binned in cubic cells of half the kernel's cutoff (compressed rows): a
-  // contact's segment then visits about half the points that cells of the cutoff would give.
-  Vec<D> origin_{};
-  std::array<int, D> cells_{};
-  std::vector<std::uint32_t> cell_start_;  // cell c's points: points_[cell_start_[c], cell_start_[c + 1])
 };
 
 // The fields at single points (one pixel each, in x, y, z): the probe a test or a script asks.

@@ -71,6 +71,18 @@ FieldGridGeometry field_grid_geometry(const FieldSettings& f, FieldGrid kind, co
   return g;
 }
 
+// Points on the ring of radius r about the axis: about one per pixel spacing, at least eight.
+int ring_points(double r, double spacing) {
+  return std::max(8, static_cast<int>(std::ceil(2 * std::numbers::pi * r / spacing)));
+}
+
+std::size_t field_sample_count(const FieldGridGeometry& g) {
+  if (g.kind != FieldGrid::axisymmetric) return g.pixels();
+  std::size_t ring = 0;
+  for (int i = 0; i < g.columns; ++i) ring += ring_points(g.lateral(i), g.spacing);
+  return ring * g.rows;
+}
+
 template <int D>
 std::vector<SamplePoint<D>> field_sample_points(const FieldGridGeometry& g) {
   std::vector<SamplePoint<D>> points;
@@ -87,7 +99,7 @@ std::vector<SamplePoint<D>> field_sample_points(const FieldGridGeometry& g) {
       }
       if constexpr (D == 3) {
         const double r = g.lateral(i);
-        const int around = std::max(8, static_cast<int>(std::ceil(2 * std::numbers::pi * r / g.spacing)));
+        const int around = ring_points(r, g.spacing);
         for (int m = 0; m < around; ++m) {
           const double angle = 2 * std::numbers::pi * (m + 0.5) / around;
           x[0] = r * std::cos(angle);

@@ -42,6 +42,9 @@ FieldGridGeometry field_grid_geometry(const FieldSettings& f, FieldGrid kind, co
 template <int D>
 std::vector<SamplePoint<D>> field_sample_points(const FieldGridGeometry& g);
 
+// How many points field_sample_points makes, without making them (the memory estimate).
+std::size_t field_sample_count(const FieldGridGeometry& g);
+
 // One named array of a map: `components` values per pixel, row-major (rows of columns).
 struct FieldArray {
   std::string name;

@@ -33,9 +33,10 @@ public:
                         WallStress<D>(c, s.wall_element), 0, 0, std::nullopt, 0}} {
     if (!s.fields.enabled) return;
     field_grid_ = field_grid_geometry(s.fields, resolve_field_grid<D>(s.fields.grid, s), c);
-    const auto points = field_sample_points<D>(field_grid_);
+    const GaussianKernel<D> kernel(s.fields.width, s.fields.cutoff);
+    const auto points = std::make_shared<const SampleGrid<D>>(kernel.cutoff(), field_sample_points<D>(field_grid_));
     for (auto& w : windows_) {
-      w.fields.emplace(GaussianKernel<D>(s.fields.width, s.fields.cutoff), points, field_grid_.pixels());
+      w.fields.emplace(kernel, points, field_grid_.pixels());
       w.next_field_sample = w.start + s.fields.interval;
     }
   }

@@ -45,12 +45,13 @@ struct Particles {
   std::vector<double> mass;
   std::vector<ParticleId> id;
   std::vector<char> discharged;  // has crossed the outlet plane downwards after t_open
+  std::vector<double> inserted;  // time it was added (its residence time starts there)
   std::vector<WallHistory<D>> wall_history;
 
   std::size_t size() const { return id.size(); }
   bool empty() const { return id.empty(); }
 
-  void add(ParticleId pid, const Vec<D>& x, const Vec<D>& v, const Spin<D>& w, double d) {
+  void add(ParticleId pid, const Vec<D>& x, const Vec<D>& v, const Spin<D>& w, double d, double time = 0.0) {
     const double m = particle_mass<D>(d);
     position.push_back(x);
     velocity.push_back(v);
@@ -63,6 +64,7 @@ struct Particles {
     mass.push_back(m);
     id.push_back(pid);
     discharged.push_back(0);
+    inserted.push_back(time);
     wall_history.push_back({});
   }
 
@@ -105,13 +107,14 @@ struct Particles {
     double diameter;
     WallHistory<D> walls;
     char discharged;
+    double inserted;
   };
   Record record(std::size_t i) const {
     return {id[i], position[i], velocity[i], force[i], angular_velocity[i], torque[i], diameter[i], wall_history[i],
-            discharged[i]};
+            discharged[i], inserted[i]};
   }
   void add(const Record& r) {
-    add(r.id, r.position, r.velocity, r.angular_velocity, r.diameter);
+    add(r.id, r.position, r.velocity, r.angular_velocity, r.diameter, r.inserted);
     force.back() = r.force;
     torque.back() = r.torque;
     wall_history.back() = r.walls;
@@ -133,6 +136,7 @@ private:
     visit(mass);
     visit(id);
     visit(discharged);
+    visit(inserted);
     visit(wall_history);
   }
 };

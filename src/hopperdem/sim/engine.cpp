@@ -234,7 +234,7 @@ template <int D>
 void Engine<D>::add_particle(ParticleId id, const Vec<D>& position, const Vec<D>& velocity,
                              const Spin<D>& angular_velocity, double diameter) {
   domain_.drop_ghosts(particles_);  // found anew at the rebuild this asks for
-  particles_.add(id, position, velocity, angular_velocity, diameter);
+  particles_.add(id, position, velocity, angular_velocity, diameter, time_);
   // Inserted away from every contact, so gravity is the whole force of its first half-kick.
   particles_.force.back() = particles_.mass.back() * gravity_;
   neighbors_.invalidate();

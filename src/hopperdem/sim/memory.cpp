@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "hopperdem/measure/field_map.hpp"
 #include "hopperdem/sim/simulation.hpp"
 
 namespace hopperdem {
@@ -26,7 +27,8 @@ double pairs_per_particle(int dimension, double reach) {
 template <int D>
 MemoryEstimate estimate(const Settings& s) {
   NeighborList<D> grid;
-  configure_neighbor_grid(grid, s, build_container<D>(s));
+  const Container<D> container = build_container<D>(s);
+  configure_neighbor_grid(grid, s, container);
   const double n = std::max(s.count, 0);
   const double threads = resolve_threads(s.threads);
   const double reach = cutoff_ratio(s.law) + s.skin;
@@ -35,10 +37,10 @@ MemoryEstimate estimate(const Settings& s) {
   const double contacts = n * pairs_per_particle(D, cutoff_ratio(s.law));
 
   MemoryEstimate m;
-  // Particles<D>: five vectors, four scalars, id, flag, wall histories; the lists' reference
+  // Particles<D>: five vectors, five scalars, id, flag, wall histories; the lists' reference
   // positions, cell index and slot; a removal flag; each extra thread's force and torque buffer;
   // a sort's key and order; the vector pair pass's rows.
-  const double per_particle = 3.0 * sizeof(Vec<D>) + 2.0 * sizeof(Spin<D>) + 4.0 * sizeof(double) +
+  const double per_particle = 3.0 * sizeof(Vec<D>) + 2.0 * sizeof(Spin<D>) + 5.0 * sizeof(double) +
                               sizeof(ParticleId) + 2.0 + sizeof(WallHistory<D>) + 2.0 * sizeof(Vec<D>) + 2.0 * sizeof(int) +
                               (threads - 1.0) * (sizeof(Vec<D>) + sizeof(Spin<D>)) + 20.0 + sizeof(ParticleRows);
   m.particles = n * per_particle;
@@ -56,6 +58,13 @@ MemoryEstimate estimate(const Settings& s) {
   // The discharge events and their CSV rows (~40 characters), a time-series row (~150) per interval.
   const double rows = s.timeseries_interval > 0 ? s.stop / s.timeseries_interval : 0.0;
   m.outputs = n * (sizeof(DischargeEvent) + 40.0) + rows * 150.0;
+  // The fields' sample points (and their unsorted copy while binned), two windows' sums, and
+  // a derived map of about forty numbers per pixel while it is written.
+  if (s.fields.enabled) {
+    const FieldGridGeometry g = field_grid_geometry(s.fields, resolve_field_grid<D>(s.fields.grid, s), container);
+    m.fields = 2.0 * field_sample_count(g) * sizeof(SamplePoint<D>) +
+               g.pixels() * (2.0 * sizeof(CgSums<D>) + 40.0 * sizeof(double));
+  }
   return m;
 }
 
@@ -77,9 +86,9 @@ std::string format_bytes(double bytes) {
 }
 
 std::string MemoryEstimate::describe() const {
-  return fmt::format("{}: particles {}, pair list {}, neighbour grid {}, snapshot contacts {}, outputs {}",
+  return fmt::format("{}: particles {}, pair list {}, neighbour grid {}, snapshot contacts {}, outputs {}, fields {}",
                      format_bytes(total()), format_bytes(particles), format_bytes(pairs), format_bytes(grid),
-                     format_bytes(records), format_bytes(outputs));
+                     format_bytes(records), format_bytes(outputs), format_bytes(fields));
 }
 
 }  // namespace hopperdem

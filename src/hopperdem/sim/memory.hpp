@@ -17,7 +17,8 @@ struct MemoryEstimate {
   double grid = 0;       // the neighbour cells
   double records = 0;    // a snapshot's contact list
   double outputs = 0;    // rows kept for the CSV outputs, discharge events
-  double total() const { return particles + pairs + grid + records + outputs; }
+  double fields = 0;     // the coarse-grained fields' sample points and the windows' sums
+  double total() const { return particles + pairs + grid + records + outputs + fields; }
   std::string describe() const;  // "1.2 GiB: particles 0.6 GiB, pair list ..."
 };
 

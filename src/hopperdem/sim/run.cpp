@@ -16,6 +16,7 @@
 #include "hopperdem/io/checkpoint.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/vtk.hpp"
+#include "hopperdem/measure/residence.hpp"
 #include "hopperdem/measure/run_measurements.hpp"
 #include "hopperdem/parallel/communicator.hpp"
 #include "hopperdem/sim/simulation.hpp"
@@ -108,7 +109,7 @@ public:
         timeseries_(directory_ / "timeseries.csv",
                     "time,phase,particles_inside,discharged_mass,kinetic_energy_translational,"
                     "kinetic_energy_rotational,contacts,largest_overlap,imbalance"),
-        discharge_(directory_ / "discharge.csv", "id,time,mass"),
+        discharge_(directory_ / "discharge.csv", "id,time,mass,inserted"),
         snapshot_index_csv_(directory_ / "snapshots.csv", "index,time,phase,label,particles,contacts"),
         slices_(directory_ / "slices.csv",
                 "index,time,label,height_low,height_high,particles,solid_fraction,contacts,coordination,"
@@ -229,7 +230,7 @@ public:
       const double t = sim_.time() + 0.5 * s.step;
       for (; events_written_ < sim_.discharge_events().size(); ++events_written_) {
         const auto& e = sim_.discharge_events()[events_written_];
-        discharge_.row(fmt::format("{},{},{}", e.id, e.time, e.mass));
+        discharge_.row(fmt::format("{},{},{},{}", e.id, e.time, e.mass, e.inserted));
       }
       if (t >= next_row_) {
         write_timeseries_row();
@@ -464,6 +465,7 @@ private:
                             {"discharged", sim_.discharge_events().size()},
                             {"remaining", sim_.particles_inside()},
                             {"insertion_shortfall", sim_.insertion_shortfall()}};
+    summary["residence"] = residence_summary(sim_.discharge_events(), s.open);
     summary["phases"] = {{"fill_end", sim_.fill_end_time()},
                          {"open", s.open},
                          {"stop", s.stop},

@@ -179,7 +179,7 @@ std::size_t Simulation<D>::count_and_remove_discharged() {
     const double h = p.position[i][D - 1];
     if (!p.discharged[i] && h < 0.0) {  // first crossing of the outlet plane (SPEC §5.3)
       p.discharged[i] = 1;
-      crossed.push_back({p.id[i], time(), p.mass[i]});
+      crossed.push_back({p.id[i], time(), p.mass[i], p.inserted[i]});
     }
     if (h < -settings_.removal_depth) {
       if (!any_removed) removal_flags_.assign(p.size(), 0);

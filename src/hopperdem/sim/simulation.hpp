@@ -24,6 +24,7 @@ struct DischargeEvent {
   ParticleId id;
   double time;
   double mass;
+  double inserted;  // when the particle was added: time − inserted is its residence time
 };
 
 // What the outputs read of a run at one moment: on one rank the simulation's own arrays; over
