@@ -890,8 +890,10 @@ def plot_flow_pattern(run: Run):
         ax.contour(lateral, field.height[rows], np.nan_to_num(relative, nan=1.0), levels=[threshold],
                    colors="w", linewidths=1.2)
     orifice = run.get("hopper", "orifice", default=0.0) / 2
-    for angle, style, colour, label in ((pattern.get("boundary_angle"), "-", "tab:red", "stagnant boundary"),
-                                        (pattern.get("rose_tanaka_beta"), "--", "tab:orange", "Rose & Tanaka β")):
+    measured = pattern.get("boundary_angle")  # Rose & Tanaka's β is drawn beside a dead zone's angle
+    for angle, style, colour, label in ((measured, "-", "tab:red", "dead zone"),
+                                        (pattern.get("rose_tanaka_beta") if measured else None, "--", "tab:orange",
+                                         "Rose & Tanaka β")):
         if angle:
             run_out = (top / math.tan(math.radians(angle)))
             for side in (-1, 1):
