@@ -24,10 +24,11 @@ for name in ("3d-ff", "3d-mf"):
     f, r = s["flow_pattern"], s["residence"]
     j = f.get("jenike", {})
     angle = f"{f['boundary_angle']:.0f}°" if f.get("boundary_angle") else "–"
+    index = ", ".join(f"{m['index']:.2f}" for m in f["mass_flow_index"])
     print(f"| {name} | {f['verdict']} | {j.get('verdict', '–')} (α = {j.get('half_angle', 0):g}° against "
           f"{j.get('critical_half_angle', float('nan')):.1f}°, δ = {f['internal_friction_angle']:.1f}°, "
           f"φ_w = {f['wall_friction_angle']:.1f}°) | {f['dead_zone_height']:.1f}σ, {angle} ({f['rose_tanaka_beta']:g}°) "
-          f"| {100 * f['stagnant_fraction']:.1f} % | {', '.join(f'{m['index']:.2f}' for m in f['mass_flow_index'])} "
+          f"| {100 * f['stagnant_fraction']:.1f} % | {index} "
           f"| {r['fifo_index']:+.2f} | {r['from_open']['mean']:.1f} ± {r['from_open']['sd']:.1f}, "
           f"{r['from_insertion']['mean']:.1f} ± {r['from_insertion']['sd']:.1f} |")
 sweep = json.load(open(f"{out}/sweep-2d/sweep.json"))
