@@ -121,61 +121,60 @@ template <int D>
 FieldImage derive_fields(const FieldGridGeometry& grid, const CoarseGrainer<D>& grainer) {
   FieldImage image{grid, D, grainer.samples(), {}};
   const std::size_t n = grid.pixels();
+  image.arrays.reserve(11);  // the references below stay valid
   auto array = [&](const char* name, int components) -> std::vector<double>& {
     image.arrays.push_back({name, components, std::vector<double>(n * components, 0.0)});
     return image.arrays.back().values;
   };
-  array("density", 1);
-  array("solid_fraction", 1);
-  array("velocity", D);
-  array("speed", 1);
-  array("kinetic_stress", D * D);
-  array("contact_stress", D * D);
-  array("stress", D * D);
-  array("pressure", 1);
-  array("shear_stress", 1);
-  array("mobilised_friction", 1);
-  array("boundary_force", D);
-  auto values = [&](int k) -> std::vector<double>& { return image.arrays[k].values; };
+  auto& density = array("density", 1);
+  auto& solid_fraction = array("solid_fraction", 1);
+  auto& velocity = array("velocity", D);
+  auto& speed = array("speed", 1);
+  auto& kinetic_stress = array("kinetic_stress", D * D);
+  auto& contact_stress = array("contact_stress", D * D);
+  auto& stress = array("stress", D * D);
+  auto& pressure = array("pressure", 1);
+  auto& shear_stress = array("shear_stress", 1);
+  auto& mobilised_friction = array("mobilised_friction", 1);
+  auto& boundary_force = array("boundary_force", D);
   const double particle_density = theory::particle_density(D);
   for (std::size_t px = 0; px < n; ++px) {
     const CgSums<D> m = grainer.mean(px);
-    values(0)[px] = m.density;
-    values(1)[px] = m.density / particle_density;
-    const bool dense = m.density / particle_density >= 0.01;
-    Vec<D> v{};
+    density[px] = m.density;
+    solid_fraction[px] = m.density / particle_density;
+    const bool dense = solid_fraction[px] >= 0.01;
     double speed2 = 0;
     for (int a = 0; a < D; ++a) {
-      v[a] = dense ? m.momentum[a] / m.density : NAN;
-      values(2)[px * D + a] = v[a];
-      speed2 += v[a] * v[a];
-      values(10)[px * D + a] = m.boundary_force[a];
+      const double v = dense ? m.momentum[a] / m.density : NAN;
+      velocity[px * D + a] = v;
+      speed2 += v * v;
+      boundary_force[px * D + a] = m.boundary_force[a];
     }
-    values(3)[px] = std::sqrt(speed2);
+    speed[px] = std::sqrt(speed2);
     Tensor<D> total{}, symmetric{};
     for (int a = 0; a < D; ++a)
       for (int b = 0; b < D; ++b) {
         const int k = a * D + b;
         const double kinetic = dense ? m.momentum_flux[k] - m.momentum[a] * m.momentum[b] / m.density : 0.0;
-        values(4)[px * D * D + k] = kinetic;
-        values(5)[px * D * D + k] = m.contact_stress[k];
+        kinetic_stress[px * D * D + k] = kinetic;
+        contact_stress[px * D * D + k] = m.contact_stress[k];
         total[k] = kinetic + m.contact_stress[k];
-        values(6)[px * D * D + k] = total[k];
+        stress[px * D * D + k] = total[k];
       }
-    double pressure = 0;
-    for (int a = 0; a < D; ++a) pressure += total[a * D + a] / D;
+    double p = 0;
+    for (int a = 0; a < D; ++a) p += total[a * D + a] / D;
     for (int a = 0; a < D; ++a)
       for (int b = 0; b < D; ++b) symmetric[a * D + b] = 0.5 * (total[a * D + b] + total[b * D + a]);
     double j2 = 0;
     for (int a = 0; a < D; ++a)
       for (int b = 0; b < D; ++b) {
-        const double s = symmetric[a * D + b] - (a == b ? pressure : 0.0);
-        j2 += 0.5 * s * s;
+        const double deviator = symmetric[a * D + b] - (a == b ? p : 0.0);
+        j2 += 0.5 * deviator * deviator;
       }
-    values(7)[px] = pressure;
-    values(8)[px] = std::sqrt(j2);
+    pressure[px] = p;
+    shear_stress[px] = std::sqrt(j2);
     const auto [largest, smallest] = extreme_eigenvalues<D>(symmetric);
-    values(9)[px] = dense && largest + smallest > 0 ? (largest - smallest) / (largest + smallest) : NAN;
+    mobilised_friction[px] = dense && largest + smallest > 0 ? (largest - smallest) / (largest + smallest) : NAN;
   }
   return image;
 }

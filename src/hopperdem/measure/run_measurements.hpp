@@ -46,7 +46,7 @@ public:
   // Whether the step ending at time t must list its wall contacts.
   bool wants_contacts(double t) const {
     for (const auto& w : windows_)
-      if (t > w.start && t <= w.end + 0.5 * settings_.step) return true;
+      if (w.covers(t, settings_.step)) return true;
     return false;
   }
 
@@ -54,8 +54,7 @@ public:
   // and, under MPI, gather the particles).
   bool wants_fields(double t) const {
     for (const auto& w : windows_)
-      if (w.fields && t > w.start && t <= w.end + 0.5 * settings_.step && t >= w.next_field_sample - 0.5 * settings_.step)
-        return true;
+      if (w.fields_due(t, settings_.step)) return true;
     return false;
   }
 
@@ -63,8 +62,8 @@ public:
   template <class Run>
   void after_step(const Run& sim) {
     for (auto& w : windows_) {
-      if (!(sim.time() > w.start && sim.time() <= w.end + 0.5 * settings_.step)) continue;
-      if (w.fields && sim.time() >= w.next_field_sample - 0.5 * settings_.step) {
+      if (!w.covers(sim.time(), settings_.step)) continue;
+      if (w.fields_due(sim.time(), settings_.step)) {
         w.fields->add(sim.particles(), sim.contact_records(), threads_);
         while (w.next_field_sample <= sim.time() + 0.5 * settings_.step) w.next_field_sample += settings_.fields.interval;
       }
@@ -221,6 +220,12 @@ private:
     double max_normal_force = 0, max_tangential_force = 0;
     std::optional<CoarseGrainer<D>> fields;  // with fields.enabled
     double next_field_sample = 0;
+
+    // Whether the step ending at time t lies in the window, and whether the fields sample it.
+    bool covers(double t, double step) const { return t > start && t <= end + 0.5 * step; }
+    bool fields_due(double t, double step) const {
+      return fields && covers(t, step) && t >= next_field_sample - 0.5 * step;
+    }
   };
   struct Lines {
     std::optional<double> active, passive, hydrostatic;
