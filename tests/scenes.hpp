@@ -23,7 +23,7 @@ inline Settings quiet_box(int dimension, NormalLaw law = HookeLaw{500.0}) {
   s.count = 0;
   s.open = 1e9;
   s.stop = 2e9;
-  s.polydispersity = 0.0;
+  s.sizes.polydispersity = 0.0;
   return s;
 }
 

@@ -170,6 +170,36 @@ TEST_F(CommandLine, PolydispersityOutsideUnitInterval) {
   EXPECT_NE(r.output.find("'particles.polydispersity' = 1"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("in [0, 1)"), std::string::npos) << r.output;
 }
+// Mixtures: the sizes and fractions must pair up, lie in (0, 1] (σ is the largest diameter),
+// be distinct and belong to a discrete distribution; a good mixture checks, and its smallest
+// size sets the time-step limit.
+TEST_F(CommandLine, MixturesAreCheckedAndTheSmallestSizeSetsTheStep) {
+  auto check = [&](const std::string& sets) { return run("check " + scenario("").string() + " " + sets); };
+  const std::string discrete = "--set particles.distribution=discrete ";
+  auto expect_refused = [&](const std::string& sets, const std::string& fragment) {
+    const Result r = check(sets);
+    EXPECT_EQ(r.exit_code, 1) << sets;
+    EXPECT_NE(r.output.find(fragment), std::string::npos) << r.output;
+  };
+  expect_refused(discrete + "--set particles.sizes=[1,0.5] --set particles.fractions=[1]",
+                 "needs particles.sizes and particles.fractions of the same length");
+  expect_refused(discrete + "--set particles.sizes=[2,1] --set particles.fractions=[1,1]",
+                 "particles.sizes[0] = 2 must be in (0, 1]: sigma is the largest diameter");
+  expect_refused(discrete + "--set particles.sizes=[1,1] --set particles.fractions=[1,1]", "lists 1 twice");
+  expect_refused(discrete + "--set particles.sizes=[1,0.5] --set particles.fractions=[0,0]", "must not all be 0");
+  expect_refused("--set particles.sizes=[1,0.5]", "are for particles.distribution = \"discrete\"");
+  expect_refused("--set particles.distribution=lognormal --set particles.median=0.4 --set particles.size_min=0.5",
+                 "must be below 1 and at most particles.median");
+  const Result mono = check("--set time.step=0.0005"),
+               mixture = check(discrete + "--set particles.sizes=[1,0.5] --set particles.fractions=[1,1] --set time.step=0.0005");
+  ASSERT_EQ(mixture.exit_code, 0) << mixture.output;
+  auto limit = [](const std::string& output) {
+    const auto at = output.find("time-step limit ");
+    return std::stod(output.substr(at + 16));
+  };
+  EXPECT_LT(limit(mixture.output), 0.7 * limit(mono.output));  // half the diameter: an eighth of the mass
+}
+
 TEST_F(CommandLine, TimeStepTooLargeNamesTheLimit) {
   const Result r = run("check " + scenario("").string() + " --set time.step=0.01");
   EXPECT_EQ(r.exit_code, 1);

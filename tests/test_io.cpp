@@ -83,6 +83,7 @@ struct Particles {
   int dimension;
   std::vector<std::uint64_t> id;
   std::vector<double> position, velocity, angular_velocity, diameter;
+  std::vector<std::int32_t> species;
 
   Particles(int dimension_in, std::size_t count) : dimension(dimension_in) {
     const std::size_t spin = dimension == 2 ? 1 : 3;
@@ -101,11 +102,12 @@ struct Particles {
       // Diameters must stay in (0, 1]; include both ends of that range.
       const double diameters[] = {1.0, 0.1, 5e-324, 1.0 / 3.0, 0.9999999999999999};
       diameter.push_back(diameters[particle % std::size(diameters)]);
+      species.push_back(static_cast<std::int32_t>(particle % 3 == 0 ? 65535 : particle % 3));
     }
   }
 
   SnapshotView view() const {
-    return {dimension, id.size(), id, position, velocity, angular_velocity, diameter};
+    return {dimension, id.size(), id, position, velocity, angular_velocity, diameter, species};
   }
 };
 
@@ -121,6 +123,7 @@ void expect_round_trip(const fs::path& path, int dimension) {
     SCOPED_TRACE("particle " + std::to_string(particle));
     EXPECT_EQ(record.id, original.id[particle]);
     EXPECT_TRUE(same_bits(record.diameter, original.diameter[particle]));
+    EXPECT_EQ(record.species, original.species[particle]);
     for (int axis = 0; axis < dimension; ++axis) {
       const std::size_t index = particle * static_cast<std::size_t>(dimension) + axis;
       EXPECT_TRUE(same_bits(record.position[axis], original.position[index]));
@@ -156,6 +159,7 @@ TEST_F(IoTest, ReaderMatchesColumnsByNameAndSkipsCommentsAndBlanks) {
   EXPECT_EQ(records[0].velocity[1], 4.0);
   EXPECT_EQ(records[0].angular_velocity[0], 3.0);
   EXPECT_EQ(records[0].diameter, 0.5);
+  EXPECT_EQ(records[0].species, 0);  // no species column: one species
   EXPECT_EQ(records[1].id, 43u);
   EXPECT_EQ(records[1].position[0], -1e-3);
 }
@@ -414,8 +418,9 @@ TEST_F(IoTest, VtpStoresPointsAndArraysIn2D) {
   const std::vector<double> velocity = {1, 2, 3, 4, 5, 6};
   const std::vector<double> omega = {0.5, -0.5, 9};
   const std::vector<double> diameter = {1.0, 0.5, 0.25};
+  const std::vector<std::int32_t> species = {0, 1, 2};
   const fs::path path = dir_ / "snap.vtp";
-  write_vtp(path, {2, 3, id, position, velocity, omega, diameter});
+  write_vtp(path, {2, 3, id, position, velocity, omega, diameter, species});
 
   const std::string xml = read_file(path);
   EXPECT_NE(xml.find("<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
@@ -425,6 +430,7 @@ TEST_F(IoTest, VtpStoresPointsAndArraysIn2D) {
   EXPECT_EQ(data_array_doubles(xml, "Points"),
             (std::vector<double>{0.1, 0.2, 0, 1.5, -2.5, 0, 1e-300, 7.0, 0}));
   EXPECT_EQ(data_array_words(xml, "id"), id);
+  EXPECT_EQ(data_array_words(xml, "species"), (std::vector<std::uint64_t>{0, 1, 2}));
   EXPECT_EQ(data_array_doubles(xml, "diameter"), diameter);
   EXPECT_EQ(data_array_doubles(xml, "radius"), (std::vector<double>{0.5, 0.25, 0.125}));
   EXPECT_EQ(data_array_doubles(xml, "velocity"), (std::vector<double>{1, 2, 0, 3, 4, 0, 5, 6, 0}));
@@ -456,7 +462,7 @@ TEST_F(IoTest, VtpStoresPointsIn3D) {
 
 TEST_F(IoTest, VtpWithoutParticlesIsValid) {
   const fs::path path = dir_ / "empty.vtp";
-  write_vtp(path, {3, 0, {}, {}, {}, {}, {}});
+  write_vtp(path, {3, 0, {}, {}, {}, {}, {}, {}});
   const std::string xml = read_file(path);
   EXPECT_NE(xml.find("NumberOfPoints=\"0\""), std::string::npos);
   EXPECT_TRUE(data_array_words(xml, "Points").empty());
@@ -467,7 +473,7 @@ TEST_F(IoTest, VtpWithoutParticlesIsValid) {
 TEST_F(IoTest, SnapshotWithMismatchedArraysIsRejected) {
   const std::vector<std::uint64_t> id = {1, 2};
   const std::vector<double> two = {0, 0};
-  EXPECT_THROW(write_vtp(dir_ / "bad.vtp", {2, 2, id, two, two, two, two}), std::invalid_argument);
+  EXPECT_THROW(write_vtp(dir_ / "bad.vtp", {2, 2, id, two, two, two, two, {}}), std::invalid_argument);
   EXPECT_TRUE(names_in(dir_).empty());
 }
 

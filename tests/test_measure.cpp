@@ -158,7 +158,7 @@ TEST(BeverlooFit, RecoversTheConstants) {
 // Residence times and the first-in-first-out index on event lists whose answers are known:
 // Spearman's ρ is +1 in order, −1 reversed, 1 − 6Σd²/(n(n²−1)) = 0.6 with every rank off by one.
 TEST(Residence, MeansSpreadAndFirstInFirstOut) {
-  const std::vector<DischargeEvent> in_order{{1, 11, 1, 0}, {2, 12, 1, 1}, {3, 13, 1, 2}, {4, 14, 1, 3}};
+  const std::vector<DischargeEvent> in_order{{1, 11, 1, 0, 0}, {2, 12, 1, 1, 0}, {3, 13, 1, 2, 0}, {4, 14, 1, 3, 0}};
   const auto r = residence_summary(in_order, 10.0);
   EXPECT_EQ(r["discharged"], 4);
   EXPECT_DOUBLE_EQ(r["from_open"]["mean"].get<double>(), 2.5);

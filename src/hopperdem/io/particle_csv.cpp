@@ -22,12 +22,13 @@
 namespace hopperdem::io {
 namespace {
 
-enum class Field { id, position, velocity, angular_velocity, diameter };
+enum class Field { id, position, velocity, angular_velocity, diameter, species };
 
 struct ColumnSpec {
   std::string_view name;
   Field field;
   int component;
+  bool optional = false;  // a file without it reads as 0 (species: files written before mixtures)
 };
 
 constexpr ColumnSpec columns_2d[] = {
@@ -38,6 +39,7 @@ constexpr ColumnSpec columns_2d[] = {
     {"vy", Field::velocity, 1},
     {"omega", Field::angular_velocity, 0},
     {"diameter", Field::diameter, 0},
+    {"species", Field::species, 0, true},
 };
 
 constexpr ColumnSpec columns_3d[] = {
@@ -52,6 +54,7 @@ constexpr ColumnSpec columns_3d[] = {
     {"wy", Field::angular_velocity, 1},
     {"wz", Field::angular_velocity, 2},
     {"diameter", Field::diameter, 0},
+    {"species", Field::species, 0, true},
 };
 
 std::string column_list(std::span<const ColumnSpec> columns) {
@@ -140,6 +143,14 @@ double parse_number(const Reporter& reporter, std::size_t line, std::string_view
   return number;
 }
 
+int parse_species(const Reporter& reporter, std::size_t line, std::string_view value) {
+  int species = 0;
+  const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), species);
+  if (error != std::errc{} || end != value.data() + value.size() || species < 0 || species > 65535)
+    reporter.fail_value(line, "species", value, "must be a whole number from 0 to 65535");
+  return species;
+}
+
 double parse_diameter(const Reporter& reporter, std::size_t line, std::string_view value) {
   const double diameter = parse_number(reporter, line, "diameter", value);
   if (!(diameter > 0 && diameter <= 1)) {
@@ -163,6 +174,7 @@ void store(const Reporter& reporter, std::size_t line, const ColumnSpec& column,
       record.angular_velocity[column.component] = parse_number(reporter, line, column.name, value);
       return;
     case Field::diameter: record.diameter = parse_diameter(reporter, line, value); return;
+    case Field::species: record.species = parse_species(reporter, line, value); return;
   }
 }
 
@@ -185,16 +197,15 @@ std::vector<const ColumnSpec*> parse_header(const Reporter& reporter, std::size_
     }
     layout.push_back(match);
   }
-  if (layout.size() != allowed.size()) {
-    std::string missing;
-    for (const ColumnSpec& column : allowed) {
-      bool present = false;
-      for (const ColumnSpec* seen : layout) present = present || seen == &column;
-      if (!present) missing += fmt::format("{}'{}'", missing.empty() ? "" : ", ", column.name);
-    }
-    reporter.fail(line, fmt::format("missing column(s) {} (a {}D particle file needs all of {})",
-                                    missing, dimension, column_list(allowed)));
+  std::string missing;
+  for (const ColumnSpec& column : allowed) {
+    bool present = column.optional;
+    for (const ColumnSpec* seen : layout) present = present || seen == &column;
+    if (!present) missing += fmt::format("{}'{}'", missing.empty() ? "" : ", ", column.name);
   }
+  if (!missing.empty())
+    reporter.fail(line, fmt::format("missing column(s) {} (a {}D particle file needs all of {}; species is optional)",
+                                    missing, dimension, column_list(allowed)));
   return layout;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // Initial particles from a CSV file: header line, then one particle per line.
-// 2D columns: id,x,y,vx,vy,omega,diameter        3D: id,x,y,z,vx,vy,vz,wx,wy,wz,diameter
-// Columns are matched by header name (any order); all listed columns are required.
+// 2D columns: id,x,y,vx,vy,omega,diameter[,species]   3D: id,x,y,z,vx,vy,vz,wx,wy,wz,diameter[,species]
+// Columns are matched by header name (any order); all listed columns are required but species
+// (the mixture's component, 0 when absent).
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -16,6 +17,7 @@ struct ParticleRecord {
   double velocity[3] = {0, 0, 0};          // first `dimension` entries used
   double angular_velocity[3] = {0, 0, 0};  // 2D: [0] is the scalar spin about z
   double diameter = 1.0;
+  int species = 0;
 };
 
 // The header line (without newline) of the given dimension's columns, in the order above;

@@ -369,6 +369,53 @@ MeshShape mesh_shape(const std::map<std::string, SettingValue>& v, const std::st
   return m;
 }
 
+// particles.distribution and its keys: SPEC's uniform δ, a discrete mixture (each size in (0, 1],
+// the largest particle being σ; fractions by number or mass, normalised), or a lognormal kept
+// within [particles.size_min, 1].
+SizeDistribution size_distribution(const std::map<std::string, SettingValue>& v, const std::string& source, int dimension) {
+  SizeDistribution d;
+  d.polydispersity = get<double>(v, "particles.polydispersity");
+  const std::string kind = get<std::string>(v, "particles.distribution");
+  const auto& sizes = get<std::vector<double>>(v, "particles.sizes");
+  const auto& fractions = get<std::vector<double>>(v, "particles.fractions");
+  if (kind != "discrete" && (!sizes.empty() || !fractions.empty()))
+    fail(source, fmt::format("particles.sizes and particles.fractions are for particles.distribution = \"discrete\" "
+                             "(it is \"{}\")",
+                             kind));
+  if (kind == "discrete") {
+    d.kind = SizeKind::discrete;
+    if (sizes.empty() || sizes.size() != fractions.size())
+      fail(source, fmt::format("particles.distribution = \"discrete\" needs particles.sizes and particles.fractions "
+                               "of the same length, one per species (got {} sizes and {} fractions)",
+                               sizes.size(), fractions.size()));
+    double total = 0;
+    for (std::size_t k = 0; k < sizes.size(); ++k) {
+      if (!(sizes[k] > 0 && sizes[k] <= 1))
+        fail(source, fmt::format("particles.sizes[{}] = {} must be in (0, 1]: sigma is the largest diameter", k, sizes[k]));
+      for (std::size_t j = 0; j < k; ++j)
+        if (sizes[j] == sizes[k]) fail(source, fmt::format("particles.sizes lists {} twice", sizes[k]));
+      if (!(fractions[k] >= 0)) fail(source, fmt::format("particles.fractions[{}] = {} must be >= 0", k, fractions[k]));
+      total += fractions[k];
+    }
+    if (!(total > 0)) fail(source, "particles.fractions must not all be 0");
+    d.sizes = sizes;
+    if (get<std::string>(v, "particles.fractions_by") == "mass") {
+      d.number_fractions = number_fractions_from_mass(sizes, fractions, dimension);
+    } else {
+      for (const double f : fractions) d.number_fractions.push_back(f / total);
+    }
+  } else if (kind == "lognormal") {
+    d.kind = SizeKind::lognormal;
+    d.median = get<double>(v, "particles.median");
+    d.spread = get<double>(v, "particles.spread");
+    d.smallest_size = get<double>(v, "particles.size_min");
+    if (d.smallest_size >= 1.0 || d.median < d.smallest_size)
+      fail(source, fmt::format("particles.size_min = {} must be below 1 and at most particles.median = {}",
+                               d.smallest_size, d.median));
+  }
+  return d;
+}
+
 Settings build_settings(const std::map<std::string, SettingValue>& v, const std::string& source,
                         const std::filesystem::path& base_directory, const std::vector<MeshSurfaceSpec>& meshes,
                         const std::vector<SurfaceMaterialSpec>& materials) {
@@ -385,7 +432,7 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.max_speed = real("simulation.max_speed");
   s.vector_pass = get<bool>(v, "simulation.vector_pass");
   s.count = static_cast<int>(get<std::int64_t>(v, "particles.count"));
-  s.polydispersity = real("particles.polydispersity");
+  s.sizes = size_distribution(v, source, s.dimension);
 
   const std::string kind = text("container.kind");
   s.container = kind == "box" ? ContainerKind::box : kind == "mesh" ? ContainerKind::mesh : ContainerKind::hopper;

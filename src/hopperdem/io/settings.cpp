@@ -62,8 +62,20 @@ std::vector<SettingSpec> make_registry() {
 
       integer("particles.count", 2000, 8000, 1, 2e9, "",
               "N, particles to insert (fill.method = file: taken from the file)"),
+      choice("particles.distribution", "uniform", {"uniform", "discrete", "lognormal"},
+             "diameters: uniform in [(1 - delta) sigma, sigma] (SPEC), a discrete mixture of species "
+             "(particles.sizes, particles.fractions), or a lognormal (particles.median, particles.spread, "
+             "particles.size_min); sigma is the largest diameter"),
       real("particles.polydispersity", 0.1, 0.1, 0.0, true, 1.0, false, "",
            "delta: diameters uniform in [(1 - delta) sigma, sigma]"),
+      list("particles.sizes", {}, {}, "sigma", "discrete: each species' diameter, in (0, 1]"),
+      list("particles.fractions", {}, {}, "", "discrete: each species' share (normalised), by particles.fractions_by"),
+      choice("particles.fractions_by", "number", {"number", "mass"}, "discrete: the fractions count particles or mass"),
+      real("particles.median", 0.8, 0.8, 0.0, false, 1.0, true, "sigma", "lognormal: the median diameter"),
+      real("particles.spread", 1.15, 1.15, 1.0, false, 10.0, true, "",
+           "lognormal: the geometric standard deviation (exp of the log-diameters' standard deviation)"),
+      real("particles.size_min", 0.5, 0.5, 0.0, false, 1.0, false, "sigma",
+           "lognormal: diameters below this are drawn again (and above sigma)"),
       text("particles.file", "",
            "CSV of initial particles for fill.method = \"file\" "
            "(id,x,y[,z],vx,vy[,vz],omega|wx,wy,wz,diameter); "

@@ -44,7 +44,7 @@ void check_view(const SnapshotView& snapshot) {
   }
   const std::size_t count = snapshot.count;
   const std::size_t dimension = static_cast<std::size_t>(snapshot.dimension);
-  if (snapshot.id.size() != count || snapshot.diameter.size() != count ||
+  if (snapshot.id.size() != count || snapshot.diameter.size() != count || snapshot.species.size() != count ||
       snapshot.position.size() != count * dimension ||
       snapshot.velocity.size() != count * dimension ||
       snapshot.angular_velocity.size() != count * spin_components(snapshot.dimension)) {
@@ -124,6 +124,7 @@ void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) 
 
   std::string xml = polydata_opening(count, count, 0) + "      <PointData>\n";
   append_data_array(xml, "UInt64", "id", 1, Words(snapshot.id.begin(), snapshot.id.end()));
+  append_data_array(xml, "Int64", "species", 1, Words(snapshot.species.begin(), snapshot.species.end()));
   append_data_array(xml, "Float64", "diameter", 1, doubles(snapshot.diameter, 1.0));
   // The radius is redundant but lets the Glyph filter scale spheres without a Calculator.
   append_data_array(xml, "Float64", "radius", 1, doubles(snapshot.diameter, 0.5));
@@ -183,6 +184,7 @@ void write_pvtp(const std::filesystem::path& path, const std::vector<std::string
       "  <PPolyData GhostLevel=\"0\">\n"
       "    <PPointData>\n"
       "      <PDataArray type=\"UInt64\" Name=\"id\" NumberOfComponents=\"1\"/>\n"
+      "      <PDataArray type=\"Int64\" Name=\"species\" NumberOfComponents=\"1\"/>\n"
       "      <PDataArray type=\"Float64\" Name=\"diameter\" NumberOfComponents=\"1\"/>\n"
       "      <PDataArray type=\"Float64\" Name=\"radius\" NumberOfComponents=\"1\"/>\n"
       "      <PDataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\"/>\n"
@@ -207,18 +209,18 @@ void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& s
     for (std::size_t particle = 0; particle < snapshot.count; ++particle) {
       const auto position = snapshot.position.subspan(2 * particle, 2);
       const auto velocity = snapshot.velocity.subspan(2 * particle, 2);
-      fmt::format_to(out, "{},{},{},{},{},{},{}\n", snapshot.id[particle], position[0], position[1],
+      fmt::format_to(out, "{},{},{},{},{},{},{},{}\n", snapshot.id[particle], position[0], position[1],
                      velocity[0], velocity[1], snapshot.angular_velocity[particle],
-                     snapshot.diameter[particle]);
+                     snapshot.diameter[particle], snapshot.species[particle]);
     }
   } else {
     for (std::size_t particle = 0; particle < snapshot.count; ++particle) {
       const auto position = snapshot.position.subspan(3 * particle, 3);
       const auto velocity = snapshot.velocity.subspan(3 * particle, 3);
       const auto spin = snapshot.angular_velocity.subspan(3 * particle, 3);
-      fmt::format_to(out, "{},{},{},{},{},{},{},{},{},{},{}\n", snapshot.id[particle], position[0],
+      fmt::format_to(out, "{},{},{},{},{},{},{},{},{},{},{},{}\n", snapshot.id[particle], position[0],
                      position[1], position[2], velocity[0], velocity[1], velocity[2], spin[0],
-                     spin[1], spin[2], snapshot.diameter[particle]);
+                     spin[1], spin[2], snapshot.diameter[particle], snapshot.species[particle]);
     }
   }
   write_file_atomically(path, csv);

@@ -21,6 +21,7 @@ struct SnapshotView {
   std::span<const double> velocity;
   std::span<const double> angular_velocity;
   std::span<const double> diameter;
+  std::span<const std::int32_t> species;  // a mixture's component (count values)
 };
 
 void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot);

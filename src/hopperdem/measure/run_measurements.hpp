@@ -14,6 +14,7 @@
 
 #include "hopperdem/measure/field_map.hpp"
 #include "hopperdem/measure/fields.hpp"
+#include "hopperdem/measure/segregation.hpp"
 #include "hopperdem/measure/theory.hpp"
 #include "hopperdem/measure/wall_stress.hpp"
 
@@ -84,6 +85,9 @@ public:
     const double volume = container_measure_below(container_, surface_);
     bulk_density_ = volume > 0 ? mass / volume : 0.0;
     packing_ = packing_in_region(p, sim.contact_records(), settings_.law, region(), settings_.seed);
+    if (is_mixture(settings_.sizes))
+      static_segregation_ =
+          bed_segregation(p, settings_.sizes, surface_, 0.5 * (container_.upper[0] - container_.lower[0]));
   }
 
   // Tangential engagement in the region at a labelled snapshot (Fig. 15): the share of pair
@@ -134,7 +138,7 @@ public:
   void add_to_summary(json& summary, double measured_rate) const {
     const Settings& s = settings_;
     const double density = theory::particle_density(D);
-    const double mean_diameter = 1.0 - 0.5 * s.polydispersity;
+    const double mean_diameter = s.sizes.mean_diameter();
     const double rose_tanaka =
         container_.has_outlet() ? theory::rose_tanaka_factor(s.hopper.half_angle, s.rose_tanaka_beta) : 1.0;
     auto beverloo = [&](double fraction) {
@@ -173,6 +177,7 @@ public:
           {"particles", packing_.particles}}},
         {"tangential_engagement", engagement_}};
     for (const auto& w : windows_) summary["wall_stress"][w.name] = window_summary(w);
+    if (!static_segregation_.empty()) summary["segregation"]["static_bed"] = static_segregation_;
     if (!s.fields.enabled) return;
     const char* grids[] = {"automatic", "axisymmetric", "plane", "slice"};
     summary["fields"] = {{"grid", grids[static_cast<int>(field_grid_.kind)]},
@@ -204,11 +209,13 @@ public:
     archive(surface_);
     archive(bulk_density_);
     archive(packing_);
-    std::string engagement = engagement_.dump();
-    archive(engagement);
-    if constexpr (Archive::loading) {
-      engagement_ = json::parse(engagement, nullptr, false);
-      if (engagement_.is_discarded() || !engagement_.is_object()) archive.fail("tangential engagement is not JSON");
+    for (json* block : {&engagement_, &static_segregation_}) {
+      std::string text = block->dump();
+      archive(text);
+      if constexpr (Archive::loading) {
+        *block = json::parse(text, nullptr, false);
+        if (block->is_discarded() || !block->is_object()) archive.fail("a measurement's saved block is not JSON");
+      }
     }
   }
 
@@ -336,6 +343,7 @@ private:
   double surface_ = 0, bulk_density_ = 0;
   PackingMeasures packing_;
   json engagement_ = json::object();
+  json static_segregation_ = json::object();  // a mixture's bed at t_open
 };
 
 }  // namespace hopperdem

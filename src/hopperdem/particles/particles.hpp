@@ -46,12 +46,14 @@ struct Particles {
   std::vector<ParticleId> id;
   std::vector<char> discharged;  // has crossed the outlet plane downwards after t_open
   std::vector<double> inserted;  // time it was added (its residence time starts there)
+  std::vector<std::int32_t> species;  // its component of a mixture (particles.sizes), else 0
   std::vector<WallHistory<D>> wall_history;
 
   std::size_t size() const { return id.size(); }
   bool empty() const { return id.empty(); }
 
-  void add(ParticleId pid, const Vec<D>& x, const Vec<D>& v, const Spin<D>& w, double d, double time = 0.0) {
+  void add(ParticleId pid, const Vec<D>& x, const Vec<D>& v, const Spin<D>& w, double d, double time = 0.0,
+           std::int32_t kind = 0) {
     const double m = particle_mass<D>(d);
     position.push_back(x);
     velocity.push_back(v);
@@ -65,6 +67,7 @@ struct Particles {
     id.push_back(pid);
     discharged.push_back(0);
     inserted.push_back(time);
+    species.push_back(kind);
     wall_history.push_back({});
   }
 
@@ -108,13 +111,14 @@ struct Particles {
     WallHistory<D> walls;
     char discharged;
     double inserted;
+    std::int32_t species;
   };
   Record record(std::size_t i) const {
     return {id[i], position[i], velocity[i], force[i], angular_velocity[i], torque[i], diameter[i], wall_history[i],
-            discharged[i], inserted[i]};
+            discharged[i], inserted[i], species[i]};
   }
   void add(const Record& r) {
-    add(r.id, r.position, r.velocity, r.angular_velocity, r.diameter, r.inserted);
+    add(r.id, r.position, r.velocity, r.angular_velocity, r.diameter, r.inserted, r.species);
     force.back() = r.force;
     torque.back() = r.torque;
     wall_history.back() = r.walls;
@@ -137,6 +141,7 @@ private:
     visit(id);
     visit(discharged);
     visit(inserted);
+    visit(species);
     visit(wall_history);
   }
 };

@@ -232,9 +232,9 @@ template void Engine<3>::transfer(io::ArchiveReader&);
 
 template <int D>
 void Engine<D>::add_particle(ParticleId id, const Vec<D>& position, const Vec<D>& velocity,
-                             const Spin<D>& angular_velocity, double diameter) {
+                             const Spin<D>& angular_velocity, double diameter, int species) {
   domain_.drop_ghosts(particles_);  // found anew at the rebuild this asks for
-  particles_.add(id, position, velocity, angular_velocity, diameter, time_);
+  particles_.add(id, position, velocity, angular_velocity, diameter, time_, species);
   // Inserted away from every contact, so gravity is the whole force of its first half-kick.
   particles_.force.back() = particles_.mass.back() * gravity_;
   neighbors_.invalidate();
@@ -945,7 +945,7 @@ double Engine<D>::elastic_energy() const {
 // ---------------------------------------------------------------- time-step check
 double time_step_limit(const Settings& s, std::string* detail) {
   const int d = s.dimension;
-  const double smallest = 1.0 - s.polydispersity;
+  const double smallest = s.sizes.smallest();
   const double mass = d == 2 ? smallest * smallest : smallest * smallest * smallest;
   const double effective_mass = 0.5 * mass;  // two of the smallest particles
   const double random_speed = std::sqrt(static_cast<double>(d)) * s.fill.random_speed;

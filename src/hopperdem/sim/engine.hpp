@@ -53,9 +53,10 @@ public:
   // Spread over the ranks of `comm` (one rank: all particles here).
   explicit Engine(const Settings& settings, const Communicator& comm = Communicator::world());
 
-  // Adds a particle at rest from contacts (gravity is its first force) with the id given.
+  // Adds a particle at rest from contacts (gravity is its first force) with the id and the
+  // mixture's species given.
   void add_particle(ParticleId id, const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
-                    double diameter);
+                    double diameter, int species = 0);
   // Removes the particles flagged (`remove[i]` set: slot i goes), keeping the others' order.
   void remove_flagged(const std::vector<char>& remove);
   // The forces of the configuration as it stands: the first half-kick needs them.

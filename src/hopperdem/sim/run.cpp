@@ -109,7 +109,7 @@ public:
         timeseries_(directory_ / "timeseries.csv",
                     "time,phase,particles_inside,discharged_mass,kinetic_energy_translational,"
                     "kinetic_energy_rotational,contacts,largest_overlap,imbalance"),
-        discharge_(directory_ / "discharge.csv", "id,time,mass,inserted"),
+        discharge_(directory_ / "discharge.csv", "id,time,mass,inserted,species"),
         snapshot_index_csv_(directory_ / "snapshots.csv", "index,time,phase,label,particles,contacts"),
         slices_(directory_ / "slices.csv",
                 "index,time,label,height_low,height_high,particles,solid_fraction,contacts,coordination,"
@@ -230,7 +230,7 @@ public:
       const double t = sim_.time() + 0.5 * s.step;
       for (; events_written_ < sim_.discharge_events().size(); ++events_written_) {
         const auto& e = sim_.discharge_events()[events_written_];
-        discharge_.row(fmt::format("{},{},{},{}", e.id, e.time, e.mass, e.inserted));
+        discharge_.row(fmt::format("{},{},{},{},{}", e.id, e.time, e.mass, e.inserted, e.species));
       }
       if (t >= next_row_) {
         write_timeseries_row();
@@ -400,7 +400,8 @@ private:
             {p.position.empty() ? nullptr : p.position.data()->c.data(), count * D},
             {p.velocity.empty() ? nullptr : p.velocity.data()->c.data(), count * D},
             {p.empty() ? nullptr : spin, count * (D == 2 ? 1 : 3)},
-            {p.diameter.data(), count}};
+            {p.diameter.data(), count},
+            {p.species.data(), count}};
   }
 
   std::string label_at(double t) const {
@@ -465,6 +466,26 @@ private:
                             {"discharged", sim_.discharge_events().size()},
                             {"remaining", sim_.particles_inside()},
                             {"insertion_shortfall", sim_.insertion_shortfall()}};
+    {  // each species' count in and out, and its share of the mass discharged
+      const auto& inserted = sim_.inserted_by_species();
+      std::vector<std::uint64_t> out(inserted.size(), 0);
+      std::vector<double> mass(inserted.size(), 0.0);
+      for (const auto& e : sim_.discharge_events()) {
+        if (static_cast<std::size_t>(e.species) >= out.size()) continue;
+        ++out[e.species];
+        mass[e.species] += e.mass;
+      }
+      json species = json::array();
+      for (std::size_t k = 0; k < inserted.size(); ++k)
+        species.push_back({{"species", k},
+                           {"diameter", s.sizes.kind == SizeKind::discrete && k < s.sizes.sizes.size()
+                                            ? json(s.sizes.sizes[k])
+                                            : json(nullptr)},
+                           {"inserted", inserted[k]},
+                           {"discharged", out[k]},
+                           {"discharged_mass", mass[k]}});
+      summary["particles"]["species"] = species;
+    }
     summary["residence"] = residence_summary(sim_.discharge_events(), s.open);
     summary["phases"] = {{"fill_end", sim_.fill_end_time()},
                          {"open", s.open},
@@ -479,6 +500,9 @@ private:
                          {"height", s.hopper.height},
                          {"transition_height", sim_.container().transition_height()}};
     measurements_.add_to_summary(summary, rate.valid ? rate.rate : 0.0);
+    if (is_mixture(s.sizes))
+      summary["segregation"]["discharge"] =
+          discharge_segregation<D>(sim_.discharge_events(), s.sizes, sim_.inserted_by_species());
     summary["performance"] = {{"particle_steps_per_second", sim_.particle_steps() / std::max(wall, 1e-9)},
                               {"wall_seconds", wall},
                               {"steps", sim_.step_count()},

@@ -10,6 +10,7 @@
 #include "hopperdem/contact/normal_laws.hpp"
 #include "hopperdem/geometry/container.hpp"
 #include "hopperdem/geometry/mesh.hpp"
+#include "hopperdem/particles/sizes.hpp"
 
 namespace hopperdem {
 
@@ -58,7 +59,7 @@ struct Settings {
 
   // particles
   int count = 8000;
-  double polydispersity = 0.1;  // δ: diameters uniform in [(1 − δ), 1]
+  SizeDistribution sizes;  // diameters: SPEC's uniform δ (0.1), a discrete mixture, or a lognormal
 
   // container
   ContainerKind container = ContainerKind::hopper;

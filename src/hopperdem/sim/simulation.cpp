@@ -65,6 +65,7 @@ void Simulation<D>::transfer(Archive& archive) {
   }
   archive(next_id_);
   archive(inserted_);
+  archive(inserted_by_species_);
   archive(insertion_shortfall_);
   archive(next_burst_time_);
   archive(burst_carry_);
@@ -91,12 +92,14 @@ void Simulation<D>::note(std::string message) {
 
 template <int D>
 ParticleId Simulation<D>::add_particle(const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
-                                       double diameter, ParticleId id) {
+                                       double diameter, ParticleId id, int species) {
   if (id == kNextId) id = next_id_;
   next_id_ = std::max(next_id_, id + 1);
   // Every rank is given every particle; the one whose slab holds it adds it.
-  if (engine_.domain().owns(position)) engine_.add_particle(id, position, velocity, angular_velocity, diameter);
+  if (engine_.domain().owns(position)) engine_.add_particle(id, position, velocity, angular_velocity, diameter, species);
   ++inserted_;
+  if (inserted_by_species_.size() <= static_cast<std::size_t>(species)) inserted_by_species_.resize(species + 1, 0);
+  ++inserted_by_species_[species];
   ++particles_inside_;
   return id;
 }
@@ -179,7 +182,7 @@ std::size_t Simulation<D>::count_and_remove_discharged() {
     const double h = p.position[i][D - 1];
     if (!p.discharged[i] && h < 0.0) {  // first crossing of the outlet plane (SPEC §5.3)
       p.discharged[i] = 1;
-      crossed.push_back({p.id[i], time(), p.mass[i], p.inserted[i]});
+      crossed.push_back({p.id[i], time(), p.mass[i], p.inserted[i], p.species[i]});
     }
     if (h < -settings_.removal_depth) {
       if (!any_removed) removal_flags_.assign(p.size(), 0);
@@ -367,11 +370,15 @@ void Simulation<D>::insert_burst() {
     if (h > low - engine_.cutoff_ratio() && h < high + engine_.cutoff_ratio()) nearby.push_back({p.position[i], p.diameter[i]});
   }
   nearby = all_gather_records(engine_.domain().comm(), nearby);
-  std::vector<std::pair<Vec<D>, double>> placed;
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  struct Placed {
+    Vec<D> position;
+    SizeDistribution::Draw size;
+  };
+  std::vector<Placed> placed;
   const MeshWalls walls = mesh_walls(low, high);
   for (std::uint64_t n = 0; n < wanted; ++n) {
-    const double diameter = 1.0 - settings_.polydispersity * unit(random_);
+    const SizeDistribution::Draw size = settings_.sizes.draw(random_);
+    const double diameter = size.diameter;
     bool ok = false;
     Vec<D> x{};
     for (int attempt = 0; attempt < fill.max_tries && !ok; ++attempt) {
@@ -382,15 +389,17 @@ void Simulation<D>::insert_burst() {
         return norm2(other - x) >= reach * reach;
       };
       ok = std::all_of(nearby.begin(), nearby.end(), [&](const Nearby& q) { return clear(q.position, q.diameter); }) &&
-           std::all_of(placed.begin(), placed.end(), [&](const auto& q) { return clear(q.first, q.second); });
+           std::all_of(placed.begin(), placed.end(),
+                       [&](const Placed& q) { return clear(q.position, q.size.diameter); });
     }
     if (!ok) {
       ++insertion_shortfall_;
       continue;
     }
-    placed.push_back({x, diameter});
+    placed.push_back({x, size});
   }
-  for (const auto& [x, diameter] : placed) add_particle(x, random_velocity(), Spin<D>{}, diameter);
+  for (const Placed& q : placed)
+    add_particle(q.position, random_velocity(), Spin<D>{}, q.size.diameter, kNextId, q.size.species);
 }
 
 // En-masse release (the paper's old method, Fig. 4a): a square/cubic lattice filling the
@@ -399,7 +408,6 @@ template <int D>
 void Simulation<D>::place_lattice() {
   const FillSettings& fill = settings_.fill;
   const double spacing = fill.lattice_spacing;
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
   const Container<D>& container = engine_.container();
   // Centred on the axis; a mesh's lattice spans its bounds, and its walls say which sites are inside.
   Vec<D> centre{};
@@ -428,7 +436,8 @@ void Simulation<D>::place_lattice() {
         x[D - 1] = height;
         if (!container.contains(x, -0.5 * engine_.cutoff_ratio())) continue;  // circular cross-section
         if (!within_mesh(walls, x, 1.0)) continue;
-        add_particle(x, random_velocity(), Spin<D>{}, 1.0 - settings_.polydispersity * unit(random_));
+        const SizeDistribution::Draw size = settings_.sizes.draw(random_);
+        add_particle(x, random_velocity(), Spin<D>{}, size.diameter, kNextId, size.species);
         ++placed;
       }
   }
@@ -448,7 +457,7 @@ void Simulation<D>::place_from_file() {
     if (!engine_.container().contains(x, 0.0) || x[D - 1] < 0.0)
       throw InputError(fmt::format("{}: particle {} at ({}) lies outside the container", settings_.fill.file,
                                    record.id, fmt::join(x.c, ", ")));
-    add_particle(x, v, w, record.diameter, record.id);
+    add_particle(x, v, w, record.diameter, record.id, record.species);
   }
   settings_.count = static_cast<int>(inserted_);  // the file decides how many
 }

@@ -25,6 +25,7 @@ struct DischargeEvent {
   double time;
   double mass;
   double inserted;  // when the particle was added: time − inserted is its residence time
+  std::int32_t species;
 };
 
 // What the outputs read of a run at one moment: on one rank the simulation's own arrays; over
@@ -55,7 +56,7 @@ public:
 
   // Adds a particle with the next free id unless `id` is given; returns its id.
   ParticleId add_particle(const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
-                          double diameter, ParticleId id = kNextId);
+                          double diameter, ParticleId id = kNextId, int species = 0);
 
   void step();
   // Steps until `time` (or the experiment ends).
@@ -68,6 +69,8 @@ public:
   const Settings& settings() const { return settings_; }
   Phase phase() const { return phase_; }
   std::uint64_t inserted() const { return inserted_; }
+  // Particles inserted of each species (index: species; a file's may skip some).
+  const std::vector<std::uint64_t>& inserted_by_species() const { return inserted_by_species_; }
   std::uint64_t insertion_shortfall() const { return insertion_shortfall_; }
   const std::vector<DischargeEvent>& discharge_events() const { return discharge_events_; }
   double discharged_mass() const { return discharged_mass_; }
@@ -135,6 +138,7 @@ private:
   std::mt19937_64 random_;
   ParticleId next_id_ = 0;
   std::uint64_t inserted_ = 0;
+  std::vector<std::uint64_t> inserted_by_species_;
   std::uint64_t insertion_shortfall_ = 0;
   double next_burst_time_ = 0.0;
   double burst_carry_ = 0.0;  // fractional particles owed by the rate

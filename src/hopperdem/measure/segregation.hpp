@@ -1,0 +1,103 @@
+#pragma once
+// Size segregation of a mixture (issue 13), the fines being the species of the smallest size:
+// - in discharge, the classic segregation curve: the fines' share of the mass in each tenth of
+//   the discharge over their share of all the mass inserted, against the mass discharged over
+//   the mass inserted, and its index, the root mean square of that ratio less one (0: the
+//   discharge keeps the mixture's composition throughout);
+// - in the bed at t_open (the filling's segregation): the fines' mass share near the axis and
+//   near the wall (inside and outside half the radius or half-width) and in the lower and upper
+//   half of the bed, each over the bed's own.
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "hopperdem/math/vec.hpp"
+#include "hopperdem/particles/particles.hpp"
+#include "hopperdem/particles/sizes.hpp"
+#include "hopperdem/sim/simulation.hpp"
+
+namespace hopperdem {
+
+inline int fines_species(const SizeDistribution& sizes) {
+  int fines = 0;
+  for (std::size_t k = 1; k < sizes.sizes.size(); ++k)
+    if (sizes.sizes[k] < sizes.sizes[fines]) fines = static_cast<int>(k);
+  return fines;
+}
+
+inline bool is_mixture(const SizeDistribution& sizes) {
+  return sizes.kind == SizeKind::discrete && sizes.sizes.size() >= 2;
+}
+
+// The "segregation" block's discharge part; `inserted` counts each species' particles.
+template <int D>
+nlohmann::ordered_json discharge_segregation(const std::vector<DischargeEvent>& events, const SizeDistribution& sizes,
+                                             const std::vector<std::uint64_t>& inserted, int bins = 10) {
+  const int fines = fines_species(sizes);
+  double total = 0, fines_total = 0;
+  for (std::size_t k = 0; k < inserted.size() && k < sizes.sizes.size(); ++k) {
+    const double mass = static_cast<double>(inserted[k]) * particle_mass<D>(sizes.sizes[k]);
+    total += mass;
+    if (static_cast<int>(k) == fines) fines_total += mass;
+  }
+  nlohmann::ordered_json out = {{"fines_species", fines},
+                                {"fines_diameter", sizes.sizes[fines]},
+                                {"fines_mass_fraction", total > 0 ? fines_total / total : 0.0}};
+  double discharged = 0;
+  for (const DischargeEvent& e : events) discharged += e.mass;
+  if (events.empty() || fines_total <= 0) return out;
+  const double share = fines_total / total, bin_mass = discharged / bins;
+  std::vector<double> mass(bins, 0.0), fines_mass(bins, 0.0);
+  double so_far = 0;
+  for (const DischargeEvent& e : events) {  // in the order they left
+    const int bin = std::min(bins - 1, static_cast<int>(so_far / bin_mass));
+    mass[bin] += e.mass;
+    if (e.species == fines) fines_mass[bin] += e.mass;
+    so_far += e.mass;
+  }
+  double square = 0, done = 0;
+  nlohmann::ordered_json curve = nlohmann::ordered_json::array();
+  for (int b = 0; b < bins; ++b) {
+    const double ratio = mass[b] > 0 ? fines_mass[b] / mass[b] / share : 1.0;
+    curve.push_back({{"discharged_fraction", (done + 0.5 * mass[b]) / total}, {"fines_ratio", ratio}});
+    done += mass[b];
+    square += (ratio - 1) * (ratio - 1);
+  }
+  out["curve"] = curve;
+  out["index"] = std::sqrt(square / bins);
+  out["discharged_fraction"] = discharged / total;
+  return out;
+}
+
+// The "segregation" block's static-bed part, from the bed at t_open (height `surface` its top,
+// `half_width` the hopper's inner radius or half-width).
+template <int D>
+nlohmann::ordered_json bed_segregation(const Particles<D>& p, const SizeDistribution& sizes, double surface,
+                                       double half_width) {
+  const int fines = fines_species(sizes);
+  // mass and fines mass: all, near the axis, near the wall, lower half, upper half
+  double mass[5] = {0, 0, 0, 0, 0}, fines_mass[5] = {0, 0, 0, 0, 0};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec<D>& x = p.position[i];
+    if (p.discharged[i] || x[D - 1] < 0) continue;
+    double lateral2 = 0;
+    for (int k = 0; k < D - 1; ++k) lateral2 += x[k] * x[k];
+    const bool inner = lateral2 < 0.25 * half_width * half_width, lower = x[D - 1] < 0.5 * surface;
+    for (const int part : {0, inner ? 1 : 2, lower ? 3 : 4}) {
+      mass[part] += p.mass[i];
+      if (p.species[i] == fines) fines_mass[part] += p.mass[i];
+    }
+  }
+  auto relative = [&](int part) {
+    return mass[part] > 0 && fines_mass[0] > 0 ? fines_mass[part] / mass[part] / (fines_mass[0] / mass[0]) : 1.0;
+  };
+  return {{"fines_mass_fraction", mass[0] > 0 ? fines_mass[0] / mass[0] : 0.0},
+          {"near_axis", relative(1)},
+          {"near_wall", relative(2)},
+          {"lower_half", relative(3)},
+          {"upper_half", relative(4)},
+          {"note", "the fines' mass share in each part over the bed's (1: no segregation); near the axis: within half "
+                   "the radius (half-width)"}};
+}
+
+}  // namespace hopperdem

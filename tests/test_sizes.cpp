@@ -1,0 +1,125 @@
+// Size distributions (particles/sizes.hpp, issue 13): the fractions drawn against the fractions
+// set, within sampling error; mass fractions turned into number fractions; the truncated
+// lognormal's bounds and mean; SPEC's uniform draw unchanged; and a bidisperse hopper whose
+// inserted species have the set shares and whose every species is conserved through discharge.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "hopperdem/particles/sizes.hpp"
+#include "scenes.hpp"
+
+namespace hopperdem {
+namespace {
+
+// Four standard errors of a share p estimated from n draws.
+double sampling_error(double p, double n) { return 4.0 * std::sqrt(p * (1 - p) / n); }
+
+TEST(Sizes, DiscreteByNumberDrawsTheSetShares) {
+  SizeDistribution d;
+  d.kind = SizeKind::discrete;
+  d.sizes = {1.0, 0.5, 0.7};
+  d.number_fractions = {0.3, 0.6, 0.1};
+  std::mt19937_64 random(1);
+  const int n = 40000;
+  std::vector<int> count(3, 0);
+  for (int k = 0; k < n; ++k) {
+    const auto draw = d.draw(random);
+    ASSERT_EQ(draw.diameter, d.sizes[draw.species]);
+    ++count[draw.species];
+  }
+  for (int s = 0; s < 3; ++s)
+    EXPECT_NEAR(count[s] / double(n), d.number_fractions[s], sampling_error(d.number_fractions[s], n)) << s;
+  EXPECT_DOUBLE_EQ(d.smallest(), 0.5);
+  EXPECT_DOUBLE_EQ(d.mean_diameter(), 0.3 + 0.3 + 0.07);
+}
+
+// Equal masses of spheres of σ and σ/2: eight small ones per large one (n ∝ w/d³), and the
+// draws' mass shares come back to a half each.
+TEST(Sizes, MassFractionsBecomeNumberFractions) {
+  const auto n3 = number_fractions_from_mass({1.0, 0.5}, {0.5, 0.5}, 3);
+  EXPECT_NEAR(n3[0], 1.0 / 9.0, 1e-15);
+  EXPECT_NEAR(n3[1], 8.0 / 9.0, 1e-15);
+  const auto n2 = number_fractions_from_mass({1.0, 0.5}, {1.0, 3.0}, 2);  // discs: d²
+  EXPECT_NEAR(n2[0], 1.0 / 13.0, 1e-15);
+  SizeDistribution d;
+  d.kind = SizeKind::discrete;
+  d.sizes = {1.0, 0.5};
+  d.number_fractions = n3;
+  std::mt19937_64 random(2);
+  double mass[2] = {0, 0};
+  for (int k = 0; k < 90000; ++k) {
+    const auto draw = d.draw(random);
+    mass[draw.species] += std::pow(draw.diameter, 3);
+  }
+  EXPECT_NEAR(mass[0] / (mass[0] + mass[1]), 0.5, 0.02);  // 10 000 large ones: their share to ~1 %
+}
+
+TEST(Sizes, TruncatedLognormalStaysInItsBoundsWithItsMean) {
+  SizeDistribution d;
+  d.kind = SizeKind::lognormal;
+  d.median = 0.7;
+  d.spread = 1.3;
+  d.smallest_size = 0.5;
+  std::mt19937_64 random(3);
+  const int n = 40000;
+  double sum = 0, sum2 = 0;
+  int below_median = 0;
+  for (int k = 0; k < n; ++k) {
+    const double x = d.draw(random).diameter;
+    ASSERT_GE(x, 0.5);
+    ASSERT_LE(x, 1.0);
+    sum += x;
+    sum2 += x * x;
+    below_median += x < 0.7;
+  }
+  const double mean = sum / n, error = 4.0 * std::sqrt((sum2 / n - mean * mean) / n);
+  EXPECT_NEAR(mean, d.mean_diameter(), error);
+  EXPECT_GT(below_median, 0.3 * n);  // the truncation cuts both tails, the lower more
+}
+
+// SPEC's uniform δ takes one number per particle exactly as the runs before mixtures did.
+TEST(Sizes, UniformDrawIsSpecsSpread) {
+  SizeDistribution d;
+  d.polydispersity = 0.1;
+  std::mt19937_64 a(4), b(4);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int k = 0; k < 100; ++k) EXPECT_EQ(d.draw(a).diameter, 1.0 - 0.1 * unit(b));
+  EXPECT_DOUBLE_EQ(d.smallest(), 0.9);
+  EXPECT_DOUBLE_EQ(d.mean_diameter(), 0.95);
+}
+
+// A 2:1 bidisperse 2D hopper filled gradually: the inserted species' shares are the set ones
+// within sampling error (sizes are drawn before places, and no insertion fell short), and
+// through discharge every species is conserved: inserted = still inside + discharged.
+TEST(Sizes, BidisperseHopperInsertsTheSharesAndConservesEachSpecies) {
+  Settings s = scenes::small_hopper(2);
+  s.count = 400;
+  s.fill.rate = 30;
+  s.open = 16.0;
+  s.stop = 24.0;
+  s.sizes.kind = SizeKind::discrete;
+  s.sizes.sizes = {1.0, 0.5};
+  s.sizes.number_fractions = number_fractions_from_mass(s.sizes.sizes, {0.5, 0.5}, 2);  // 1 : 4 by number
+  Simulation<2> sim(s);
+  sim.run_until(s.stop);
+  ASSERT_EQ(sim.insertion_shortfall(), 0u);
+  const auto& inserted = sim.inserted_by_species();
+  ASSERT_EQ(inserted.size(), 2u);
+  EXPECT_EQ(inserted[0] + inserted[1], 400u);
+  EXPECT_NEAR(inserted[0] / 400.0, 0.2, sampling_error(0.2, 400));
+  std::vector<std::uint64_t> inside(2, 0), out(2, 0);
+  const auto& p = sim.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_EQ(p.diameter[i], s.sizes.sizes[p.species[i]]);
+    if (!p.discharged[i]) ++inside[p.species[i]];
+  }
+  for (const auto& e : sim.discharge_events()) ++out[e.species];
+  EXPECT_GT(out[0], 0u);
+  EXPECT_GT(out[1], 0u);
+  for (int k = 0; k < 2; ++k) EXPECT_EQ(inside[k] + out[k], inserted[k]) << "species " << k;
+}
+
+}  // namespace
+}  // namespace hopperdem
