@@ -399,6 +399,12 @@ def main() -> None:
     if dim == 3 and not args.mesh:
         summary["flow_pattern"]["jenike"] = {"critical_half_angle": 36.5, "half_angle": hopper.half_angle,
                                              "verdict": "funnel flow" if hopper.half_angle > 36.5 else "mass flow"}
+    summary["segregation"] = {  # as a 2:1 mixture would give it: fines first, then depleted
+        "discharge": {"fines_species": 1, "fines_diameter": 0.9, "fines_mass_fraction": 0.3, "index": 0.2,
+                      "index_of_random_order": 0.05,
+                      "curve": [{"discharged_fraction": (b + 0.5) / 10, "fines_ratio": 1.3 - 0.06 * b} for b in range(10)]},
+        "static_bed": {"fines_mass_fraction": 0.3, "near_axis": 1.2, "near_wall": 0.9, "lower_half": 1.0,
+                       "upper_half": 1.0}}
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
 
     rows, inside, discharged, k = [], len(particles), 0.0, 0

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "hopperdem/measure/segregation.hpp"
 #include "hopperdem/particles/sizes.hpp"
 #include "scenes.hpp"
 
@@ -119,6 +120,34 @@ TEST(Sizes, BidisperseHopperInsertsTheSharesAndConservesEachSpecies) {
   EXPECT_GT(out[0], 0u);
   EXPECT_GT(out[1], 0u);
   for (int k = 0; k < 2; ++k) EXPECT_EQ(inside[k] + out[k], inserted[k]) << "species " << k;
+}
+
+// The segregation curve on made-up discharges of 400 discs, 200 of σ and 200 of σ/2 (a fifth of
+// the mass): all the fines first gives a ratio of 5 in the first fifth of the mass and 0 after,
+// far above random orders' index; the species alternating keeps the composition in every bin
+// (to the one disc a bin's edge may split), below it.
+TEST(Segregation, CurveAndIndexOfKnownDischarges) {
+  SizeDistribution d;
+  d.kind = SizeKind::discrete;
+  d.sizes = {1.0, 0.5};
+  d.number_fractions = {0.5, 0.5};
+  const double small = particle_mass<2>(0.5), large = particle_mass<2>(1.0);
+  std::vector<DischargeEvent> fines_first, alternating;
+  for (int k = 0; k < 400; ++k) {
+    const int species = k < 200 ? 1 : 0;
+    fines_first.push_back({static_cast<ParticleId>(k), 1.0 + k, species ? small : large, 0.0, species});
+    alternating.push_back({static_cast<ParticleId>(k), 1.0 + k, k % 2 ? small : large, 0.0, k % 2});
+  }
+  const auto first = discharge_segregation<2>(fines_first, d, {200, 200});
+  EXPECT_EQ(first["fines_species"], 1);
+  EXPECT_NEAR(first["fines_mass_fraction"].get<double>(), 0.2, 1e-12);
+  EXPECT_NEAR(first["curve"][0]["fines_ratio"].get<double>(), 5.0, 1e-9);  // 250 mass units of fines lead
+  EXPECT_NEAR(first["curve"][9]["fines_ratio"].get<double>(), 0.0, 1e-12);
+  EXPECT_GT(first["index"].get<double>(), 5 * first["index_of_random_order"].get<double>());  // 2.0 against 0.23
+  const auto even = discharge_segregation<2>(alternating, d, {200, 200});
+  EXPECT_LT(even["index"].get<double>(), even["index_of_random_order"].get<double>());
+  for (const auto& point : even["curve"]) EXPECT_NEAR(point["fines_ratio"].get<double>(), 1.0, 0.05);
+  EXPECT_NEAR(even["discharged_fraction"].get<double>(), 1.0, 1e-12);
 }
 
 }  // namespace

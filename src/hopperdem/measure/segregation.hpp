@@ -7,7 +7,11 @@
 // - in the bed at t_open (the filling's segregation): the fines' mass share near the axis and
 //   near the wall (inside and outside half the radius or half-width) and in the lower and upper
 //   half of the bed, each over the bed's own.
+// Beside the index, the index of the same particles discharged in random orders: sampling's
+// own scatter, below which the bins show no segregation.
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <nlohmann/json.hpp>
 #include <vector>
 
@@ -47,24 +51,44 @@ nlohmann::ordered_json discharge_segregation(const std::vector<DischargeEvent>& 
   for (const DischargeEvent& e : events) discharged += e.mass;
   if (events.empty() || fines_total <= 0) return out;
   const double share = fines_total / total, bin_mass = discharged / bins;
-  std::vector<double> mass(bins, 0.0), fines_mass(bins, 0.0);
-  double so_far = 0;
-  for (const DischargeEvent& e : events) {  // in the order they left
-    const int bin = std::min(bins - 1, static_cast<int>(so_far / bin_mass));
-    mass[bin] += e.mass;
-    if (e.species == fines) fines_mass[bin] += e.mass;
-    so_far += e.mass;
+  // The fines' share of each bin of the events in this order, over the mixture's.
+  auto ratios = [&](const std::vector<DischargeEvent>& order) {
+    std::vector<double> mass(bins, 0.0), fines_mass(bins, 0.0);
+    double so_far = 0;
+    for (const DischargeEvent& e : order) {
+      const int bin = std::min(bins - 1, static_cast<int>(so_far / bin_mass));
+      mass[bin] += e.mass;
+      if (e.species == fines) fines_mass[bin] += e.mass;
+      so_far += e.mass;
+    }
+    std::vector<std::pair<double, double>> curve;  // (bin mass, ratio)
+    for (int b = 0; b < bins; ++b) curve.emplace_back(mass[b], mass[b] > 0 ? fines_mass[b] / mass[b] / share : 1.0);
+    return curve;
+  };
+  auto index = [&](const std::vector<std::pair<double, double>>& curve) {
+    double square = 0;
+    for (const auto& [mass, ratio] : curve) square += (ratio - 1) * (ratio - 1);
+    return std::sqrt(square / bins);
+  };
+  const auto curve = ratios(events);
+  double done = 0;
+  nlohmann::ordered_json points = nlohmann::ordered_json::array();
+  for (const auto& [mass, ratio] : curve) {
+    points.push_back({{"discharged_fraction", (done + 0.5 * mass) / total}, {"fines_ratio", ratio}});
+    done += mass;
   }
-  double square = 0, done = 0;
-  nlohmann::ordered_json curve = nlohmann::ordered_json::array();
-  for (int b = 0; b < bins; ++b) {
-    const double ratio = mass[b] > 0 ? fines_mass[b] / mass[b] / share : 1.0;
-    curve.push_back({{"discharged_fraction", (done + 0.5 * mass[b]) / total}, {"fines_ratio", ratio}});
-    done += mass[b];
-    square += (ratio - 1) * (ratio - 1);
+  out["curve"] = points;
+  out["index"] = index(curve);
+  // What sampling alone gives: the index of the same particles in random orders (the mean of
+  // 20 shuffles). An index near it is no segregation the bins can tell.
+  std::vector<DischargeEvent> shuffled = events;
+  std::mt19937_64 random(1);
+  double noise = 0;
+  for (int k = 0; k < 20; ++k) {
+    std::shuffle(shuffled.begin(), shuffled.end(), random);
+    noise += index(ratios(shuffled)) / 20;
   }
-  out["curve"] = curve;
-  out["index"] = std::sqrt(square / bins);
+  out["index_of_random_order"] = noise;
   out["discharged_fraction"] = discharged / total;
   return out;
 }
