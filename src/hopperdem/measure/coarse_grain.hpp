@@ -73,7 +73,6 @@ public:
     return norm_ * std::exp(-miss2 * inverse_two_w2_) * std::sqrt(0.5 * std::numbers::pi) * width_ / b.length *
            (std::erf((hi - s0) * b.scale) - std::erf((lo - s0) * b.scale));
   }
-  double along(const Vec<D>& p, const Vec<D>& b) const { return along(p, branch(b)); }
 
 private:
   double width_, cutoff_, cutoff2_, inverse_two_w2_, norm_ = 0;
@@ -107,7 +106,6 @@ template <int D>
 class SampleGrid {
 public:
   SampleGrid(double cutoff, std::vector<SamplePoint<D>> points);
-  std::size_t size() const { return points_.size(); }
   int layers() const { return cells_[D - 1]; }
   // Calls visit(point) for the points in cells touching [lo − cutoff, hi + cutoff] whose layer
   // (cell row in height) lies in [layers.first, layers.second).
@@ -133,8 +131,6 @@ public:
   // the same bits on any number of threads.
   void add(const Particles<D>& particles, const std::vector<ContactRecord<D>>& records, int threads = 1);
 
-  const GaussianKernel<D>& kernel() const { return kernel_; }
-  std::size_t pixels() const { return sums_.size(); }
   std::uint64_t samples() const { return samples_; }
   // Pixel k's sums over all snapshots added (not yet divided by samples()).
   const CgSums<D>& sums(std::size_t k) const { return sums_[k]; }

@@ -187,7 +187,6 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
   const bool axisymmetric = g.kind == FieldGrid::axisymmetric;
   const double half_orifice = 0.5 * s.hopper.orifice;
   FlowPattern f;
-  f.stagnant.assign(g.pixels(), -1);
   auto pixel = [&](int i, int k) { return static_cast<std::size_t>(k) * g.columns + i; };
   auto in_bed = [&](std::size_t px) { return fraction[px] >= 0.5 * bulk_solid_fraction && !std::isnan(speed[px]); };
   auto volume = [&](int i) { return axisymmetric ? g.lateral(i) : 1.0; };  // a pixel's share of the bed
@@ -210,7 +209,6 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
       if (!in_bed(px)) continue;
       top_row = std::max(top_row, k);
       const bool still = speed[px] < slow;
-      f.stagnant[px] = still;
       bed += volume(i);
       stagnant += still * volume(i);
       const bool beside_wall = i + 1 < g.columns && !in_bed(pixel(i + 1, k));  // its kernel is cut by the wall
@@ -245,7 +243,7 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
       }
       if (outer < 0 && !started) continue;
       started = true;
-      if (outer < 0 || f.stagnant[pixel(outer, k)] != 1) break;
+      if (outer < 0 || speed[pixel(outer, k)] >= slow) break;  // its wall pixel moves
       top = g.height(k) + 0.5 * g.spacing;
       wall = std::abs(g.lateral(outer)) + 0.5 * g.spacing;
     }

@@ -76,7 +76,6 @@ struct FlowPattern {
                                        // mobilised friction (σ1 − σ3)/(σ1 + σ3) = sin δ where it yields
   bool measured_internal_friction = true;
   std::string verdict;  // "mass flow" or "funnel flow"
-  std::vector<int> stagnant;  // per pixel: 1 stagnant bed, 0 flowing bed, -1 outside the bed
 };
 
 FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk_solid_fraction);

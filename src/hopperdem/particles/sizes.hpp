@@ -29,8 +29,6 @@ struct SizeDistribution {
     int species;
   };
 
-  int species_count() const { return kind == SizeKind::discrete ? static_cast<int>(sizes.size()) : 1; }
-
   double smallest() const {
     switch (kind) {
       case SizeKind::uniform: return 1.0 - polydispersity;
