@@ -822,19 +822,24 @@ def bed_rows(solid: np.ndarray, height: np.ndarray) -> float:
 
 def plot_fields(run: Run, window: str):
     """A window's coarse-grained fields (fields_WINDOW.vti): speed with streamlines of the mean
-    velocity, solid fraction, pressure and shear stress (compression positive)."""
+    velocity, solid fraction, pressure and shear stress (compression positive), and for a mixture
+    the fines' share of the mass over their share of the mixture."""
     field = FieldMap(run.dir / f"fields_{window}.vti")
     vx, vz = field.vertical_velocity()
-    lateral, speed, solid, pressure, shear, vx, vz = full_section(
+    try:  # a mixture's: the fines' share of the mass
+        fines = field["fines_fraction"]
+    except Missing:
+        fines = None
+    lateral, speed, solid, pressure, shear, vx, vz, *rest = full_section(
         run, field.lateral, field["speed"], field["solid_fraction"], field["pressure"], field["shear_stress"], vx, vz,
-        odd=(4,))
+        *([fines] if fines is not None else []), odd=(4,))
     top = bed_rows(solid, field.height)
     rows = field.height <= top
     height = field.height[rows]
     extent = (lateral[0] - field.spacing / 2, lateral[-1] + field.spacing / 2,
               height[0] - field.spacing / 2, height[-1] + field.spacing / 2)
     width = extent[1] - extent[0]
-    fig, axes = figure(4, f"Coarse-grained fields, {window} window "
+    fig, axes = figure(4 + len(rest), f"Coarse-grained fields, {window} window "
                           f"(w = {run.get('fields', 'width', default=0.5)}σ, "
                           f"{run.get('fields', 'samples', window, default='?')} snapshots)",
                        size=(max(2.6, 1.2 + 2.4 * width / max(top, 1.0)), 4.8), sharey=True)
@@ -843,9 +848,15 @@ def plot_fields(run: Run, window: str):
              ("solid fraction", solid[rows], "ν", "cividis"),
              ("pressure", np.where(bed, pressure[rows], np.nan), f"p [{run.stress_unit}]", "magma"),
              ("shear stress", np.where(bed, shear[rows], np.nan), f"τ = √J₂ [{run.stress_unit}]", "magma")]
+    if rest:  # over the fines' share of the mixture, centred on 1
+        share = run.get("segregation", "discharge", "fines_mass_fraction", default=None) or 1.0
+        shown.append(("fines' share", np.where(bed, rest[0][rows] / share, np.nan), "share / the mixture's", "coolwarm"))
     for ax, (title, values, unit, cmap) in zip(axes, shown):
         finite = values[np.isfinite(values)]
-        if title == "speed" and finite.size and finite.max() > 0:
+        if title == "fines' share" and finite.size:
+            spread = max(np.abs(finite - 1.0).max(), 0.05)
+            norm = Normalize(1.0 - spread, 1.0 + spread)
+        elif title == "speed" and finite.size and finite.max() > 0:
             from matplotlib.colors import LogNorm
             norm = LogNorm(max(finite.max() * 1e-3, finite[finite > 0].min() if (finite > 0).any() else 1e-6),
                            finite.max())

@@ -102,6 +102,24 @@ TEST(CoarseGrain, StackedSpheresBalanceMomentumAtEveryPoint) {
   }
 }
 
+// A mixture's fines map: a square lattice of spacing 1 whose columns alternate between discs
+// of σ (species 0) and σ/2 (species 1, a quarter of the mass). With w = 2 (the period) the
+// images add up to constants: the fines carry 1/5 of the density everywhere; without a fines
+// species nothing is summed apart.
+TEST(CoarseGrain, AMixturesFinesShareIsItsMassShare) {
+  Particles<2> p;
+  ParticleId id = 0;
+  for (int i = -30; i < 30; ++i)
+    for (int j = -30; j < 30; ++j) {
+      const bool fine = (i + 30) % 2 == 1;
+      p.add(id++, Vec2{{1.0 * i, 1.0 * j}}, {}, 0.0, fine ? 0.5 : 1.0, 0.0, fine ? 1 : 0);
+    }
+  const std::vector<Vec2> probes{Vec2{{0.0, 0.0}}, Vec2{{0.5, 0.25}}, Vec2{{-3.3, 2.7}}};
+  const auto f = coarse_grain_at(GaussianKernel<2>(2.0, 5.0), probes, p, {}, 1);
+  for (const auto& x : f) EXPECT_NEAR(x.fines_density / x.density, 0.2, 1e-4);
+  for (const auto& x : coarse_grain_at(GaussianKernel<2>(2.0, 5.0), probes, p, {})) EXPECT_EQ(x.fines_density, 0.0);
+}
+
 // A simple cubic lattice of spacing a: with w = a the Gaussian's images add up to a constant
 // (the ripple is of order exp(−2π² w²/a²)), m/a³ everywhere; with the default w = a/2 the mean
 // over a cell is still exact.

@@ -76,8 +76,9 @@ void SampleGrid<D>::for_points_near(const Vec<D>& lo, const Vec<D>& hi, std::pai
 }
 
 template <int D>
-CoarseGrainer<D>::CoarseGrainer(GaussianKernel<D> kernel, std::shared_ptr<const SampleGrid<D>> grid, std::size_t pixels)
-    : kernel_(kernel), grid_(std::move(grid)), sums_(pixels) {}
+CoarseGrainer<D>::CoarseGrainer(GaussianKernel<D> kernel, std::shared_ptr<const SampleGrid<D>> grid, std::size_t pixels,
+                                int fines_species)
+    : kernel_(kernel), grid_(std::move(grid)), sums_(pixels), fines_species_(fines_species) {}
 
 template <int D>
 void CoarseGrainer<D>::add(const Particles<D>& p, const std::vector<ContactRecord<D>>& records, int threads) {
@@ -106,6 +107,7 @@ void CoarseGrainer<D>::add(const Particles<D>& p, const std::vector<ContactRecor
     const std::pair<int, int> mine{layers * band / threads, layers * (band + 1) / threads};
     for (std::size_t i = 0; i < p.size(); ++i) {
       const Vec<D>& x = p.position[i];
+      const bool fine = p.species[i] == fines_species_;
       grid_->for_points_near(x, x, mine, [&](const SamplePoint<D>& q) {
         const double phi = kernel_.at(norm2(x - q.position));
         if (phi == 0.0) return;
@@ -113,6 +115,7 @@ void CoarseGrainer<D>::add(const Particles<D>& p, const std::vector<ContactRecor
         const double mass = q.weight * p.mass[i] * phi;
         const Vec<D> v = rotated(p.velocity[i], q);
         s.density += mass;
+        if (fine) s.fines_density += mass;
         for (int k = 0; k < D; ++k) s.momentum[k] += mass * v[k];
         add_outer<D>(s.momentum_flux, v, v, mass);
       });
@@ -145,6 +148,7 @@ CgSums<D> CoarseGrainer<D>::mean(std::size_t k) const {
   if (samples_ == 0) return m;
   const double scale = 1.0 / static_cast<double>(samples_);
   m.density *= scale;
+  m.fines_density *= scale;
   for (int k = 0; k < D; ++k) m.momentum[k] *= scale, m.boundary_force[k] *= scale;
   for (auto& x : m.momentum_flux) x *= scale;
   for (auto& x : m.contact_stress) x *= scale;
@@ -153,11 +157,12 @@ CgSums<D> CoarseGrainer<D>::mean(std::size_t k) const {
 
 template <int D>
 std::vector<CgSums<D>> coarse_grain_at(const GaussianKernel<D>& kernel, const std::vector<Vec<D>>& points,
-                                       const Particles<D>& particles, const std::vector<ContactRecord<D>>& records) {
+                                       const Particles<D>& particles, const std::vector<ContactRecord<D>>& records,
+                                       int fines_species) {
   std::vector<SamplePoint<D>> samples;
   for (std::uint32_t k = 0; k < points.size(); ++k) samples.push_back({points[k], k});
   CoarseGrainer<D> grainer(kernel, std::make_shared<const SampleGrid<D>>(kernel.cutoff(), std::move(samples)),
-                           points.size());
+                           points.size(), fines_species);
   grainer.add(particles, records);
   std::vector<CgSums<D>> out;
   for (std::size_t k = 0; k < points.size(); ++k) out.push_back(grainer.sums(k));
@@ -169,8 +174,8 @@ template class SampleGrid<3>;
 template class CoarseGrainer<2>;
 template class CoarseGrainer<3>;
 template std::vector<CgSums<2>> coarse_grain_at(const GaussianKernel<2>&, const std::vector<Vec<2>>&,
-                                                const Particles<2>&, const std::vector<ContactRecord<2>>&);
+                                                const Particles<2>&, const std::vector<ContactRecord<2>>&, int);
 template std::vector<CgSums<3>> coarse_grain_at(const GaussianKernel<3>&, const std::vector<Vec<3>>&,
-                                                const Particles<3>&, const std::vector<ContactRecord<3>>&);
+                                                const Particles<3>&, const std::vector<ContactRecord<3>>&, int);
 
 }  // namespace hopperdem

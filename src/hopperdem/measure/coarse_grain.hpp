@@ -93,6 +93,7 @@ struct SamplePoint {
 template <int D>
 struct CgSums {
   double density = 0;
+  double fines_density = 0;  // of a mixture's fines species (CoarseGrainer's), else 0
   Vec<D> momentum{};
   Tensor<D> momentum_flux{};
   Tensor<D> contact_stress{};
@@ -124,8 +125,11 @@ private:
 template <int D>
 class CoarseGrainer {
 public:
-  // `grid` must be binned for this kernel's cutoff.
-  CoarseGrainer(GaussianKernel<D> kernel, std::shared_ptr<const SampleGrid<D>> grid, std::size_t pixels);
+  // `grid` must be binned for this kernel's cutoff. With `fines_species` (a mixture's smallest
+  // particles) the density of that species is summed apart too.
+  CoarseGrainer(GaussianKernel<D> kernel, std::shared_ptr<const SampleGrid<D>> grid, std::size_t pixels,
+                int fines_species = -1);
+  int fines_species() const { return fines_species_; }
 
   // Adds one snapshot: every particle, every contact record (pairs and walls). The sums are
   // the same bits on any number of threads.
@@ -153,11 +157,13 @@ private:
   std::shared_ptr<const SampleGrid<D>> grid_;
   std::vector<CgSums<D>> sums_;
   std::uint64_t samples_ = 0;
+  int fines_species_;
 };
 
 // The fields at single points (one pixel each, in x, y, z): the probe a test or a script asks.
 template <int D>
 std::vector<CgSums<D>> coarse_grain_at(const GaussianKernel<D>& kernel, const std::vector<Vec<D>>& points,
-                                       const Particles<D>& particles, const std::vector<ContactRecord<D>>& records);
+                                       const Particles<D>& particles, const std::vector<ContactRecord<D>>& records,
+                                       int fines_species = -1);
 
 }  // namespace hopperdem

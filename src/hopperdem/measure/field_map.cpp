@@ -121,7 +121,7 @@ template <int D>
 FieldImage derive_fields(const FieldGridGeometry& grid, const CoarseGrainer<D>& grainer) {
   FieldImage image{grid, D, grainer.samples(), {}};
   const std::size_t n = grid.pixels();
-  image.arrays.reserve(11);  // the references below stay valid
+  image.arrays.reserve(12);  // the references below stay valid
   auto array = [&](const char* name, int components) -> std::vector<double>& {
     image.arrays.push_back({name, components, std::vector<double>(n * components, 0.0)});
     return image.arrays.back().values;
@@ -137,12 +137,15 @@ FieldImage derive_fields(const FieldGridGeometry& grid, const CoarseGrainer<D>& 
   auto& shear_stress = array("shear_stress", 1);
   auto& mobilised_friction = array("mobilised_friction", 1);
   auto& boundary_force = array("boundary_force", D);
+  // A mixture's fines' share of the mass: the map of its segregation.
+  std::vector<double>* fines_fraction = grainer.fines_species() >= 0 ? &array("fines_fraction", 1) : nullptr;
   const double particle_density = theory::particle_density(D);
   for (std::size_t px = 0; px < n; ++px) {
     const CgSums<D> m = grainer.mean(px);
     density[px] = m.density;
     solid_fraction[px] = m.density / particle_density;
     const bool dense = solid_fraction[px] >= 0.01;
+    if (fines_fraction) (*fines_fraction)[px] = dense ? m.fines_density / m.density : NAN;
     double speed2 = 0;
     for (int a = 0; a < D; ++a) {
       const double v = dense ? m.momentum[a] / m.density : NAN;
