@@ -6,6 +6,7 @@
 //   hopperdem plot RUN_DIR                     pictures of a run (also at the end of `run`)
 //   hopperdem reproduce [--figure ID]...       the paper's figures with a report
 //   hopperdem sweep SCENARIO --vary KEY=SPEC... a grid of runs: sweep.csv, fits, pictures
+//   hopperdem study clogging SCENARIO --orifice a,b,c [--clogs N]   avalanche statistics
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -23,6 +24,7 @@
 #include "hopperdem/io/stl.hpp"
 #include "hopperdem/parallel/communicator.hpp"
 #include "hopperdem/sim/run.hpp"
+#include "clogging_study.hpp"
 #include "reproduce.hpp"
 #include "sweep.hpp"
 
@@ -145,6 +147,23 @@ int main(int argc, char** argv) {
                   "keep finished runs already in the output folder and resume interrupted ones");
   sweep->add_flag("--no-plot", [&](std::int64_t) { sweep_options.runs.plots = false; }, "skip each run's pictures");
 
+  hopperdem::app::ClogStudyOptions clog_options;
+  std::string clog_scenario, clog_out = clog_options.output_directory.string();
+  CLI::App* study = app.add_subcommand("study", "a study over several runs (clogging)");
+  study->require_subcommand(1);
+  CLI::App* clogging = study->add_subcommand(
+      "clogging", "run a scenario at several small orifices until each has clogged --clogs times: avalanche "
+                  "statistics, fits of the mean size against B/d, a picture");
+  clogging->add_option("scenario", clog_scenario, "scenario file (TOML)")->required();
+  clogging->add_option("--orifice", clog_options.orifices, "the orifices B, in sigma: a,b,c (two or more)")->required();
+  clogging->add_option("--clogs", clog_options.clogs, "clogs per orifice")->capture_default_str();
+  clogging->add_option("--set", clog_options.overrides, "override a setting for every run: key.path=value (repeatable)");
+  clogging->add_option("--out,-o", clog_out, "output folder")->capture_default_str();
+  clogging->add_option("--jobs,-j", clog_options.runs.jobs, "runs side by side")->check(CLI::PositiveNumber);
+  clogging->add_flag("--reuse", clog_options.runs.reuse,
+                     "keep finished runs already in the output folder and resume interrupted ones");
+  clogging->add_flag("--no-plot", [&](std::int64_t) { clog_options.runs.plots = false; }, "skip each run's pictures");
+
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -181,6 +200,11 @@ int main(int argc, char** argv) {
       sweep_options.scenario = sweep_scenario;
       sweep_options.output_directory = sweep_out;
       return hopperdem::app::sweep(sweep_options, self);
+    }
+    if (app.got_subcommand("study")) {
+      clog_options.scenario = clog_scenario;
+      clog_options.output_directory = clog_out;
+      return hopperdem::app::clogging_study(clog_options, self);
     }
     hopperdem::RunOptions options;
     options.progress = !quiet;

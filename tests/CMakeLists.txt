@@ -15,6 +15,7 @@ add_executable(hopperdem_tests
   test_measure.cpp
   test_coarse_grain.cpp
   test_sizes.cpp
+  test_clogging.cpp
   test_checkpoint.cpp
 )
 target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)

@@ -337,6 +337,47 @@ TEST_F(CommandLine, SweepRefusesABadVariationBeforeAnyRun) {
   expect_refused("hopper.orifice=4,12", "orifice");  // B = 12 is not smaller than D = 10
 }
 
+// A clogging study at two small orifices, a few clogs each: one run per orifice, each with its
+// clogs.csv, then clogging.csv, the fits in clogging.json and the picture.
+TEST_F(CommandLine, CloggingStudyRunsEachOrificeToItsClogs) {
+  const fs::path out = dir_ / "clogging";
+  const fs::path file = dir_ / "clogging.toml";
+  std::ofstream(file) << "[simulation]\ndimension = 2\nthreads = 1\n[particles]\ncount = 120\n"
+                         "[hopper]\ndiameter = 10\norifice = 3\nheight = 30\n[time]\nopen = 12\nstop = 600\n"
+                         "[fill]\nrate = 30\ninitial_speed = 2\nfeed = true\n[fields]\nenabled = false\n"
+                         "[output]\nsnapshot_interval = 0\n";
+  const Result r = run("study clogging " + file.string() + " --orifice 2,2.25 --clogs 4 --jobs 2 --no-plot --out " +
+                       out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = read_file(out / "clogging.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3) << csv;
+  for (const char* run_name : {"orifice-2", "orifice-2.25"}) {
+    const std::string clogs = read_file(out / "runs" / run_name / "clogs.csv");
+    EXPECT_EQ(std::count(clogs.begin(), clogs.end(), '\n'), 5) << run_name << "\n" << clogs;
+  }
+  const auto report = nlohmann::json::parse(std::ifstream(out / "clogging.json"));
+  EXPECT_EQ(report["runs"].size(), 2u);
+  EXPECT_EQ(report["runs"][0]["status"], "finished");
+  EXPECT_EQ(report["runs"][0]["avalanches"]["count"], 3);  // the first, from t_open, left out
+  EXPECT_TRUE(report["fits"]["exponential_growth"]["rate"].is_number()) << report.dump(2);
+  EXPECT_TRUE(fs::exists(out / "clogging.png")) << read_file(out / "plot.log");
+}
+
+TEST_F(CommandLine, CloggingStudyRefusesBadArgumentsBeforeAnyRun) {
+  const fs::path out = dir_ / "clogging";
+  auto expect_refused = [&](const std::string& arguments, const std::string& fragment) {
+    const Result r = run("study clogging " + scenario("").string() + " " + arguments + " --out " + out.string());
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find(fragment), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out / "runs"));
+  };
+  expect_refused("--orifice 2,x", "--orifice 2,x: 'x' is not a positive number");
+  expect_refused("--orifice 3", "give two orifices or more");
+  expect_refused("--orifice 3,3", "3 is given twice");
+  expect_refused("--orifice 3,12", "hopper.orifice = 12 must be smaller than hopper.diameter = 10");
+  expect_refused("--orifice 3,4 --set container.kind=box", "clogging.enabled = true needs container.kind = \"hopper\"");
+}
+
 // SIGTERM (and SIGINT) ends the step, checkpoints, writes the outputs so far, marks the run
 // interrupted and exits 128 + the signal; `resume` then finishes the same run.
 TEST_F(CommandLine, SignalCheckpointsAndResumeFinishesTheSameRun) {

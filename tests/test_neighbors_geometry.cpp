@@ -334,6 +334,44 @@ TEST(Experiment, FixedSlabInsertsAtTheTop) {
   for (const auto& x : sim.particles().position) EXPECT_GT(x[1], s.hopper.height - s.fill.thickness - 1.0);
 }
 
+// A central feed (fill.feed_width) inserts within its width about the axis and pours a heap:
+// the bed stands higher at the axis than at the walls.
+template <int D>
+void check_central_feed() {
+  Settings s = scenes::small_hopper(D);
+  s.fill.feed_width = D == 2 ? 5.0 : 4.0;  // the slab narrowed to about 4 and 3 particles across
+  s.fill.rate = D == 2 ? 10 : 40;
+  s.open = D == 2 ? 16.0 : 12.0;
+  Simulation<D> sim(s);
+  ParticleId checked = 0;  // ids below this were looked at just after their burst
+  double axis_top = 0, wall_top = 0;
+  for (int burst = 1; burst * s.fill.interval < s.open - 1.0; ++burst) {
+    sim.run_until(burst * s.fill.interval + 1.5 * s.step);  // one step after the burst
+    const auto& p = sim.particles();
+    ParticleId newest = checked;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.id[i] < checked) continue;
+      double lateral2 = 0;
+      for (int k = 0; k < D - 1; ++k) lateral2 += p.position[i][k] * p.position[i][k];
+      EXPECT_LE(std::sqrt(lateral2), 0.5 * s.fill.feed_width) << "particle " << p.id[i];
+      newest = std::max(newest, p.id[i] + 1);
+    }
+    checked = newest;
+  }
+  const auto& p = sim.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    double lateral2 = 0;
+    for (int k = 0; k < D - 1; ++k) lateral2 += p.position[i][k] * p.position[i][k];
+    const double r = std::sqrt(lateral2);
+    if (r < 1.0) axis_top = std::max(axis_top, p.position[i][D - 1]);
+    if (r > 0.5 * s.hopper.diameter - 1.5) wall_top = std::max(wall_top, p.position[i][D - 1]);
+  }
+  EXPECT_GT(sim.inserted(), static_cast<std::uint64_t>(s.count / 2));  // a narrow slab takes fewer a burst
+  EXPECT_GT(axis_top, wall_top + 1.0) << "a heap";
+}
+TEST(Experiment, CentralFeedPoursAHeap2D) { check_central_feed<2>(); }
+TEST(Experiment, CentralFeedPoursAHeap3D) { check_central_feed<3>(); }
+
 TEST(Experiment, ParticlesFromFileOutsideTheContainerAreRejected) {
   const auto path = std::filesystem::temp_directory_path() / "hopperdem_outside.csv";
   std::ofstream(path) << "id,x,y,vx,vy,omega,diameter\n1,0,5,0,0,0,1\n2,40,5,0,0,0,1\n";

@@ -105,8 +105,8 @@ TEST(Sizes, BidisperseHopperInsertsTheSharesAndConservesEachSpecies) {
   s.sizes.number_fractions = number_fractions_from_mass(s.sizes.sizes, {0.5, 0.5}, 2);  // 1 : 4 by number
   Simulation<2> sim(s);
   sim.run_until(s.stop);
-  // A particle put off is drawn anew at the next burst: few of them (none with g++'s build)
-  // cannot shift the shares beyond the sampling error.
+  // A particle put off keeps its size for the next burst, so put-offs (none with g++'s build)
+  // do not shift the shares.
   EXPECT_LT(sim.insertion_shortfall(), 10u);
   const auto& inserted = sim.inserted_by_species();
   ASSERT_EQ(inserted.size(), 2u);
@@ -122,6 +122,30 @@ TEST(Sizes, BidisperseHopperInsertsTheSharesAndConservesEachSpecies) {
   EXPECT_GT(out[0], 0u);
   EXPECT_GT(out[1], 0u);
   for (int k = 0; k < 2; ++k) EXPECT_EQ(inside[k] + out[k], inserted[k]) << "species " << k;
+}
+
+// A narrow central feed puts off many particles (the large ones more often: they need more
+// room). Each keeps the size it drew for a later burst, so the mixture inserted is still the
+// one set; were they drawn anew, the fines' share would grow with every put-off.
+TEST(Sizes, PutOffParticlesKeepTheirSizeSoTheMixtureHolds) {
+  Settings s = scenes::small_hopper(2);
+  s.count = 300;
+  s.fill.rate = 20;
+  s.fill.feed_width = 4.0;
+  s.open = 40.0;
+  s.stop = 40.5;
+  s.step = 0.0008;
+  s.sizes.kind = SizeKind::discrete;
+  s.sizes.sizes = {1.0, 0.5};
+  s.sizes.number_fractions = {0.5, 0.5};
+  Simulation<2> sim(s);
+  sim.run_until(s.open);
+  EXPECT_GT(sim.insertion_shortfall(), 100u);  // the test's condition: many put off
+  const auto& inserted = sim.inserted_by_species();
+  ASSERT_EQ(inserted.size(), 2u);
+  const double n = static_cast<double>(inserted[0] + inserted[1]);
+  EXPECT_GT(n, 200.0);
+  EXPECT_NEAR(inserted[0] / n, 0.5, sampling_error(0.5, n));  // 4 standard errors
 }
 
 // The segregation curve on made-up discharges of 400 discs, 200 of σ and 200 of σ/2 (a fifth of

@@ -540,6 +540,11 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
   s.fill.feed = get<bool>(v, "fill.feed");
   if (s.fill.feed && s.fill.method != FillMethod::gradual)
     fail(source, "fill.feed = true needs fill.method = \"gradual\" (the feed is the gradual inserter going on)");
+  s.fill.feed_width = real("fill.feed_width");
+  if (s.fill.feed_width > 0.0 && s.fill.feed_width < 2.0 * cutoff_ratio(s.law))
+    fail(source, fmt::format("fill.feed_width = {} is too narrow: a particle and the walls' reach need at least {:.4g} "
+                             "sigma (0 = the whole cross-section)",
+                             s.fill.feed_width, 2.0 * cutoff_ratio(s.law)));
   s.fill.lattice_spacing = real("fill.lattice_spacing");
   s.fill.lattice_bottom = real("fill.lattice_bottom");
   const double reach = cutoff_ratio(s.law);
@@ -599,6 +604,15 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                              grid, s.dimension));
   s.fields.stagnant_fraction = real("fields.stagnant_fraction");
   s.fields.internal_friction_angle = real("fields.internal_friction_angle");
+  s.clogging.enabled = get<bool>(v, "clogging.enabled");
+  s.clogging.quiet_time = real("clogging.quiet_time");
+  s.clogging.kinetic_energy = real("clogging.kinetic_energy");
+  s.clogging.arch_margin = real("clogging.arch_margin");
+  s.clogging.clogs = static_cast<int>(get<std::int64_t>(v, "clogging.clogs"));
+  if (s.clogging.enabled && s.container != ContainerKind::hopper)
+    fail(source, fmt::format("clogging.enabled = true needs container.kind = \"hopper\" (here \"{}\"): the arch is "
+                             "found about the analytic hopper's outlet",
+                             kind));
   s.beverloo_coefficient = real("theory.beverloo_coefficient");
   s.beverloo_k = real("theory.beverloo_k");
   s.rose_tanaka_beta = real("theory.rose_tanaka_beta");

@@ -207,6 +207,9 @@ std::vector<SettingSpec> make_registry() {
       boolean("fill.feed", false,
               "keep filling after time.open: bursts go on at fill.rate, topping the hopper up to particles.count "
               "inside (a continuously fed hopper at a constant level)"),
+      non_negative("fill.feed_width", 0, 0, "sigma",
+                   "a central feed: particles are inserted within this width about the axis (a disc of this "
+                   "diameter in 3D), pouring a heap; 0 = across the whole cross-section (SPEC)"),
       positive("fill.bed_speed", 0.5, 0.5, "sqrt(g sigma)",
                "particles slower than this form the bed whose top the slab follows"),
       positive("fill.lattice_spacing", 1.25, 1.25, "sigma",
@@ -247,6 +250,17 @@ std::vector<SettingSpec> make_registry() {
       real("fields.internal_friction_angle", 0, 0, 0.0, true, 90.0, false, "degree",
            "delta for Jenike's mass-flow boundary; 0 = measured: the 90th percentile of the flowing bed's mobilised "
            "friction (s1 - s3)/(s1 + s3) = sin delta, away from walls and outlet"),
+      boolean("clogging.enabled", false,
+              "detect clogs in discharge, move each arch's particles to the top of the bed and go on; the avalanche "
+              "sizes (particles between clogs) go to clogs.csv and summary.json (analytic hoppers)"),
+      positive("clogging.quiet_time", 1, 1, "sqrt(sigma/g)", "a clog: no particle discharged for this long ..."),
+      positive("clogging.kinetic_energy", 0.01, 0.01, "mg sigma",
+               "... the bed's mean kinetic energy per particle below this ..."),
+      non_negative("clogging.arch_margin", 1, 1, "sigma",
+                   "... and a particle held in the ball of diameter hopper.orifice resting on the opening; the arch, "
+                   "moved to the top of the bed to restart the flow: the centres within hopper.orifice/2 plus this "
+                   "of the outlet's centre"),
+      integer("clogging.clogs", 0, 0, 0, 1e9, "", "end the run after this many clogs; 0 = at time.stop"),
       positive("theory.beverloo_coefficient", 1.03, 0.58, "",
                "C of Beverloo's law; 3D 0.58 (PHYSICS section 1); 2D 1.03, the value behind the paper's own "
                "2D prediction (W = 28 at solid fraction 0.83, k = 1.4)"),

@@ -181,6 +181,25 @@ inline double overlap_corrected_fraction(int dimension, double nominal_fraction,
   return nominal_fraction * std::pow(mean_separation_ratio, dimension);
 }
 
+// The least-squares line y = slope·x + intercept and its R² (NaN with fewer than two points or
+// no spread in x).
+struct LineFit {
+  double slope = NAN, intercept = NAN, r2 = NAN;
+};
+inline LineFit fit_line(const std::vector<double>& x, const std::vector<double>& y) {
+  LineFit fit;
+  const double n = static_cast<double>(x.size());
+  if (x.size() < 2 || y.size() != x.size()) return fit;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) sx += x[i], sy += y[i], sxx += x[i] * x[i], sxy += x[i] * y[i], syy += y[i] * y[i];
+  const double xx = n * sxx - sx * sx, yy = n * syy - sy * sy, xy = n * sxy - sx * sy;
+  if (!(xx > 0)) return fit;
+  fit.slope = xy / xx;
+  fit.intercept = (sy - fit.slope * sx) / n;
+  fit.r2 = yy > 0 ? xy * xy / (xx * yy) : 1.0;
+  return fit;
+}
+
 // Beverloo's C and k from measured rates (PHYSICS §1: "fit C₂ and k from a B-sweep"): a
 // least-squares line of (W/F)^{1/p} against B, p = 5/2 (3D) or 3/2 (2D), F the Rose & Tanaka
 // factor; slope a = (C ρ_b √g)^{1/p}, intercept −a k d. Also R² of the line.
@@ -191,18 +210,13 @@ inline BeverlooFit fit_beverloo(int dimension, const std::vector<double>& orific
                                 double bulk_density, double diameter, double rose_tanaka = 1.0, double g = 1.0) {
   BeverlooFit fit;
   const double p = dimension == 3 ? 2.5 : 1.5;
-  const double n = static_cast<double>(orifices.size());
   if (orifices.size() < 3 || rates.size() != orifices.size()) return fit;
-  double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-  for (std::size_t i = 0; i < orifices.size(); ++i) {
-    const double x = orifices[i], y = std::pow(rates[i] / rose_tanaka, 1.0 / p);
-    sx += x, sy += y, sxx += x * x, sxy += x * y, syy += y * y;
-  }
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx), intercept = (sy - slope * sx) / n;
-  fit.coefficient = std::pow(slope, p) / (bulk_density * std::sqrt(g));
-  fit.k = -intercept / (slope * diameter);
-  const double r = (n * sxy - sx * sy) / std::sqrt((n * sxx - sx * sx) * (n * syy - sy * sy));
-  fit.r2 = r * r;
+  std::vector<double> y;
+  for (const double rate : rates) y.push_back(std::pow(rate / rose_tanaka, 1.0 / p));
+  const LineFit line = fit_line(orifices, y);
+  fit.coefficient = std::pow(line.slope, p) / (bulk_density * std::sqrt(g));
+  fit.k = -line.intercept / (line.slope * diameter);
+  fit.r2 = line.r2;
   return fit;
 }
 

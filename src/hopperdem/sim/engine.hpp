@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "hopperdem/contact/contact_force.hpp"
@@ -54,9 +55,9 @@ public:
   explicit Engine(const Settings& settings, const Communicator& comm = Communicator::world());
 
   // Adds a particle at rest from contacts (gravity is its first force) with the id and the
-  // mixture's species given.
+  // mixture's species given, inserted now unless `inserted` says when (a particle moved).
   void add_particle(ParticleId id, const Vec<D>& position, const Vec<D>& velocity, const Spin<D>& angular_velocity,
-                    double diameter, int species = 0);
+                    double diameter, int species = 0, std::optional<double> inserted = {});
   // Removes the particles flagged (`remove[i]` set: slot i goes), keeping the others' order.
   void remove_flagged(const std::vector<char>& remove);
   // The forces of the configuration as it stands: the first half-kick needs them.

@@ -16,6 +16,7 @@
 #include "hopperdem/io/checkpoint.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/vtk.hpp"
+#include "hopperdem/measure/clogging.hpp"
 #include "hopperdem/measure/residence.hpp"
 #include "hopperdem/measure/run_measurements.hpp"
 #include "hopperdem/parallel/communicator.hpp"
@@ -503,6 +504,16 @@ private:
     if (is_mixture(s.sizes))
       summary["segregation"]["discharge"] =
           discharge_segregation<D>(sim_.discharge_events(), s.sizes, sim_.inserted_by_species());
+    if (s.clogging.enabled) {
+      summary["clogging"] =
+          clogging_summary(sim_.clogs(), s.hopper.orifice, s.sizes.mean_diameter(), s.clogging.clogs);
+      if (writer_) {
+        std::string csv = "flow_stopped,detected,avalanche,moved\n";
+        for (const ClogEvent& c : sim_.clogs())
+          csv += fmt::format("{},{},{},{}\n", c.flow_stopped, c.detected, c.avalanche, c.moved);
+        io::write_file_atomically(directory_ / "clogs.csv", csv);
+      }
+    }
     summary["performance"] = {{"particle_steps_per_second", sim_.particle_steps() / std::max(wall, 1e-9)},
                               {"wall_seconds", wall},
                               {"steps", sim_.step_count()},

@@ -32,6 +32,7 @@ struct FillSettings {
   int max_tries = 50;         // placement attempts per particle and burst
   double bed_speed = 0.5;     // a particle slower than this counts as part of the bed
   bool feed = false;          // go on inserting after t_open, up to `count` inside
+  double feed_width = 0.0;    // the slab's width about the axis (a central feed pours a heap); 0: all of it
   double lattice_spacing = 1.1;
   double lattice_bottom = 10.0;  // height of the lowest lattice layer
   std::string file;              // initial particles (FillMethod::file)
@@ -48,6 +49,17 @@ struct FieldSettings {
   FieldGrid grid = FieldGrid::automatic;
   double stagnant_fraction = 0.05;      // stagnant: mean speed below this fraction of the outlet's
   double internal_friction_angle = 0;   // δ for Jenike's boundary, degrees; 0: measured from the fields
+};
+
+// Clogging (issue 13): the flow has arrested when nothing has left for `quiet_time`, particles
+// lie over the outlet and the bed is at rest; the arch's particles (within half the orifice
+// plus `arch_margin` of its centre) are then moved to the top of the bed and the flow goes on.
+struct ClogSettings {
+  bool enabled = false;
+  double quiet_time = 1.0;        // no particle discharged for this long
+  double kinetic_energy = 0.01;   // mean kinetic energy per particle below this, mgσ
+  double arch_margin = 1.0;       // the arch: centres within B/2 + this of the outlet's centre, σ
+  int clogs = 0;                  // end the run after this many clogs; 0: at t_stop
 };
 
 struct Settings {
@@ -122,6 +134,7 @@ struct Settings {
   double region_lateral = 4.0, region_bottom = 2.0, region_top = 9.0;  // packing / histogram region
 
   FieldSettings fields;
+  ClogSettings clogging;
 
   // theory (PHYSICS §1)
   double beverloo_coefficient = 0.58;

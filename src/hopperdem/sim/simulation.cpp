@@ -26,6 +26,7 @@ const char* phase_name(Phase phase) {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -70,6 +71,13 @@ void Simulation<D>::transfer(Archive& archive) {
   archive(next_burst_time_);
   archive(burst_carry_);
   archive(fill_end_time_);
+  archive(put_off_);
+  archive(moving_);
+  archive(next_move_time_);
+  archive(clogs_);
+  archive(flow_restarted_);
+  archive(discharged_at_restart_);
+  archive(next_clog_check_);
   archive(discharge_events_);
   archive(discharged_mass_);
   archive(discharged_not_removed_);
@@ -248,6 +256,7 @@ void Simulation<D>::advance_phase() {
     double mass = 0.0;
     for (std::size_t i = 0; i < engine_.owned(); ++i) mass += engine_.particles().mass[i];
     inside_mass_at_open_ += engine_.domain().comm().sum(mass);
+    flow_restarted_ = time();
     const double per_particle = engine_.particles().empty() ? 0.0 : translational_kinetic_energy() / engine_.particles().size();
     note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3",
                      !gate ? "t_open reached" : settings_.gate_speed > 0.0 ? "gate sliding out" : "gate opened",
@@ -257,6 +266,11 @@ void Simulation<D>::advance_phase() {
            "consider a later time.open");
   }
   if (phase_ == Phase::discharge) {
+    if (settings_.clogging.enabled) check_for_clog();
+    if (!moving_.empty() && time() + 0.5 * settings_.step >= next_move_time_) {
+      next_move_time_ = time() + settings_.fill.interval;  // those without room try again then
+      moving_ = place_in_slab(moving_, 0);
+    }
     if (settings_.fill.feed && time() + 0.5 * settings_.step >= next_burst_time_) {
       next_burst_time_ = std::max(next_burst_time_, time());  // the feed starts at t_open, not where filling stopped
       insert_burst();
@@ -264,9 +278,12 @@ void Simulation<D>::advance_phase() {
     if (time() + 0.5 * settings_.step >= settings_.stop) {
       phase_ = Phase::done;
       note("t_stop reached");
-    } else if (engine_.container().has_outlet() && particles_inside() == 0) {
+    } else if (engine_.container().has_outlet() && particles_inside() == 0 && moving_.empty()) {
       phase_ = Phase::done;
       note("hopper empty");
+    } else if (settings_.clogging.clogs > 0 && clogs_.size() >= static_cast<std::size_t>(settings_.clogging.clogs)) {
+      phase_ = Phase::done;
+      note(fmt::format("clogging.clogs = {} clogs recorded", clogs_.size()));
     }
   }
   if (phase_ != before && before == Phase::fill && insertion_shortfall_ > 0)
@@ -313,17 +330,23 @@ bool Simulation<D>::random_point_in_slab(double low, double high, double diamete
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double h = low + (high - low) * unit(random_);
   const double margin = 0.5 * engine_.cutoff_ratio() * diameter;  // clear of the walls' reach
+  // A central feed narrows the slab about the axis (a mesh's: about the middle of its bounds).
+  const double feed = settings_.fill.feed_width > 0.0 ? 0.5 * settings_.fill.feed_width - margin : kInfinity;
   if (engine_.container().kind == ContainerKind::mesh) {  // within the walls' bounds (SlabWalls decides)
     const Container<D>& c = engine_.container();
-    for (int k = 0; k < D - 1; ++k) x[k] = c.lower[k] + margin + (c.upper[k] - c.lower[k] - 2.0 * margin) * unit(random_);
+    for (int k = 0; k < D - 1; ++k)
+      x[k] = feed < kInfinity ? 0.5 * (c.lower[k] + c.upper[k]) + std::min(0.5 * (c.upper[k] - c.lower[k]) - margin, feed) *
+                                                                     (2.0 * unit(random_) - 1.0)
+                              : c.lower[k] + margin + (c.upper[k] - c.lower[k] - 2.0 * margin) * unit(random_);
   } else if (engine_.container().kind == ContainerKind::box) {
     for (int k = 0; k < D - 1; ++k) {
-      const double half = 0.5 * (k == 0 ? engine_.container().box.width : engine_.container().box.depth) - margin;
+      const double half =
+          std::min(0.5 * (k == 0 ? engine_.container().box.width : engine_.container().box.depth) - margin, feed);
       if (half <= 0.0) return false;
       x[k] = half * (2.0 * unit(random_) - 1.0);
     }
   } else {
-    const double half = engine_.container().half_width_at(low) - margin;
+    const double half = std::min(engine_.container().half_width_at(low) - margin, feed);
     if (half <= 0.0) return false;
     if constexpr (D == 2) {
       x[0] = half * (2.0 * unit(random_) - 1.0);
@@ -352,6 +375,18 @@ void Simulation<D>::insert_burst() {
   const auto wanted = std::min<std::uint64_t>(static_cast<std::uint64_t>(burst_carry_), remaining);
   burst_carry_ -= static_cast<double>(wanted);
 
+  const std::size_t kept = std::min<std::size_t>(wanted, put_off_.size());
+  const std::vector<Waiting> retried(put_off_.begin(), put_off_.begin() + kept);
+  put_off_.erase(put_off_.begin(), put_off_.begin() + kept);
+  const std::vector<Waiting> unplaced = place_in_slab(retried, wanted - kept);
+  insertion_shortfall_ += unplaced.size();
+  put_off_.insert(put_off_.begin(), unplaced.begin(), unplaced.end());
+}
+
+template <int D>
+std::vector<typename Simulation<D>::Waiting> Simulation<D>::place_in_slab(const std::vector<Waiting>& waiting,
+                                                                          std::uint64_t new_ones) {
+  const FillSettings& fill = settings_.fill;
   const double ceiling = engine_.container().top() - 0.5 * engine_.cutoff_ratio();
   const double high = fill.slab == SlabPlacement::surface ? std::min(bed_top() + fill.gap + fill.thickness, ceiling)
                                                           : ceiling;
@@ -372,13 +407,14 @@ void Simulation<D>::insert_burst() {
   nearby = all_gather_records(engine_.domain().comm(), nearby);
   struct Placed {
     Vec<D> position;
-    SizeDistribution::Draw size;
+    Waiting particle;
   };
   std::vector<Placed> placed;
+  std::vector<Waiting> unplaced;
   const MeshWalls walls = mesh_walls(low, high);
-  for (std::uint64_t n = 0; n < wanted; ++n) {
-    const SizeDistribution::Draw size = settings_.sizes.draw(random_);
-    const double diameter = size.diameter;
+  for (std::uint64_t n = 0; n < waiting.size() + new_ones; ++n) {
+    const Waiting particle = n < waiting.size() ? waiting[n] : Waiting{settings_.sizes.draw(random_), kNextId, 0.0};
+    const double diameter = particle.size.diameter;
     bool ok = false;
     Vec<D> x{};
     for (int attempt = 0; attempt < fill.max_tries && !ok; ++attempt) {
@@ -390,17 +426,74 @@ void Simulation<D>::insert_burst() {
       };
       ok = std::all_of(nearby.begin(), nearby.end(), [&](const Nearby& q) { return clear(q.position, q.diameter); }) &&
            std::all_of(placed.begin(), placed.end(),
-                       [&](const Placed& q) { return clear(q.position, q.size.diameter); });
+                       [&](const Placed& q) { return clear(q.position, q.particle.size.diameter); });
     }
-    if (!ok) {
-      ++insertion_shortfall_;
-      continue;
-    }
-    placed.push_back({x, size});
+    if (ok) placed.push_back({x, particle});
+    else unplaced.push_back(particle);
   }
-  for (const Placed& q : placed)
-    add_particle(q.position, random_velocity(), Spin<D>{}, q.size.diameter, kNextId, q.size.species);
+  for (const Placed& q : placed) {
+    const SizeDistribution::Draw& size = q.particle.size;
+    const Vec<D> velocity = random_velocity();
+    if (q.particle.id == kNextId) {
+      add_particle(q.position, velocity, Spin<D>{}, size.diameter, kNextId, size.species);
+    } else {  // an arch's particle back on the bed: the same particle, not one more inserted
+      if (engine_.domain().owns(q.position))
+        engine_.add_particle(q.particle.id, q.position, velocity, Spin<D>{}, size.diameter, size.species,
+                             q.particle.inserted);
+      ++particles_inside_;
+    }
+  }
+  return unplaced;
 }
+
+// A clog (settings clogging.*): nothing out for the quiet time, the bed at rest and a particle
+// held over the opening. The arch's particles (within half the orifice plus the margin of the
+// outlet's centre) go to the top of the bed, and the next avalanche starts.
+template <int D>
+void Simulation<D>::check_for_clog() {
+  const ClogSettings& c = settings_.clogging;
+  const double stopped = std::max(flow_restarted_, discharge_events_.empty() ? 0.0 : discharge_events_.back().time);
+  if (time() - stopped < c.quiet_time || time() < next_clog_check_) return;
+  next_clog_check_ = time() + 0.05 * c.quiet_time;  // each look costs a pass over the particles
+  const std::size_t held = count_particles();
+  if (held == 0 || translational_kinetic_energy() / static_cast<double>(held) >= c.kinetic_energy) return;
+
+  // An arch holds a particle in the ball that sits on the opening (its diameter B): particles
+  // left on the base beside the opening, as a drained bed's dead zone, lie outside it.
+  const double half_orifice = 0.5 * settings_.hopper.orifice, reach = half_orifice + c.arch_margin;
+  Particles<D>& p = engine_.particles();
+  Vec<D> ball_centre{};
+  ball_centre[D - 1] = half_orifice;
+  std::uint64_t in_ball = 0;
+  for (std::size_t i = 0; i < engine_.owned(); ++i)
+    in_ball += norm2(p.position[i] - ball_centre) < half_orifice * half_orifice ? 1 : 0;
+  if (engine_.domain().comm().sum(in_ball) == 0) return;
+
+  struct Moved {
+    ParticleId id;
+    double diameter;
+    std::int32_t species;
+    double inserted;
+  };
+  std::vector<Moved> arch;
+  removal_flags_.assign(p.size(), 0);
+  for (std::size_t i = 0; i < engine_.owned(); ++i)
+    if (p.position[i][D - 1] >= 0.0 && norm2(p.position[i]) < reach * reach) {
+      removal_flags_[i] = 1;
+      arch.push_back({p.id[i], p.diameter[i], p.species[i], p.inserted[i]});
+    }
+  arch = all_gather_records(engine_.domain().comm(), arch);  // every rank places them alike
+  if (arch.empty()) return;  // held from above the reach: not an arch over the opening
+  engine_.remove_flagged(removal_flags_);
+  std::sort(arch.begin(), arch.end(), [](const Moved& a, const Moved& b) { return a.id < b.id; });
+  clogs_.push_back({stopped, time(), discharge_events_.size() - discharged_at_restart_, arch.size()});
+  for (const Moved& m : arch) moving_.push_back({{m.diameter, m.species}, m.id, m.inserted});
+  particles_inside_ -= arch.size();
+  flow_restarted_ = time();
+  discharged_at_restart_ = discharge_events_.size();
+  next_move_time_ = time();
+}
+
 
 // En-masse release (the paper's old method, Fig. 4a): a square/cubic lattice filling the
 // container's width from fill.lattice_bottom upwards, released at t = 0.

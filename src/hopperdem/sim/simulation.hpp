@@ -28,6 +28,16 @@ struct DischargeEvent {
   std::int32_t species;
 };
 
+// One clog (settings clogging.*): when the flow stopped (its last particle out, or the restart
+// before), when the clog was found, the particles discharged since the flow last started (the
+// avalanche) and how many of the arch's were moved to the top of the bed.
+struct ClogEvent {
+  double flow_stopped;
+  double detected;
+  std::uint64_t avalanche;
+  std::uint64_t moved;
+};
+
 // What the outputs read of a run at one moment: on one rank the simulation's own arrays; over
 // MPI ranks every rank's particles (not ghosts) and contacts gathered on rank 0, in rank order
 // (the other ranks get none), and the counters of all ranks.
@@ -72,6 +82,7 @@ public:
   // Particles inserted of each species (index: species; a file's may skip some).
   const std::vector<std::uint64_t>& inserted_by_species() const { return inserted_by_species_; }
   std::uint64_t insertion_shortfall() const { return insertion_shortfall_; }
+  const std::vector<ClogEvent>& clogs() const { return clogs_; }
   const std::vector<DischargeEvent>& discharge_events() const { return discharge_events_; }
   double discharged_mass() const { return discharged_mass_; }
   // Of every rank: those not yet below the outlet.
@@ -119,6 +130,18 @@ private:
   std::size_t count_particles() const;  // of every rank
   void advance_phase();
   void insert_burst();
+  // A particle waiting for room in the insertion slab: a new one put off (it keeps the size it
+  // drew, or the mixture fed would lean to the sizes that fit most easily), or an arch's
+  // particle on its way to the top of the bed (the same particle: its id and insertion time).
+  struct Waiting {
+    SizeDistribution::Draw size;
+    ParticleId id;  // kNextId: a new particle
+    double inserted;
+  };
+  // Places the waiting particles, then `new_ones` more that draw their size in turn, at random
+  // clear points of the slab over the bed; returns those that found no room, in order.
+  std::vector<Waiting> place_in_slab(const std::vector<Waiting>& waiting, std::uint64_t new_ones);
+  void check_for_clog();
   void place_lattice();
   void place_from_file();
   double bed_top() const;
@@ -143,6 +166,14 @@ private:
   double next_burst_time_ = 0.0;
   double burst_carry_ = 0.0;  // fractional particles owed by the rate
   double fill_end_time_ = -1.0;
+  std::vector<Waiting> put_off_;
+  std::vector<Waiting> moving_;  // the last arch's particles that have not yet found room
+  double next_move_time_ = 0.0;
+
+  std::vector<ClogEvent> clogs_;
+  double flow_restarted_ = 0.0;  // t_open, or the last clog's restart
+  std::uint64_t discharged_at_restart_ = 0;
+  double next_clog_check_ = 0.0;
 
   std::vector<DischargeEvent> discharge_events_;
   double discharged_mass_ = 0.0;
