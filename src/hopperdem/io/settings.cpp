@@ -257,9 +257,9 @@ std::vector<SettingSpec> make_registry() {
       positive("clogging.kinetic_energy", 0.01, 0.01, "mg sigma",
                "... the bed's mean kinetic energy per particle below this ..."),
       non_negative("clogging.arch_margin", 1, 1, "sigma",
-                   "... and a particle held in the ball of diameter hopper.orifice resting on the opening; the arch, "
-                   "moved to the top of the bed to restart the flow: the centres within hopper.orifice/2 plus this "
-                   "of the outlet's centre"),
+                   "... and particles over the opening that span it (no gap of a diameter sigma seen from above); "
+                   "the arch's region, moved to the top of the bed to restart the flow: within this of the opening's "
+                   "edge and below hopper.orifice plus this"),
       integer("clogging.clogs", 0, 0, 0, 1e9, "", "end the run after this many clogs; 0 = at time.stop"),
       positive("theory.beverloo_coefficient", 1.03, 0.58, "",
                "C of Beverloo's law; 3D 0.58 (PHYSICS section 1); 2D 1.03, the value behind the paper's own "

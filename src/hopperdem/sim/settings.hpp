@@ -51,14 +51,15 @@ struct FieldSettings {
   double internal_friction_angle = 0;   // δ for Jenike's boundary, degrees; 0: measured from the fields
 };
 
-// Clogging (issue 13): the flow has arrested when nothing has left for `quiet_time`, particles
-// lie over the outlet and the bed is at rest; the arch's particles (within half the orifice
-// plus `arch_margin` of its centre) are then moved to the top of the bed and the flow goes on.
+// Clogging (issue 13): the flow has arrested when nothing has left for `quiet_time`, the bed is
+// at rest and particles over the opening span it; the arch's region (within `arch_margin` of the
+// opening's edge, below B + `arch_margin`) is then moved to the top of the bed and the flow
+// goes on.
 struct ClogSettings {
   bool enabled = false;
   double quiet_time = 1.0;        // no particle discharged for this long
   double kinetic_energy = 0.01;   // mean kinetic energy per particle below this, mgσ
-  double arch_margin = 1.0;       // the arch: centres within B/2 + this of the outlet's centre, σ
+  double arch_margin = 1.0;       // the arch's region: this beyond the opening's edge and above B, σ
   int clogs = 0;                  // end the run after this many clogs; 0: at t_stop
 };
 

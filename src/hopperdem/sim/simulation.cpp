@@ -446,9 +446,9 @@ std::vector<typename Simulation<D>::Waiting> Simulation<D>::place_in_slab(const 
   return unplaced;
 }
 
-// A clog (settings clogging.*): nothing out for the quiet time, the bed at rest and a particle
-// held over the opening. The arch's particles (within half the orifice plus the margin of the
-// outlet's centre) go to the top of the bed, and the next avalanche starts.
+// A clog (settings clogging.*): nothing out for the quiet time, the bed at rest and particles
+// held over the opening. The arch's particles go to the top of the bed, and the next avalanche
+// starts.
 template <int D>
 void Simulation<D>::check_for_clog() {
   const ClogSettings& c = settings_.clogging;
@@ -458,32 +458,48 @@ void Simulation<D>::check_for_clog() {
   const std::size_t held = count_particles();
   if (held == 0 || translational_kinetic_energy() / static_cast<double>(held) >= c.kinetic_energy) return;
 
-  // An arch holds a particle in the ball that sits on the opening (its diameter B): particles
-  // left on the base beside the opening, as a drained bed's dead zone, lie outside it.
-  const double half_orifice = 0.5 * settings_.hopper.orifice, reach = half_orifice + c.arch_margin;
+  // An arch holds particles over the opening (centres within B/2 of the axis) and spans it: no
+  // point of the opening lies a diameter σ or more from every particle of the arch's region
+  // (seen from above), or a particle could pass there; a drained bed's dead zone leaning over
+  // the edge leaves such a gap. The region, moved to restart the flow: within the margin of the
+  // opening's edge and below B plus the margin (an arch rises about B/2 over the opening).
+  const double half_orifice = 0.5 * settings_.hopper.orifice;
   Particles<D>& p = engine_.particles();
-  Vec<D> ball_centre{};
-  ball_centre[D - 1] = half_orifice;
-  std::uint64_t in_ball = 0;
-  for (std::size_t i = 0; i < engine_.owned(); ++i)
-    in_ball += norm2(p.position[i] - ball_centre) < half_orifice * half_orifice ? 1 : 0;
-  if (engine_.domain().comm().sum(in_ball) == 0) return;
-
+  auto lateral2 = [](const Vec<D>& x) {
+    double r2 = 0;
+    for (int k = 0; k < D - 1; ++k) r2 += x[k] * x[k];
+    return r2;
+  };
+  const double edge = half_orifice + c.arch_margin, top = settings_.hopper.orifice + c.arch_margin;
   struct Moved {
     ParticleId id;
     double diameter;
     std::int32_t species;
     double inserted;
+    Vec<D> position;
   };
   std::vector<Moved> arch;
   removal_flags_.assign(p.size(), 0);
   for (std::size_t i = 0; i < engine_.owned(); ++i)
-    if (p.position[i][D - 1] >= 0.0 && norm2(p.position[i]) < reach * reach) {
+    if (p.position[i][D - 1] >= 0.0 && p.position[i][D - 1] < top && lateral2(p.position[i]) < edge * edge) {
       removal_flags_[i] = 1;
-      arch.push_back({p.id[i], p.diameter[i], p.species[i], p.inserted[i]});
+      arch.push_back({p.id[i], p.diameter[i], p.species[i], p.inserted[i], p.position[i]});
     }
-  arch = all_gather_records(engine_.domain().comm(), arch);  // every rank places them alike
-  if (arch.empty()) return;  // held from above the reach: not an arch over the opening
+  arch = all_gather_records(engine_.domain().comm(), arch);  // every rank decides and places them alike
+  if (std::none_of(arch.begin(), arch.end(), [&](const Moved& m) { return lateral2(m.position) < half_orifice * half_orifice; }))
+    return;
+  auto covered = [&](const Vec<D>& point) {
+    return std::any_of(arch.begin(), arch.end(), [&](const Moved& m) { return lateral2(m.position - point) < 1.0; });
+  };
+  constexpr double kProbe = 0.1;  // spacing of the opening's probe points
+  const int steps = static_cast<int>(std::ceil(half_orifice / kProbe));
+  for (int a = -steps; a <= steps; ++a)
+    for (int b = (D == 3 ? -steps : 0); b <= (D == 3 ? steps : 0); ++b) {
+      Vec<D> point{};
+      point[0] = half_orifice * a / steps;
+      if constexpr (D == 3) point[1] = half_orifice * b / steps;
+      if (lateral2(point) <= half_orifice * half_orifice && !covered(point)) return;
+    }
   engine_.remove_flagged(removal_flags_);
   std::sort(arch.begin(), arch.end(), [](const Moved& a, const Moved& b) { return a.id < b.id; });
   clogs_.push_back({stopped, time(), discharge_events_.size() - discharged_at_restart_, arch.size()});
