@@ -854,7 +854,7 @@ def plot_fields(run: Run, window: str):
     for ax, (title, values, unit, cmap) in zip(axes, shown):
         finite = values[np.isfinite(values)]
         if title == "fines' share" and finite.size:
-            spread = max(np.abs(finite - 1.0).max(), 0.05)
+            spread = max(np.percentile(np.abs(finite - 1.0), 95), 0.05)  # the thin top rows are noise
             norm = Normalize(1.0 - spread, 1.0 + spread)
         elif title == "speed" and finite.size and finite.max() > 0:
             from matplotlib.colors import LogNorm
