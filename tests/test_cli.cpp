@@ -146,6 +146,20 @@ TEST_F(CommandLine, NonPositiveCount) {
   EXPECT_NE(r.output.find("'particles.count' = 0"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("an integer in [1"), std::string::npos) << r.output;
 }
+// A bad --set value names the --set argument, not the scenario file (whose line 1 it is not).
+TEST_F(CommandLine, BadSetValueNamesTheArgument) {
+  for (const char* value : {"-3", "abc"}) {
+    const Result r = run("check " + scenario("").string() + " --set hopper.orifice=" + value);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(r.output.find("--set 'hopper.orifice=" + std::string(value) + "': setting 'hopper.orifice'"),
+              std::string::npos)
+        << r.output;
+    EXPECT_EQ(r.output.find("scenario.toml"), std::string::npos) << r.output;
+  }
+  // The file's own bad value still names its line.
+  const Result r = run("check " + scenario("[contact]\nfriction = -1\n").string());
+  EXPECT_NE(r.output.find("scenario.toml:"), std::string::npos) << r.output;
+}
 TEST_F(CommandLine, OrificeNotSmallerThanDiameter) {
   const fs::path file = scenario("");
   const Result r = run("check " + file.string() + " --set hopper.orifice=12");

@@ -111,9 +111,10 @@ void collect(const toml::table& table, const std::string& prefix, const std::str
   }
 }
 
-SettingValue convert(const SettingSpec& spec, const toml::node& node, const std::string& source) {
+// `at` names where the value was given: the file's line and column, or the --set argument.
+SettingValue convert(const SettingSpec& spec, const toml::node& node, const std::string& at) {
   auto wrong = [&](const std::string& why) {
-    return InputError(fmt::format("{}: setting '{}' = {} is not allowed: {} (allowed: {})", where(source, node),
+    return InputError(fmt::format("{}: setting '{}' = {} is not allowed: {} (allowed: {})", at,
                                   spec.key, describe(node), why, spec.allowed()));
   };
   auto check_range = [&](double v) {
@@ -165,8 +166,8 @@ SettingValue convert(const SettingSpec& spec, const toml::node& node, const std:
 }
 
 // "a.b.c=value": the value is read as TOML, and taken as a string if that fails (so
-// `--set contact.law=hertz` needs no quotes).
-void apply_override(toml::table& root, const std::string& assignment) {
+// `--set contact.law=hertz` needs no quotes). Returns the key.
+std::string apply_override(toml::table& root, const std::string& assignment) {
   const auto equals = assignment.find('=');
   if (equals == std::string::npos || equals == 0)
     throw InputError(fmt::format("--set '{}': expected key.path=value", assignment));
@@ -189,6 +190,7 @@ void apply_override(toml::table& root, const std::string& assignment) {
     table = (*table)[part].as_table();
   }
   table->insert_or_assign(key.substr(start), std::move(*parsed.get("v")));
+  return key;
 }
 
 template <class T>
@@ -678,7 +680,12 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
     throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", source, e.source().begin.line,
                                  e.source().begin.column, e.description()));
   }
-  for (const auto& assignment : overrides) apply_override(root, assignment);
+  std::map<std::string, std::string> set_by;  // a key given by --set: its argument, which errors name
+  for (const auto& assignment : overrides) set_by[apply_override(root, assignment)] = assignment;
+  auto at = [&](const std::string& key, const toml::node& node) {
+    const auto set = set_by.find(key);
+    return set != set_by.end() ? fmt::format("--set '{}'", set->second) : where(source, node);
+  };
 
   std::map<std::string, const toml::node*> leaves;
   collect(root, "", source, leaves);
@@ -696,13 +703,13 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
   // The dimension picks the defaults of everything else, so it is read first.
   int dimension = 3;
   if (auto it = leaves.find("simulation.dimension"); it != leaves.end())
-    dimension = static_cast<int>(std::get<std::int64_t>(convert(*find_spec(it->first), *it->second, source)));
+    dimension = static_cast<int>(std::get<std::int64_t>(convert(*find_spec(it->first), *it->second, at(it->first, *it->second))));
 
   scenario.source = source;
   std::map<std::string, SettingValue> values;
   for (const auto& spec : setting_registry()) {
     auto it = leaves.find(spec.key);
-    SettingValue value = it != leaves.end() ? convert(spec, *it->second, source)
+    SettingValue value = it != leaves.end() ? convert(spec, *it->second, at(spec.key, *it->second))
                                             : (dimension == 2 ? spec.default_2d : spec.default_3d);
     values[spec.key] = value;
     scenario.resolved.emplace_back(spec.key, std::move(value));
