@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <iostream>
 
 #include "hopperdem/io/atomic_file.hpp"
@@ -143,12 +142,8 @@ int clogging_study(const ClogStudyOptions& options, const fs::path& self) {
   }
   io::write_file_atomically(options.output_directory / "clogging.csv", csv);
   io::write_file_atomically(options.output_directory / "clogging.json", report.dump(2) + "\n");
-  const std::string command = fmt::format(
-      "/usr/bin/python3 '{}' '{}' > '{}' 2>&1", (project_directory(self) / "scripts" / "plot_clogging.py").string(),
-      options.output_directory.string(), (options.output_directory / "plot.log").string());
-  if (std::system(command.c_str()) != 0)
-    std::cerr << fmt::format("warning: the study's picture could not be drawn (see {})\n",
-                             (options.output_directory / "plot.log").string());
+  if (std::string message; !run_plot_script(project_directory(self), "plot_clogging.py", options.output_directory, &message))
+    std::cerr << "warning: the study's picture: " << message << '\n';
 
   const json& fits = report["fits"];
   auto num = [](const json& v) { return v.is_number() ? v.get<double>() : NAN; };

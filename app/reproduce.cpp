@@ -34,16 +34,20 @@ fs::path project_directory(const fs::path& self) {
   return HOPPERDEM_SOURCE_DIR;
 }
 
-bool plot_run(const fs::path& project, const fs::path& run_directory, std::string* message) {
+bool run_plot_script(const fs::path& project, const std::string& script, const fs::path& directory,
+                     std::string* message) {
   const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-  const fs::path script = project / "scripts" / "plot_run.py";
-  const std::string command = fmt::format("'{}' '{}' '{}' > '{}' 2>&1", python, script.string(),
-                                          run_directory.string(), (run_directory / "plot.log").string());
+  const std::string command = fmt::format("'{}' '{}' '{}' > '{}' 2>&1", python, (project / "scripts" / script).string(),
+                                          directory.string(), (directory / "plot.log").string());
   const int status = std::system(command.c_str());
   if (status != 0 && message)
     *message = fmt::format("plotting failed (see {}); needs {} with matplotlib (Debian: python3-matplotlib)",
-                           (run_directory / "plot.log").string(), python);
+                           (directory / "plot.log").string(), python);
   return status == 0;
+}
+
+bool plot_run(const fs::path& project, const fs::path& run_directory, std::string* message) {
+  return run_plot_script(project, "plot_run.py", run_directory, message);
 }
 
 namespace {

@@ -25,6 +25,11 @@ struct ReproduceOptions {
 // Returns the process exit code: 0 when every run finished (verdicts may still fail).
 int reproduce(const ReproduceOptions& options, const std::filesystem::path& self);
 
+// Runs scripts/SCRIPT on a folder with Debian's python3, its output into FOLDER/plot.log;
+// returns false (with a message) if it could not.
+bool run_plot_script(const std::filesystem::path& project, const std::string& script,
+                     const std::filesystem::path& directory, std::string* message);
+
 // Runs scripts/plot_run.py on a run folder; returns false (with a message) if it could not.
 bool plot_run(const std::filesystem::path& project, const std::filesystem::path& run_directory,
               std::string* message);

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <iostream>
 #include <map>
 
@@ -187,11 +186,8 @@ void write_sweep(const fs::path& out, const fs::path& project, const std::vector
                        {"note", "fits: W^(1/p) against B, p = 5/2 (3D) or 3/2 (2D), W divided by the Rose & Tanaka "
                                 "factor; bulk density from the overlap-corrected solid fraction (SPEC section 6)"}};
   io::write_file_atomically(out / "sweep.json", report.dump(2) + "\n");
-  const std::string command =
-      fmt::format("/usr/bin/python3 '{}' '{}' > '{}' 2>&1", (project / "scripts" / "plot_sweep.py").string(),
-                  out.string(), (out / "plot.log").string());
-  if (std::system(command.c_str()) != 0)
-    std::cerr << fmt::format("warning: the sweep's pictures could not be drawn (see {})\n", (out / "plot.log").string());
+  if (std::string message; !run_plot_script(project, "plot_sweep.py", out, &message))
+    std::cerr << "warning: the sweep's pictures: " << message << '\n';
 }
 
 int sweep(const SweepOptions& options, const fs::path& self) {
