@@ -1,5 +1,6 @@
 // Loading a scenario: TOML → checked against the registry → resolved values → Settings.
 #include "hopperdem/io/scenario.hpp"
+#include "hopperdem/io/scenario_table.hpp"
 
 #include <fmt/format.h>
 
@@ -167,15 +168,14 @@ SettingValue convert(const SettingSpec& spec, const toml::node& node, const std:
 
 // "a.b.c=value": the value is read as TOML, and taken as a string if that fails (so
 // `--set contact.law=hertz` needs no quotes). Returns the key.
-std::string apply_override(toml::table& root, const std::string& assignment) {
+// `name` is how errors name the override ("--set 'a.b=v'").
+std::string apply_override(toml::table& root, const std::string& assignment, const std::string& name) {
   const auto equals = assignment.find('=');
-  if (equals == std::string::npos || equals == 0)
-    throw InputError(fmt::format("--set '{}': expected key.path=value", assignment));
+  if (equals == std::string::npos || equals == 0) throw InputError(fmt::format("{}: expected key.path=value", name));
   const std::string key = assignment.substr(0, equals);
   const std::string value = assignment.substr(equals + 1);
   if (!find_spec(key))
-    throw InputError(fmt::format("--set '{}': unknown setting '{}'; did you mean '{}'?", assignment, key,
-                                 closest_key(key)));
+    throw InputError(fmt::format("{}: unknown setting '{}'; did you mean '{}'?", name, key, closest_key(key)));
   toml::table parsed;
   try {
     parsed = toml::parse("v = " + value);
@@ -672,7 +672,7 @@ toml::table as_toml(const Scenario& scenario) {
 }  // namespace
 
 Scenario parse_scenario(std::string_view text, const std::string& source, const std::vector<std::string>& overrides,
-                        const std::filesystem::path& base_directory) {
+                        const std::filesystem::path& base_directory, const std::vector<std::string>& override_names) {
   toml::table root;
   try {
     root = toml::parse(text, source);
@@ -680,11 +680,21 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
     throw InputError(fmt::format("{}:{}:{}: not valid TOML: {}", source, e.source().begin.line,
                                  e.source().begin.column, e.description()));
   }
-  std::map<std::string, std::string> set_by;  // a key given by --set: its argument, which errors name
-  for (const auto& assignment : overrides) set_by[apply_override(root, assignment)] = assignment;
+  return scenario_from_table(std::move(root), source, overrides, base_directory, override_names);
+}
+
+Scenario scenario_from_table(toml::table root, const std::string& source, const std::vector<std::string>& overrides,
+                             const std::filesystem::path& base_directory,
+                             const std::vector<std::string>& override_names) {
+  std::map<std::string, std::string> set_by;  // a key given by an override: how errors name it
+  for (std::size_t k = 0; k < overrides.size(); ++k) {
+    const std::string name =
+        k < override_names.size() ? override_names[k] : fmt::format("--set '{}'", overrides[k]);
+    set_by[apply_override(root, overrides[k], name)] = name;
+  }
   auto at = [&](const std::string& key, const toml::node& node) {
     const auto set = set_by.find(key);
-    return set != set_by.end() ? fmt::format("--set '{}'", set->second) : where(source, node);
+    return set != set_by.end() ? set->second : where(source, node);
   };
 
   std::map<std::string, const toml::node*> leaves;
@@ -729,14 +739,18 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
   return scenario;
 }
 
-Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+std::string read_scenario_file(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in || std::filesystem::is_directory(file))
     throw InputError(fmt::format("cannot read scenario file '{}': {}", file.string(),
                                  std::filesystem::exists(file) ? "not a readable file" : "no such file"));
   std::ostringstream contents;
   contents << in.rdbuf();
-  return parse_scenario(contents.str(), file.string(), overrides, file.parent_path());
+  return contents.str();
+}
+
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  return parse_scenario(read_scenario_file(file), file.string(), overrides, file.parent_path());
 }
 
 // Written by hand rather than by toml++, whose doubles carry every digit (0.29999999999999999).

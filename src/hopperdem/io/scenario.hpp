@@ -61,11 +61,15 @@ struct Scenario {
 };
 
 // Reads, overrides ("key.path=value", value in TOML syntax; bare words are strings) and
-// validates. Throws InputError naming file, key path, value and what is allowed.
+// validates. Throws InputError naming file, key path, value and what is allowed; an error in
+// override k names it override_names[k] (default "--set 'key.path=value'").
 Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+// The file's text; InputError when it cannot be read.
+std::string read_scenario_file(const std::filesystem::path& file);
 Scenario parse_scenario(std::string_view text, const std::string& source,
                         const std::vector<std::string>& overrides = {},
-                        const std::filesystem::path& base_directory = ".");
+                        const std::filesystem::path& base_directory = ".",
+                        const std::vector<std::string>& override_names = {});
 
 // The resolved settings as TOML text (for `hopperdem check`) and as JSON text (for run.json).
 std::string resolved_as_toml(const Scenario& scenario);

@@ -10,6 +10,7 @@
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <variant>
 
 #include "hopperdem/io/archive.hpp"
 #include "hopperdem/io/atomic_file.hpp"
@@ -142,8 +143,13 @@ public:
       if (!state->at_end()) state->fail("data after the end of the run's state");
       resumed_at_.push_back(sim_.time());
     }
-    const double interval = options.checkpoint.simulated_interval;
+    const double interval = options.write_files ? options.checkpoint.simulated_interval : 0.0;
     next_checkpoint_time_ = interval > 0 ? (std::floor(sim_.time() / interval + 1e-9) + 1) * interval : INFINITY;
+    start_ = last_checkpoint_ = last_progress_ = Clock::now();
+    if (!state) {
+      write_timeseries_row();
+      snapshot();  // the initial state (empty for gradual filling)
+    }
   }
 
   // The checkpoint's payload: the scenario it runs, then the simulation's, the measurements'
@@ -185,9 +191,10 @@ public:
 
   // Streamed into the file as it is made, by rank 0; over MPI ranks every rank takes part (the
   // engine's state comes rank by rank) and the others' bytes go nowhere.
-  void write_checkpoint() {
+  void write_checkpoint() { write_checkpoint(directory_ / kCheckpointFile); }
+  void write_checkpoint(const fs::path& path) {
     std::optional<io::CheckpointWriter> file;
-    if (writer_) file.emplace(directory_ / kCheckpointFile, D);
+    if (comm_.rank() == 0) file.emplace(path, D);
     io::ArchiveWriter archive([&](std::string_view piece) {
       if (file) file->append(piece);
     });
@@ -208,59 +215,78 @@ public:
     last_checkpoint_ = Clock::now();
   }
 
+  // The command line's run: step to the end, or until interrupted.
   json run() {
+    while (advance()) {
+      if (options_.interrupted && comm_.any(options_.interrupted())) return interrupt();
+    }
+    return finish();
+  }
+
+  // One step and the outputs due after it, with every contact of its force pass recorded when
+  // `record_all` (those not needed are otherwise left out); false once the run has ended, its
+  // end's outputs still to write (finish).
+  bool advance(bool record_all = false) {
     const Settings& s = scenario_.settings;
-    start_ = last_checkpoint_ = Clock::now();
-    if (resumed_at_.empty()) {
+    if (sim_.phase() == Phase::done) return false;
+    const double next = sim_.time() + s.step;
+    const bool snapshot_due =
+        next_snapshot_ < snapshot_times_.size() && next + 0.5 * s.step >= snapshot_times_[next_snapshot_];
+    using Recording = typename Simulation<D>::Recording;
+    const bool fields_due = measurements_.wants_fields(next);
+    sim_.record_contacts(record_all || snapshot_due || fields_due ? Recording::all
+                         : measurements_.wants_contacts(next)    ? Recording::walls
+                                                                 : Recording::none);
+    sim_.step();
+    if (snapshot_due || measurements_.wants_contacts(next))
+      measurements_.after_step(sim_.output_state(fields_due, true));
+    const double t = sim_.time() + 0.5 * s.step;
+    for (; events_written_ < sim_.discharge_events().size(); ++events_written_) {
+      const auto& e = sim_.discharge_events()[events_written_];
+      discharge_.row(fmt::format("{},{},{},{},{}", e.id, e.time, e.mass, e.inserted, e.species));
+    }
+    if (t >= next_row_) {
       write_timeseries_row();
-      snapshot();  // the initial state (empty for gradual filling)
+      next_row_ += s.timeseries_interval;
     }
-    auto last_progress = start_;
-    while (sim_.phase() != Phase::done) {
-      const double next = sim_.time() + s.step;
-      const bool snapshot_due =
-          next_snapshot_ < snapshot_times_.size() && next + 0.5 * s.step >= snapshot_times_[next_snapshot_];
-      using Recording = typename Simulation<D>::Recording;
-      const bool fields_due = measurements_.wants_fields(next);
-      sim_.record_contacts(snapshot_due || fields_due              ? Recording::all
-                           : measurements_.wants_contacts(next) ? Recording::walls
-                                                                : Recording::none);
-      sim_.step();
-      if (snapshot_due || measurements_.wants_contacts(next))
-        measurements_.after_step(sim_.output_state(fields_due, true));
-      const double t = sim_.time() + 0.5 * s.step;
-      for (; events_written_ < sim_.discharge_events().size(); ++events_written_) {
-        const auto& e = sim_.discharge_events()[events_written_];
-        discharge_.row(fmt::format("{},{},{},{},{}", e.id, e.time, e.mass, e.inserted, e.species));
-      }
-      if (t >= next_row_) {
-        write_timeseries_row();
-        next_row_ += s.timeseries_interval;
-      }
-      while (next_snapshot_ < snapshot_times_.size() && t >= snapshot_times_[next_snapshot_]) {
-        snapshot();
-        ++next_snapshot_;
-      }
-      if (sim_.phase() == Phase::done) break;  // the end's outputs follow; nothing left to resume
-      if (options_.interrupted && comm_.any(options_.interrupted())) {
-        write_checkpoint();
-        if (show_progress_) std::fputs("\n", stderr);
-        return write_summary("interrupted");
-      }
-      if (comm_.any(checkpoint_due(t))) write_checkpoint();  // wall-clock time differs between ranks
-      if (show_progress_ && std::chrono::duration<double>(Clock::now() - last_progress).count() >= s.progress_interval) {
-        print_progress();
-        last_progress = Clock::now();
-      }
+    while (next_snapshot_ < snapshot_times_.size() && t >= snapshot_times_[next_snapshot_]) {
+      snapshot();
+      ++next_snapshot_;
     }
+    if (sim_.phase() == Phase::done) return false;  // the end's outputs follow; nothing left to resume
+    if (comm_.any(checkpoint_due(t))) write_checkpoint();  // wall-clock time differs between ranks
+    if (show_progress_ &&
+        std::chrono::duration<double>(Clock::now() - last_progress_).count() >= s.progress_interval) {
+      print_progress();
+      last_progress_ = Clock::now();
+    }
+    return true;
+  }
+
+  // Stops where the run stands, resumable: the checkpoint in the output folder, the outputs so
+  // far and a summary that says "interrupted".
+  json interrupt() {
+    write_checkpoint();
+    if (show_progress_) std::fputs("\n", stderr);
+    return write_summary("interrupted");
+  }
+
+  // The end's outputs, once advance has said the run is over.
+  json finish() {
     if (show_progress_) std::fputs("\n", stderr);
     write_timeseries_row();
     if (last_snapshot_time_ < sim_.time()) snapshot();  // the final state, unless just written
     write_outputs();
     std::error_code ignored;  // a finished run has nothing to resume
-    fs::remove(directory_ / kCheckpointFile, ignored);
+    if (writer_) fs::remove(directory_ / kCheckpointFile, ignored);
     return write_summary("finished");
   }
+
+  // The summary as summary.json would have it now, without writing it ("running" until the end).
+  json summary() const { return make_summary(sim_.phase() == Phase::done ? "finished" : "running"); }
+
+  const Simulation<D>& simulation() const { return sim_; }
+  Simulation<D>& simulation() { return sim_; }
 
   // Where a restored run stands.
   json describe() const {
@@ -359,15 +385,15 @@ private:
     if (comm_.parallel()) {
       // VTK in pieces: each rank writes its own particles, rank 0 the .pvtp that lists them.
       const std::string piece = fmt::format("{}_{}.vtp", name, comm_.rank());
-      io::write_vtp(directory_ / "snapshots" / piece,
-                    view_of(sim_.particles(), sim_.engine().owned()));
+      if (options_.write_files)
+        io::write_vtp(directory_ / "snapshots" / piece, view_of(sim_.particles(), sim_.engine().owned()));
       std::vector<std::string> pieces;
       for (int r = 0; r < comm_.size(); ++r) pieces.push_back(fmt::format("{}_{}.vtp", name, r));
       if (writer_) io::write_pvtp(directory_ / "snapshots" / (name + ".pvtp"), pieces);
       pvd_.add(sim_.time(), "snapshots/" + name + ".pvtp", writer_);
     } else {
-      io::write_vtp(directory_ / "snapshots" / (name + ".vtp"), view);
-      pvd_.add(sim_.time(), "snapshots/" + name + ".vtp");
+      if (writer_) io::write_vtp(directory_ / "snapshots" / (name + ".vtp"), view);
+      pvd_.add(sim_.time(), "snapshots/" + name + ".vtp", writer_);
     }
     std::string csv, contacts;
     if (scenario_.settings.snapshot_csv) {
@@ -437,6 +463,19 @@ private:
   }
 
   json write_summary(const std::string& status) const {
+    const json summary = make_summary(status);
+    if (!writer_) return summary;
+    if (scenario_.settings.clogging.enabled) {
+      std::string csv = "flow_stopped,detected,avalanche,moved\n";
+      for (const ClogEvent& c : sim_.clogs())
+        csv += fmt::format("{},{},{},{}\n", c.flow_stopped, c.detected, c.avalanche, c.moved);
+      io::write_file_atomically(directory_ / "clogs.csv", csv);
+    }
+    io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
+    return summary;
+  }
+
+  json make_summary(const std::string& status) const {
     const Settings& s = scenario_.settings;
     std::vector<double> times, masses;
     for (const auto& e : sim_.discharge_events()) {
@@ -507,12 +546,6 @@ private:
     if (s.clogging.enabled) {
       summary["clogging"] =
           clogging_summary(sim_.clogs(), s.hopper.orifice, s.sizes.mean_diameter(), s.clogging.clogs);
-      if (writer_) {
-        std::string csv = "flow_stopped,detected,avalanche,moved\n";
-        for (const ClogEvent& c : sim_.clogs())
-          csv += fmt::format("{},{},{},{}\n", c.flow_stopped, c.detected, c.avalanche, c.moved);
-        io::write_file_atomically(directory_ / "clogs.csv", csv);
-      }
     }
     summary["performance"] = {{"particle_steps_per_second", sim_.particle_steps() / std::max(wall, 1e-9)},
                               {"wall_seconds", wall},
@@ -548,7 +581,6 @@ private:
     summary["performance"]["busy_note"] =
         "each rank's seconds in the engine's stages: neighbours (with the ghost exchange), forces, integration";
     summary["log"] = sim_.log();
-    if (writer_) io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
     return summary;
   }
 
@@ -556,7 +588,7 @@ private:
   const RunOptions& options_;
   // Over MPI ranks every rank runs the same loop; rank 0 writes the files.
   const Communicator& comm_ = Communicator::world();
-  const bool writer_ = comm_.rank() == 0;
+  const bool writer_ = comm_.rank() == 0 && options_.write_files;
   Simulation<D> sim_;
   fs::path directory_;
   CsvTable timeseries_, discharge_, snapshot_index_csv_, slices_;
@@ -573,7 +605,7 @@ private:
   std::vector<double> resumed_at_;   // simulated times this run was resumed at
   double next_checkpoint_time_ = INFINITY;
   bool show_progress_ = false;
-  Clock::time_point start_, last_checkpoint_;
+  Clock::time_point start_, last_checkpoint_, last_progress_;
 };
 
 
@@ -597,48 +629,97 @@ void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
 
 }  // namespace
 
-json run_scenario(const io::Scenario& scenario, const RunOptions& options) {
-  if (Communicator::world().rank() == 0) {
+struct RunSession::State {
+  // The runner refers to the scenario and the options: they live here, beside it.
+  io::Scenario scenario;
+  RunOptions options;
+  std::variant<std::unique_ptr<Runner<2>>, std::unique_ptr<Runner<3>>> runner;
+
+  template <class F>
+  decltype(auto) visit(F&& f) const {
+    return std::visit([&](const auto& r) -> decltype(auto) { return f(*r); }, runner);
+  }
+  template <class F>
+  decltype(auto) visit(F&& f) {
+    return std::visit([&](auto& r) -> decltype(auto) { return f(*r); }, runner);
+  }
+  void start(io::ArchiveReader* saved) {
+    if (scenario.settings.dimension == 2) runner = std::make_unique<Runner<2>>(scenario, options, saved);
+    else runner = std::make_unique<Runner<3>>(scenario, options, saved);
+  }
+};
+
+RunSession::RunSession(std::unique_ptr<State> state) : state_(std::move(state)) {}
+RunSession::RunSession(RunSession&&) noexcept = default;
+RunSession& RunSession::operator=(RunSession&&) noexcept = default;
+RunSession::~RunSession() = default;
+
+RunSession::RunSession(const io::Scenario& scenario, const RunOptions& options)
+    : state_(std::make_unique<State>(State{scenario, options, {}})) {
+  if (options.write_files && Communicator::world().rank() == 0) {
     io::prepare_output_directory(options.output_directory);
     fs::remove(options.output_directory / "summary.json");  // a stale summary must not pass for this run's
     write_run_record(scenario, options);
   }
-  if (scenario.settings.dimension == 2) return Runner<2>(scenario, options).run();
-  return Runner<3>(scenario, options).run();
+  state_->start(nullptr);
 }
 
-namespace {
-
-// Restores the run a checkpoint holds, as `resume` does, and hands its Runner to `then`.
-template <class Then>
-json with_restored_run(const io::CheckpointFile& checkpoint, const std::string& source, const RunOptions& options,
-                       Then then) {
-  io::ArchiveReader state(checkpoint.payload(), source);
+RunSession RunSession::restore(const io::CheckpointFile& checkpoint, const std::string& source,
+                               const RunOptions& options) {
+  io::ArchiveReader saved(checkpoint.payload(), source);
   std::string version, settings, scenario_source, base;
   int threads = 0;
-  state(version);
-  state(settings);
-  state(scenario_source);
-  state(base);
-  state(threads);
+  saved(version);
+  saved(settings);
+  saved(scenario_source);
+  saved(base);
+  saved(threads);
   if (version != HOPPERDEM_VERSION)
     throw CheckpointError(fmt::format("checkpoint '{}' was written by hopperdem {}; this is {}, whose results could "
                                       "differ: resume it with hopperdem {}",
                                       source, version, HOPPERDEM_VERSION, version));
-  io::Scenario scenario =
-      io::parse_scenario(settings, scenario_source + " (as saved in " + source + ")", {}, base);
-  if (scenario.settings.dimension != checkpoint.dimension) state.fail("a scenario of another dimension");
-  if (threads < 1 || threads > 1024) state.fail("a thread count outside 1 to 1024");
-  scenario.settings.threads = threads;  // the same partition of the work: the same sums
-  if (checkpoint.dimension == 2) {
-    Runner<2> runner(scenario, options, &state);
-    return then(runner);
-  }
-  Runner<3> runner(scenario, options, &state);
-  return then(runner);
+  auto state = std::make_unique<State>(State{
+      io::parse_scenario(settings, scenario_source + " (as saved in " + source + ")", {}, base), options, {}});
+  if (state->scenario.settings.dimension != checkpoint.dimension) saved.fail("a scenario of another dimension");
+  if (threads < 1 || threads > 1024) saved.fail("a thread count outside 1 to 1024");
+  state->scenario.settings.threads = threads;  // the same partition of the work: the same sums
+  state->start(&saved);
+  return RunSession(std::move(state));
 }
 
-}  // namespace
+int RunSession::dimension() const { return state_->scenario.settings.dimension; }
+const io::Scenario& RunSession::scenario() const { return state_->scenario; }
+bool RunSession::advance(bool record_all) {
+  return state_->visit([&](auto& r) { return r.advance(record_all); });
+}
+json RunSession::run() {
+  return state_->visit([](auto& r) { return r.run(); });
+}
+json RunSession::finish() {
+  return state_->visit([](auto& r) { return r.finish(); });
+}
+json RunSession::interrupt() {
+  return state_->visit([](auto& r) { return r.interrupt(); });
+}
+json RunSession::summary() const {
+  return state_->visit([](const auto& r) { return r.summary(); });
+}
+json RunSession::describe() const {
+  return state_->visit([](const auto& r) { return r.describe(); });
+}
+void RunSession::checkpoint(const fs::path& file) {
+  state_->visit([&](auto& r) { r.write_checkpoint(file); });
+}
+template <int D>
+Simulation<D>& RunSession::simulation() {
+  return std::get<std::unique_ptr<Runner<D>>>(state_->runner)->simulation();
+}
+template Simulation<2>& RunSession::simulation<2>();
+template Simulation<3>& RunSession::simulation<3>();
+
+json run_scenario(const io::Scenario& scenario, const RunOptions& options) {
+  return RunSession(scenario, options).run();
+}
 
 std::string run_status(const fs::path& run_directory) {
   std::ifstream in(run_directory / "summary.json");
@@ -657,15 +738,13 @@ json resume_run(const RunOptions& options) {
                                       : status == "interrupted" ? "the interrupted run's checkpoint has been removed"
                                                                 : "it holds no resumable run"));
   }
-  return with_restored_run(io::read_checkpoint(file), file.string(), options, [&](auto& runner) {
-    fs::remove(options.output_directory / "summary.json");  // the run is live again
-    return runner.run();
-  });
+  RunSession session = RunSession::restore(io::read_checkpoint(file), file.string(), options);
+  fs::remove(options.output_directory / "summary.json");  // the run is live again
+  return session.run();
 }
 
 json inspect_checkpoint(std::string_view bytes, const std::string& source, const RunOptions& options) {
-  return with_restored_run(io::decode_checkpoint(std::string(bytes), source), source, options,
-                           [](auto& runner) { return runner.describe(); });
+  return RunSession::restore(io::decode_checkpoint(std::string(bytes), source), source, options).describe();
 }
 
 std::string format_report(const json& summary) {

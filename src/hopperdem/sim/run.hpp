@@ -3,11 +3,13 @@
 // snapshots (.vtp + .pvd, optionally CSV) and summary.json, with a live progress line.
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "hopperdem/io/checkpoint.hpp"
 #include "hopperdem/io/scenario.hpp"
 
 namespace hopperdem {
@@ -26,6 +28,9 @@ struct RunOptions {
   // Asked after every step; true ends the run as interrupted: the checkpoint and the outputs so
   // far are written and summary.json says "interrupted" (the command line's signal handler).
   std::function<bool()> interrupted;
+  // false: no files at all (a run driven from Python for its arrays and its summary alone);
+  // the run still measures everything summary.json would hold.
+  bool write_files = true;
 };
 
 // Mean discharge rate over the quasi-steady window (SPEC §6): least-squares slope of the
@@ -38,6 +43,49 @@ struct DischargeRate {
 };
 DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::vector<double>& masses, double open,
                                   double skip, double end_fraction, double mass_at_open);
+
+template <int D>
+class Simulation;
+
+// A run driven from outside, a step at a time (the Python module): the command line's run cut
+// at its steps. It writes what `hopperdem run` writes, in the same bytes, however it is driven.
+class RunSession {
+public:
+  // A new run: prepares the output folder and writes run.json, the initial timeseries row and
+  // snapshot, as `hopperdem run` does.
+  RunSession(const io::Scenario& scenario, const RunOptions& options);
+  // The run a checkpoint holds (every check that resume makes), its outputs going on in
+  // options.output_directory. Throws CheckpointError.
+  static RunSession restore(const io::CheckpointFile& checkpoint, const std::string& source, const RunOptions& options);
+  RunSession(RunSession&&) noexcept;
+  RunSession& operator=(RunSession&&) noexcept;
+  ~RunSession();
+
+  int dimension() const;
+  const io::Scenario& scenario() const;
+  // One step and the outputs due after it; every contact of its force pass is recorded when
+  // `record_all`. False once the run has ended: then finish() writes the end's outputs.
+  bool advance(bool record_all = false);
+  nlohmann::ordered_json finish();
+  // To the end (or options.interrupted) and finish: the command line's run.
+  nlohmann::ordered_json run();
+  // Writes the checkpoint into the output folder and a summary that says "interrupted".
+  nlohmann::ordered_json interrupt();
+  // summary.json's contents as of now, "running" until the end; nothing is written.
+  nlohmann::ordered_json summary() const;
+  // Dimension, time, phase and particle count.
+  nlohmann::ordered_json describe() const;
+  // The whole state, resumable bit for bit (restore), to `file`.
+  void checkpoint(const std::filesystem::path& file);
+  // The experiment and its engine; D must be dimension().
+  template <int D>
+  Simulation<D>& simulation();
+
+private:
+  struct State;
+  explicit RunSession(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
 
 // Throws SimulationError (blow-up) or OutputError; returns the contents of summary.json, whose
 // "status" is "finished" or "interrupted".
