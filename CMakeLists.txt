@@ -13,6 +13,7 @@ option(HOPPERDEM_BUILD_BENCHMARKS "Build the benchmarks (bench/)" ON)
 option(HOPPERDEM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HOPPERDEM_FUZZ "Build the libFuzzer targets (fuzz/; clang only)" OFF)
 option(HOPPERDEM_MPI "Run over MPI ranks (OpenMPI, libopenmpi-dev) when found" ON)
+option(HOPPERDEM_PYTHON "Build the Python module (pybind11-dev, python3-dev) when found" ON)
 
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -64,6 +65,8 @@ add_library(hopperdem_core
   src/hopperdem/sim/run.cpp
 )
 target_include_directories(hopperdem_core PUBLIC src)
+# The Python module links it into a shared object.
+set_target_properties(hopperdem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_definitions(hopperdem_core PUBLIC
   HOPPERDEM_VERSION="${PROJECT_VERSION}" HOPPERDEM_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 target_link_libraries(hopperdem_core PUBLIC tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB
@@ -92,4 +95,20 @@ endif()
 
 if(HOPPERDEM_FUZZ)
   add_subdirectory(fuzz)
+endif()
+
+# Not under the sanitizers: Python would need their runtime preloaded.
+if(HOPPERDEM_PYTHON AND NOT HOPPERDEM_SANITIZE AND NOT HOPPERDEM_FUZZ)
+  # Debian's interpreter, with its numpy and pytest, rather than whichever python3 is first on PATH.
+  if(NOT Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG)
+  if(Python_FOUND AND pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "hopperdem: no Python module (needs pybind11-dev and python3-dev)")
+  endif()
 endif()

@@ -1,0 +1,20 @@
+# The Python module: build/python/hopperdem/ is the package (`import hopperdem` with that folder
+# on the path; scripts/setup.sh puts it there for Debian's /usr/bin/python3).
+pybind11_add_module(hopperdem_python module.cpp)
+set_target_properties(hopperdem_python PROPERTIES OUTPUT_NAME _core
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hopperdem)
+target_link_libraries(hopperdem_python PRIVATE hopperdem_core)
+configure_file(hopperdem/__init__.py ${CMAKE_BINARY_DIR}/python/hopperdem/__init__.py COPYONLY)
+
+if(HOPPERDEM_BUILD_TESTS)
+  # One ctest entry per pytest file; they run the command line beside the module, and the
+  # threads of both, so they take the "cores" lock as the command-line tests do.
+  file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
+  foreach(test_file ${python_tests})
+    get_filename_component(name ${test_file} NAME_WE)
+    add_test(NAME Python.${name}
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
+    set_tests_properties(Python.${name} PROPERTIES RESOURCE_LOCK cores ENVIRONMENT
+      "PYTHONPATH=${CMAKE_BINARY_DIR}/python;HOPPERDEM_BINARY=$<TARGET_FILE:hopperdem>;HOPPERDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endforeach()
+endif()

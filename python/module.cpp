@@ -1,0 +1,586 @@
+// hopperdem's Python module (`import hopperdem`): scenarios checked as the command line checks
+// them, the command line's run driven a step at a time, and the engine's arrays as read-only
+// numpy views. The Python-facing documentation is docs/python.md.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hopperdem/io/checkpoint.hpp"
+#include "hopperdem/io/errors.hpp"
+#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/io/scenario_table.hpp"
+#include "hopperdem/measure/theory.hpp"
+#include "hopperdem/sim/run.hpp"
+#include "hopperdem/sim/simulation.hpp"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+
+namespace hopperdem::python {
+namespace {
+
+template <class>
+struct dimension_of;
+template <int D>
+struct dimension_of<Simulation<D>> {
+  static constexpr int value = D;
+};
+
+py::object to_python(const json& value) { return py::module_::import("json").attr("loads")(value.dump()); }
+
+std::string type_name(py::handle value) { return py::str(py::type::of(value).attr("__name__")); }
+
+// A Python value as a TOML value, held as {v = value}; numbers of numpy count as numbers.
+// `path` names the setting in errors.
+toml::table to_toml(py::handle value, const std::string& path, const std::string& source);
+
+void fill_table(toml::table& table, const py::dict& values, const std::string& prefix, const std::string& source) {
+  for (const auto& [key_object, value] : values) {
+    if (!py::isinstance<py::str>(key_object))
+      throw InputError(fmt::format("{}: key {} under '{}' is a {}, not a string", source,
+                                   std::string(py::repr(key_object)), prefix, type_name(key_object)));
+    const std::string key = key_object.cast<std::string>();
+    // "hopper.orifice": 6 is hopper = {orifice = 6}
+    toml::table* target = &table;
+    std::string leaf = key;
+    for (auto dot = leaf.find('.'); dot != std::string::npos; dot = leaf.find('.')) {
+      const std::string part = leaf.substr(0, dot);
+      if (!target->contains(part) || !(*target)[part].is_table()) target->insert_or_assign(part, toml::table{});
+      target = (*target)[part].as_table();
+      leaf = leaf.substr(dot + 1);
+    }
+    const std::string path = prefix.empty() ? key : prefix + "." + key;
+    if (py::isinstance<py::dict>(value) && target->contains(leaf) && (*target)[leaf].is_table()) {
+      fill_table(*(*target)[leaf].as_table(), value.cast<py::dict>(), path, source);
+      continue;
+    }
+    toml::table held = to_toml(value, path, source);
+    target->insert_or_assign(leaf, std::move(*held.get("v")));
+  }
+}
+
+toml::table to_toml(py::handle value, const std::string& path, const std::string& source) {
+  const py::module_ numpy = py::module_::import("numpy");
+  const py::object object = py::reinterpret_borrow<py::object>(value);
+  toml::table held;
+  if (py::isinstance<py::str>(value)) {
+    held.insert("v", value.cast<std::string>());
+  } else if (py::isinstance<py::dict>(value)) {
+    toml::table table;
+    fill_table(table, value.cast<py::dict>(), path, source);
+    held.insert("v", std::move(table));
+  } else if (py::isinstance<py::bool_>(value) || py::isinstance(value, numpy.attr("bool_"))) {
+    held.insert("v", py::bool_(object).cast<bool>());
+  } else if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value) || py::isinstance<py::array>(value)) {
+    toml::array array;
+    for (py::handle item : py::iter(value)) {
+      toml::table element = to_toml(item, path, source);
+      array.push_back(std::move(*element.get("v")));
+    }
+    held.insert("v", std::move(array));
+  } else if (py::isinstance<py::int_>(value) || py::isinstance(value, numpy.attr("integer"))) {
+    held.insert("v", py::int_(object).cast<std::int64_t>());
+  } else if (py::isinstance<py::float_>(value) || py::isinstance(value, numpy.attr("floating"))) {
+    held.insert("v", py::float_(object).cast<double>());
+  } else {
+    throw InputError(fmt::format("{}: setting '{}' = {} is not allowed: a {} is no setting's value (allowed: a "
+                                 "number, True or False, a string, a list of numbers, a dict)",
+                                 source, path, std::string(py::repr(value)), type_name(value)));
+  }
+  return held;
+}
+
+// A Python value as TOML source text ("6", "'hertz'", "[1.0, 2.0]").
+std::string toml_text(py::handle value, const std::string& key, const std::string& source) {
+  std::ostringstream out;
+  out << toml::toml_formatter{to_toml(value, key, source)};
+  const std::string text = out.str();
+  return text.substr(text.find('=') + 2);
+}
+
+// A scenario as the command line reads it, from a file or a dictionary, with the overrides
+// of `set` on top; re-checked whole at every `set`.
+class PyScenario {
+public:
+  static PyScenario load(const fs::path& file) {
+    PyScenario s(file.string(), file.parent_path());
+    s.text_ = io::read_scenario_file(file);
+    s.resolve();
+    return s;
+  }
+  static PyScenario from_dict(const py::dict& values, const fs::path& base_directory) {
+    PyScenario s("Scenario.from_dict", base_directory);
+    fill_table(s.table_, values, "", s.source_);
+    s.resolve();
+    return s;
+  }
+  static PyScenario from_toml(const std::string& text, const std::string& source, const fs::path& base_directory) {
+    PyScenario s(source, base_directory);
+    s.text_ = text;
+    s.resolve();
+    return s;
+  }
+
+  // Nothing changes when the new value is refused.
+  void set(const std::string& key, py::handle value) {
+    const std::string name = fmt::format("Scenario.set('{}', {})", key, std::string(py::repr(value)));
+    overrides_.push_back(key + "=" + toml_text(value, key, name));
+    names_.push_back(name);
+    try {
+      resolve();
+    } catch (...) {
+      overrides_.pop_back();
+      names_.pop_back();
+      throw;
+    }
+  }
+
+  const io::Scenario& resolved() const { return resolved_; }
+  const std::vector<std::string>& overrides() const { return overrides_; }
+
+  py::object get(const std::string& key) const {
+    for (const auto& [k, value] : resolved_.resolved)
+      if (k == key) return std::visit([](const auto& v) -> py::object { return py::cast(v); }, value);
+    throw py::key_error(fmt::format("no setting '{}' (hopperdem settings lists them all)", key));
+  }
+
+private:
+  PyScenario(std::string source, fs::path base) : source_(std::move(source)), base_(std::move(base)) {}
+  void resolve() {
+    resolved_ = text_ ? io::parse_scenario(*text_, source_, overrides_, base_, names_)
+                      : io::scenario_from_table(table_, source_, overrides_, base_, names_);
+  }
+
+  std::string source_;
+  fs::path base_;
+  std::optional<std::string> text_;  // a file's or a string's text; else table_
+  toml::table table_;
+  std::vector<std::string> overrides_, names_;
+  io::Scenario resolved_;
+};
+
+// What a numpy view looks into while the engine still holds it. Before the engine next moves,
+// the view is handed the buffer it shows (`kept`) and the engine goes on with a copy: a view
+// always shows the state at the moment it was taken, and never memory the engine has freed.
+struct ViewGuard {
+  std::shared_ptr<const void> kept;
+  py::object owner;  // the Simulation, kept alive while its memory is looked into
+};
+
+py::dtype structured(const std::vector<std::tuple<const char*, std::string, std::size_t>>& fields, std::size_t size) {
+  py::list names, formats, offsets;
+  for (const auto& [name, format, offset] : fields) {
+    names.append(name);
+    formats.append(format);
+    offsets.append(offset);
+  }
+  py::dict spec;
+  spec["names"] = names;
+  spec["formats"] = formats;
+  spec["offsets"] = offsets;
+  spec["itemsize"] = size;
+  return py::dtype::from_args(spec);
+}
+
+template <int D>
+py::dtype contact_dtype() {
+  using R = ContactRecord<D>;
+  const std::string vec = fmt::format("({},)f8", D);
+  return structured({{"wall", "?", offsetof(R, wall)},
+                     {"a", "u8", offsetof(R, a)},
+                     {"b", "u8", offsetof(R, b)},
+                     {"point", vec, offsetof(R, point)},
+                     {"normal", vec, offsetof(R, normal)},
+                     {"force", vec, offsetof(R, force_on_a)},
+                     {"normal_force", "f8", offsetof(R, elastic_normal)},
+                     {"tangential_force", vec, offsetof(R, tangential)},
+                     {"tangential_displacement", vec, offsetof(R, displacement)},
+                     {"displacement_limit", "f8", offsetof(R, displacement_limit)}},
+                    sizeof(R));
+}
+
+py::dtype discharge_dtype() {
+  using E = DischargeEvent;
+  return structured({{"id", "u8", offsetof(E, id)},
+                     {"time", "f8", offsetof(E, time)},
+                     {"mass", "f8", offsetof(E, mass)},
+                     {"inserted", "f8", offsetof(E, inserted)},
+                     {"species", "i4", offsetof(E, species)}},
+                    sizeof(E));
+}
+
+// The particles' arrays at one moment, each a read-only view (rows: the engine's slots).
+struct ParticleArrays {
+  py::object position, velocity, angular_velocity, diameter, mass, id, species, inserted;
+  std::size_t count = 0;
+};
+
+struct StepLimits {
+  std::function<bool(std::uint64_t)> more;  // another step after these many?
+  std::function<bool(std::uint64_t)> last;  // is the step after these many the last?
+};
+
+class PySimulation {
+  // f(the Simulation<D>), D the run's dimension
+  template <class F>
+  decltype(auto) with_simulation(F&& f) const {
+    auto& session = const_cast<RunSession&>(session_);
+    return session.dimension() == 2 ? f(std::as_const(session.simulation<2>()))
+                                    : f(std::as_const(session.simulation<3>()));
+  }
+  template <class F>
+  decltype(auto) with_simulation(F&& f) {
+    return session_.dimension() == 2 ? f(session_.simulation<2>()) : f(session_.simulation<3>());
+  }
+
+public:
+  PySimulation(const PyScenario& scenario, std::optional<fs::path> out, bool progress, double checkpoint_seconds,
+               double checkpoint_interval)
+      : session_(scenario.resolved(), options(out, progress, checkpoint_seconds, checkpoint_interval,
+                                             scenario.overrides())),
+        out_(std::move(out)) {}
+
+  // `path`: a run's folder (its checkpoint.bin; the run goes on there, as `hopperdem resume`)
+  // or a checkpoint file (the outputs go to `out`, none without).
+  static std::unique_ptr<PySimulation> resume(const fs::path& path, std::optional<fs::path> out, bool progress,
+                                              double checkpoint_seconds, double checkpoint_interval) {
+    fs::path file = path;
+    if (fs::is_directory(path)) {
+      file = path / "checkpoint.bin";
+      if (!out) out = path;
+      if (!fs::exists(file))
+        throw CheckpointError(fmt::format("'{}' has no checkpoint.bin: {}", path.string(),
+                                          run_status(path) == "finished" ? "the run there has finished"
+                                                                         : "it holds no resumable run"));
+    }
+    RunSession session =
+        RunSession::restore(io::read_checkpoint(file), file.string(), options(out, progress, checkpoint_seconds,
+                                                                                checkpoint_interval, {}));
+    if (out) fs::remove(*out / "summary.json");  // the run is live again
+    return std::unique_ptr<PySimulation>(new PySimulation(std::move(session), std::move(out)));
+  }
+
+  bool step(std::uint64_t n, const py::object& callback, std::uint64_t every) {
+    return drive({[n](std::uint64_t done) { return done < n; }, [n](std::uint64_t done) { return done + 1 == n; }},
+                 callback, every);
+  }
+  bool run_until(double time, const py::object& callback, std::uint64_t every) {
+    const double dt = session_.scenario().settings.step;
+    return drive({[=, this](std::uint64_t) { return this->time() < time - 0.5 * dt; },
+                  [=, this](std::uint64_t) { return this->time() + 1.5 * dt >= time; }},
+                 callback, every);
+  }
+  py::object run(const py::object& callback, std::uint64_t every) {
+    drive({[](std::uint64_t) { return true; }, [](std::uint64_t) { return false; }}, callback, every);
+    return summary();
+  }
+
+  py::object summary() const { return to_python(final_summary_ ? *final_summary_ : session_.summary()); }
+  void checkpoint(const fs::path& file) { session_.checkpoint(file); }
+
+  int dimension() const { return session_.dimension(); }
+  bool finished() const { return final_summary_.has_value(); }
+  double time() const {
+    return with_simulation([](const auto& s) { return s.time(); });
+  }
+  std::uint64_t step_count() const {
+    return with_simulation([](const auto& s) { return s.step_count(); });
+  }
+  std::string phase() const {
+    return with_simulation([](const auto& s) { return std::string(phase_name(s.phase())); });
+  }
+  std::optional<fs::path> out() const { return out_; }
+  py::object settings() const { return to_python(json::parse(io::resolved_as_json(session_.scenario()))); }
+
+  ParticleArrays particles() {
+    return with_simulation([&](auto& s) {
+      constexpr int D = dimension_of<std::remove_cvref_t<decltype(s)>>::value;
+      Particles<D>& p = s.particles();
+      const auto n = static_cast<py::ssize_t>(p.size());
+      const py::ssize_t row = sizeof(Vec<D>), f8 = sizeof(double);
+      ParticleArrays a;
+      a.count = p.size();
+      a.position = view(p.position, py::dtype("f8"), {n, D}, {row, f8});
+      a.velocity = view(p.velocity, py::dtype("f8"), {n, D}, {row, f8});
+      if constexpr (D == 2) a.angular_velocity = view(p.angular_velocity, py::dtype("f8"), {n}, {f8});
+      else a.angular_velocity = view(p.angular_velocity, py::dtype("f8"), {n, 3}, {row, f8});
+      a.diameter = view(p.diameter, py::dtype("f8"), {n}, {f8});
+      a.mass = view(p.mass, py::dtype("f8"), {n}, {f8});
+      a.id = view(p.id, py::dtype("u8"), {n}, {static_cast<py::ssize_t>(sizeof(ParticleId))});
+      a.species = view(p.species, py::dtype("i4"), {n}, {static_cast<py::ssize_t>(sizeof(std::int32_t))});
+      a.inserted = view(p.inserted, py::dtype("f8"), {n}, {f8});
+      return a;
+    });
+  }
+  py::object contacts() {
+    return with_simulation([&](auto& s) -> py::object {
+      constexpr int D = dimension_of<std::remove_cvref_t<decltype(s)>>::value;
+      // the engine's own list: a view into it (contact_records() is const for the outputs)
+      auto& records = const_cast<std::vector<ContactRecord<D>>&>(s.contact_records());
+      const auto n = static_cast<py::ssize_t>(records.size());
+      return view(records, contact_dtype<D>(), {n}, {static_cast<py::ssize_t>(sizeof(ContactRecord<D>))});
+    });
+  }
+  py::object discharge() {
+    return with_simulation([&](auto& s) -> py::object {
+      auto& events = const_cast<std::vector<DischargeEvent>&>(s.discharge_events());
+      const auto n = static_cast<py::ssize_t>(events.size());
+      return view(events, discharge_dtype(), {n}, {static_cast<py::ssize_t>(sizeof(DischargeEvent))});
+    });
+  }
+
+  std::string repr() const {
+    return fmt::format("<hopperdem.Simulation {}D, t = {:.4g}, {}, {} particles inside, {} discharged>", dimension(),
+                       time(), phase(), with_simulation([](const auto& s) { return s.particles_inside(); }),
+                       with_simulation([](const auto& s) { return s.discharge_events().size(); }));
+  }
+
+private:
+  PySimulation(RunSession session, std::optional<fs::path> out) : session_(std::move(session)), out_(std::move(out)) {}
+
+  static RunOptions options(const std::optional<fs::path>& out, bool progress, double checkpoint_seconds,
+                            double checkpoint_interval, const std::vector<std::string>& overrides) {
+    RunOptions o;
+    o.write_files = out.has_value();
+    if (out) o.output_directory = *out;
+    o.progress = progress;
+    o.overrides = overrides;
+    o.checkpoint = {checkpoint_interval, checkpoint_seconds};
+    return o;
+  }
+
+
+  // The steps, the GIL released, back in Python every 50 ms for Ctrl-C and every `every` steps
+  // for the callback (which stops the stepping by returning False). The step before Python code
+  // runs records all its contacts (`contacts`). True while the run goes on.
+  bool drive(const StepLimits& limits, const py::object& callback, std::uint64_t every) {
+    if (every == 0) throw py::value_error("every must be at least 1");
+    release_views();
+    const bool calls_back = !callback.is_none();
+    std::uint64_t done = 0;
+    while (!finished() && limits.more(done)) {
+      bool going = true, call_back = false;
+      {
+        py::gil_scoped_release unlocked;
+        const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(50);
+        do {
+          const bool record = limits.last(done) || (calls_back && (done + 1) % every == 0);
+          going = session_.advance(record);
+          ++done;
+          call_back = calls_back && done % every == 0;
+        } while (going && !call_back && limits.more(done) && std::chrono::steady_clock::now() < until);
+        if (!going) final_summary_ = session_.finish();
+      }
+      if (PyErr_CheckSignals() != 0) stop_on_keyboard_interrupt();
+      if (call_back && going) {
+        py::object result;
+        try {
+          result = callback(py::cast(this, py::return_value_policy::reference));
+        } catch (py::error_already_set& error) {
+          if (!error.matches(PyExc_KeyboardInterrupt)) throw;
+          error.restore();  // Ctrl-C during the callback: between two steps, as good a stop
+          stop_on_keyboard_interrupt();
+        }
+        release_views();  // the callback's views, before the engine moves on
+        if (result.is(py::bool_(false))) break;
+      }
+    }
+    return !finished();
+  }
+
+  // Ctrl-C (the KeyboardInterrupt pending): the run stops at the end of a step, checkpointed
+  // where it writes files; the KeyboardInterrupt's note says where and how to go on.
+  [[noreturn]] void stop_on_keyboard_interrupt() {
+    PyObject *type, *value, *trace;
+    PyErr_Fetch(&type, &value, &trace);
+    PyErr_NormalizeException(&type, &value, &trace);
+    std::string note;
+    if (out_) {
+      session_.interrupt();
+      note = fmt::format("hopperdem: stopped at t = {:.4f}; checkpoint and outputs so far in {}; go on with "
+                         "hopperdem.Simulation.resume('{}') or `hopperdem resume {}`",
+                         time(), out_->string(), out_->string(), out_->string());
+    } else {
+      note = fmt::format("hopperdem: stopped at t = {:.4f}, at the end of a step; the simulation is intact: step it "
+                         "again, or save it with sim.checkpoint(path)",
+                         time());
+    }
+    if (value && PyObject_HasAttrString(value, "add_note")) {
+      PyObject* result = PyObject_CallMethod(value, "add_note", "s", note.c_str());
+      Py_XDECREF(result);
+    }
+    PyErr_Restore(type, value, trace);
+    throw py::error_already_set();
+  }
+
+  template <class T>
+  py::object view(std::vector<T>& field, const py::dtype& dtype, std::vector<py::ssize_t> shape,
+                  std::vector<py::ssize_t> strides) {
+    auto guard = std::make_shared<ViewGuard>();
+    guard->owner = py::cast(this, py::return_value_policy::reference);
+    views_.push_back({guard, &field, [&field] {
+                        auto kept = std::make_shared<std::vector<T>>(std::move(field));
+                        field = *kept;
+                        return std::shared_ptr<const void>(kept);
+                      }});
+    py::capsule base(new std::shared_ptr<ViewGuard>(guard),
+                     [](void* p) { delete static_cast<std::shared_ptr<ViewGuard>*>(p); });
+    py::array array(dtype, std::move(shape), std::move(strides), field.empty() ? nullptr : field.data(), base);
+    array.attr("setflags")(py::arg("write") = false);
+    return array;
+  }
+
+  // Hands each live view the buffer it shows (one copy per array looked at), before a step.
+  void release_views() {
+    std::map<const void*, std::shared_ptr<const void>> kept;
+    for (LiveView& v : views_)
+      if (const auto guard = v.guard.lock()) {
+        auto& buffer = kept[v.field];
+        if (!buffer) buffer = v.detach();
+        guard->kept = buffer;
+        guard->owner = py::none();
+      }
+    views_.clear();
+  }
+
+  struct LiveView {
+    std::weak_ptr<ViewGuard> guard;
+    const void* field;
+    std::function<std::shared_ptr<const void>()> detach;
+  };
+
+  RunSession session_;
+  std::optional<fs::path> out_;
+  std::optional<json> final_summary_;
+  std::vector<LiveView> views_;  // taken since the last step
+};
+
+}  // namespace
+}  // namespace hopperdem::python
+
+PYBIND11_MODULE(_core, m) {
+  using namespace hopperdem;
+  using namespace hopperdem::python;
+  m.doc() = "hopperdem: discrete element simulation of the filling and discharge of hoppers (docs/python.md)";
+  m.attr("__version__") = HOPPERDEM_VERSION;
+
+  const py::object input_error = py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+  py::register_exception<CheckpointError>(m, "CheckpointError", input_error);
+  py::register_exception<SimulationError>(m, "SimulationError", PyExc_RuntimeError);
+  py::register_exception<OutputError>(m, "OutputError", PyExc_OSError);
+
+  py::class_<PyScenario>(m, "Scenario", "A scenario: settings checked as `hopperdem check` checks them")
+      .def_static("load", &PyScenario::load, py::arg("path"), "Reads a scenario file (TOML)")
+      .def_static("from_dict", &PyScenario::from_dict, py::arg("settings"), py::arg("base_directory") = ".",
+                  "A scenario from nested dicts ({'hopper': {'orifice': 6}}) or dotted keys ({'hopper.orifice': 6}); "
+                  "relative file paths are taken from base_directory")
+      .def_static("from_toml", &PyScenario::from_toml, py::arg("text"), py::arg("source") = "Scenario.from_toml",
+                  py::arg("base_directory") = ".", "A scenario from TOML text")
+      .def(
+          "set",
+          [](PyScenario& s, const std::string& key, py::handle value) -> PyScenario& {
+            s.set(key, value);
+            return s;
+          },
+          py::arg("key"), py::arg("value"), py::return_value_policy::reference_internal,
+          "Overrides one setting, as --set does; returns the scenario. InputError (nothing changed) when refused")
+      .def("copy", [](const PyScenario& s) { return s; })
+      .def("__copy__", [](const PyScenario& s) { return s; })
+      .def("__getitem__", &PyScenario::get, py::arg("key"))
+      .def_property_readonly("dimension", [](const PyScenario& s) { return s.resolved().settings.dimension; })
+      .def_property_readonly("source", [](const PyScenario& s) { return s.resolved().source; })
+      .def_property_readonly("overrides", &PyScenario::overrides)
+      .def_property_readonly("settings",
+                             [](const PyScenario& s) { return to_python(json::parse(io::resolved_as_json(s.resolved()))); },
+                             "Every setting resolved, defaults included (run.json's 'settings')")
+      .def_property_readonly("toml", [](const PyScenario& s) { return io::resolved_as_toml(s.resolved()); },
+                             "Every setting resolved, as TOML (what `hopperdem check` prints)")
+      .def_property_readonly("time_step_limit", [](const PyScenario& s) { return s.resolved().time_step_limit; })
+      .def("__repr__", [](const PyScenario& s) {
+        return fmt::format("<hopperdem.Scenario {} ({}D{})>", s.resolved().source, s.resolved().settings.dimension,
+                           s.overrides().empty() ? "" : fmt::format(", {} set", s.overrides().size()));
+      });
+
+  py::class_<ParticleArrays>(m, "ParticleArrays",
+                             "The particles at one moment, read-only numpy views (one row per particle held)")
+      .def_readonly("position", &ParticleArrays::position)
+      .def_readonly("velocity", &ParticleArrays::velocity)
+      .def_readonly("angular_velocity", &ParticleArrays::angular_velocity)
+      .def_readonly("diameter", &ParticleArrays::diameter)
+      .def_readonly("mass", &ParticleArrays::mass)
+      .def_readonly("id", &ParticleArrays::id)
+      .def_readonly("species", &ParticleArrays::species)
+      .def_readonly("inserted", &ParticleArrays::inserted)
+      .def("__len__", [](const ParticleArrays& a) { return a.count; });
+
+  const char* callback_help = "callback(sim) every `every` steps; returning False stops the stepping";
+  py::class_<PySimulation>(m, "Simulation", "A run of a scenario, stepped from Python")
+      .def(py::init<const PyScenario&, std::optional<fs::path>, bool, double, double>(), py::arg("scenario"),
+           py::kw_only(), py::arg("out") = py::none(), py::arg("progress") = false,
+           py::arg("checkpoint_seconds") = 600.0, py::arg("checkpoint_interval") = 0.0,
+           "out: the folder for the outputs `hopperdem run` writes (None: no files); checkpoints every "
+           "checkpoint_seconds of wall clock and checkpoint_interval of simulated time (0: off)")
+      .def_static("resume", &PySimulation::resume, py::arg("path"), py::kw_only(), py::arg("out") = py::none(),
+                  py::arg("progress") = false, py::arg("checkpoint_seconds") = 600.0,
+                  py::arg("checkpoint_interval") = 0.0,
+                  "A run from a run folder's checkpoint (it goes on there) or from a checkpoint file (outputs to out)")
+      .def("step", &PySimulation::step, py::arg("n") = 1, py::kw_only(), py::arg("callback") = py::none(),
+           py::arg("every") = 1, callback_help)
+      .def("run_until", &PySimulation::run_until, py::arg("time"), py::kw_only(), py::arg("callback") = py::none(),
+           py::arg("every") = 1, callback_help)
+      .def("run", &PySimulation::run, py::kw_only(), py::arg("callback") = py::none(), py::arg("every") = 1,
+           "Steps to the end; returns the summary")
+      .def("summary", &PySimulation::summary, "summary.json's contents as of now ('status': running or finished)")
+      .def("checkpoint", &PySimulation::checkpoint, py::arg("path"), "Saves the whole state (Simulation.resume)")
+      .def_property_readonly("dimension", &PySimulation::dimension)
+      .def_property_readonly("time", &PySimulation::time)
+      .def_property_readonly("phase", &PySimulation::phase, "fill, settle, discharge or done")
+      .def_property_readonly("step_count", &PySimulation::step_count)
+      .def_property_readonly("finished", &PySimulation::finished)
+      .def_property_readonly("out", &PySimulation::out)
+      .def_property_readonly("settings", &PySimulation::settings)
+      .def_property_readonly("particles", &PySimulation::particles)
+      .def_property_readonly("contacts", &PySimulation::contacts,
+                             "The contacts of the last step before Python code ran, a structured array")
+      .def_property_readonly("discharge", &PySimulation::discharge,
+                             "Each particle out so far: id, time, mass, inserted, species (discharge.csv)")
+      .def("__repr__", &PySimulation::repr);
+
+  // Shown as hopperdem.X, where they are documented, rather than hopperdem._core.X.
+  for (const char* name : {"InputError", "CheckpointError", "SimulationError", "OutputError", "Scenario",
+                           "ParticleArrays", "Simulation"})
+    m.attr(name).attr("__module__") = "hopperdem";
+
+  m.def(
+      "fit_beverloo",
+      [](int dimension, const std::vector<double>& orifices, const std::vector<double>& rates, double bulk_density,
+         double diameter, double rose_tanaka, double g) {
+        const theory::BeverlooFit fit =
+            theory::fit_beverloo(dimension, orifices, rates, bulk_density, diameter, rose_tanaka, g);
+        py::dict d;
+        d["coefficient"] = fit.coefficient;
+        d["k"] = fit.k;
+        d["r2"] = fit.r2;
+        return d;
+      },
+      py::arg("dimension"), py::arg("orifices"), py::arg("rates"), py::arg("bulk_density"), py::arg("diameter"),
+      py::arg("rose_tanaka") = 1.0, py::arg("g") = 1.0,
+      "Beverloo's C and k (and R²) from rates over orifices, as `hopperdem sweep` fits them");
+  m.def("particle_density", &theory::particle_density, py::arg("dimension"),
+        "The particles' material density: mass 1 for diameter 1 (4/pi in 2D, 6/pi in 3D)");
+}

@@ -1,0 +1,55 @@
+"""The examples in examples/python/ run and give what they promise, on small hoppers."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from conftest import SOURCE
+
+# A flat-bottomed 2D bin of 400 discs: the Beverloo regime at B = 4 to 7 discs, quickly.
+SWEEP_HOPPER = """[simulation]
+dimension = 2
+[particles]
+count = 400
+[hopper]
+diameter = 24
+orifice = 5
+half_angle = 90
+height = 40
+[time]
+open = 12
+stop = 30
+[fill]
+rate = 80
+"""
+
+
+def run_example(name, *args):
+    result = subprocess.run([sys.executable, str(SOURCE / "examples" / "python" / name), *map(str, args)],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return result.stdout
+
+
+def test_the_beverloo_sweep_fits_the_rates(tmp_path):
+    scenario = tmp_path / "bin.toml"
+    scenario.write_text(SWEEP_HOPPER)
+    output = run_example("beverloo_sweep.py", scenario, "--orifices", "4,5,6,7", "--out", tmp_path / "sweep")
+    assert "Beverloo: C = " in output
+    report = json.loads((tmp_path / "sweep" / "beverloo.json").read_text())
+    rates = [run["rate"] for run in report["runs"]]
+    assert len(rates) == 4 and all(r > 0 for r in rates) and np.all(np.diff(rates) > 0)
+    fit = report["fit"]
+    assert fit["r2"] > 0.95
+    assert 0.3 < fit["coefficient"] < 3 and -1 < fit["k"] < 3  # Beverloo's law, not a line through anything
+    assert (tmp_path / "sweep" / "beverloo.png").stat().st_size > 10_000
+
+
+def test_the_bed_picture_is_drawn(tmp_path):
+    scenario = tmp_path / "bin.toml"
+    scenario.write_text(SWEEP_HOPPER.replace("count = 400", "count = 150").replace("open = 12", "open = 5")
+                        .replace("stop = 30", "stop = 10"))
+    output = run_example("plot_bed.py", scenario, "--out", tmp_path / "bed")
+    assert "wrote" in output
+    assert (tmp_path / "bed" / "bed.png").stat().st_size > 20_000

@@ -1,0 +1,183 @@
+"""The run from Python: the command line's bytes however it is driven, the arrays, checkpoints."""
+import csv
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import hopperdem
+from conftest import SOURCE, result_files, run_command_line
+
+
+def test_run_writes_the_command_lines_bytes(small_hopper, tmp_path):
+    run_command_line("run", small_hopper, "--out", tmp_path / "cli", "--no-plot", "--quiet")
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper), out=tmp_path / "py")
+    summary = sim.run()
+    assert summary["status"] == "finished" and sim.finished and sim.phase == "done"
+    expected, actual = result_files(tmp_path / "cli"), result_files(tmp_path / "py")
+    assert expected.keys() == actual.keys()
+    for name in expected:
+        assert expected[name] == actual[name], f"{name} differs"
+    assert not (tmp_path / "py" / "checkpoint.bin").exists()
+    import json
+    on_disk = json.loads((tmp_path / "py" / "summary.json").read_text())
+    assert on_disk["discharge"] == summary["discharge"] and on_disk["particles"] == summary["particles"]
+    assert summary.keys() == on_disk.keys()
+
+
+def test_stepping_in_pieces_changes_no_bit(small_hopper, tmp_path):
+    """step(n), run_until and a callback cut the run anywhere: the outputs stay the command line's."""
+    run_command_line("run", small_hopper, "--out", tmp_path / "cli", "--no-plot", "--quiet")
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper), out=tmp_path / "py")
+    while sim.time < 2.5:
+        assert sim.step(37)
+        sim.contacts  # every contact of the 37th step recorded
+    assert sim.run_until(time=4.7) and abs(sim.time - 4.7) < 1e-9
+    start, calls = sim.step_count, []
+    sim.run(callback=lambda s: calls.append(s.step_count), every=250)
+    assert len(calls) > 3 and np.all(np.diff([start] + calls) == 250)
+    expected, actual = result_files(tmp_path / "cli"), result_files(tmp_path / "py")
+    for name in expected:
+        assert expected[name] == actual[name], f"{name} differs"
+
+
+def test_arrays_are_the_engines_state(small_hopper, tmp_path):
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper), out=tmp_path)
+    sim.run_until(time=2)  # the snapshot at t = 2 is written at this step
+    p = sim.particles
+    n = len(p)
+    assert p.position.shape == (n, 2) and p.velocity.shape == (n, 2) and p.angular_velocity.shape == (n,)
+    assert p.id.dtype == np.uint64 and p.diameter.dtype == np.float64 and p.species.dtype == np.int32
+    # the snapshot CSV prints each double so that it reads back exactly
+    with open(tmp_path / "snapshots" / "snapshot_00001.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == n
+    assert np.array_equal(p.id, [int(r["id"]) for r in rows])
+    assert np.array_equal(p.position, [[float(r["x"]), float(r["y"])] for r in rows])
+    assert np.array_equal(p.diameter, [float(r["diameter"]) for r in rows])
+    # the kinetic energy of the arrays is the one timeseries.csv records at t = 2 (8 digits)
+    with open(tmp_path / "timeseries.csv") as f:
+        row = [r for r in csv.DictReader(f) if abs(float(r["time"]) - 2) < 1e-9][0]
+    energy = 0.5 * np.sum(p.mass * np.sum(p.velocity ** 2, axis=1))
+    assert energy == pytest.approx(float(row["kinetic_energy_translational"]), rel=1e-7)
+    density = hopperdem.particle_density(2)  # mass 1 at diameter 1
+    assert np.all(p.mass == pytest.approx(density * np.pi / 4 * p.diameter ** 2))
+
+
+def test_views_are_zero_copy_read_only_and_keep_their_moment(small_hopper):
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper))
+    sim.run_until(time=3)
+    first, again = sim.particles.position, sim.particles.position
+    assert np.shares_memory(first, again)  # the engine's memory, not a copy
+    with pytest.raises(ValueError, match="read-only"):
+        first[0, 0] = 1.0
+    frozen = first.copy()
+    sim.step(200)
+    assert np.array_equal(first, frozen)  # what it showed when taken, not freed memory
+    now = sim.particles.position
+    assert not np.shares_memory(first, now)
+    assert not np.array_equal(now[: len(frozen)], frozen)  # the bed has moved on
+    c = sim.contacts
+    assert len(c) > 0 and c.dtype.names[:3] == ("wall", "a", "b")
+    pair = c[~c["wall"]]
+    ids = set(sim.particles.id.tolist())
+    assert set(pair["a"].tolist()) <= ids and set(pair["b"].tolist()) <= ids
+    assert np.allclose(np.linalg.norm(c["normal"], axis=1), 1.0)
+    assert np.all(c["normal_force"] >= 0)
+
+
+def test_discharge_and_summary_follow_the_run(small_hopper):
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper))
+    sim.run_until(time=4)
+    assert sim.summary()["status"] == "running" and len(sim.discharge) == 0
+    sim.run_until(time=6)
+    out = sim.discharge
+    assert len(out) == sim.summary()["particles"]["discharged"] > 0
+    assert np.all(np.diff(out["time"]) >= 0) and np.all(out["time"] >= 4)
+    assert sim.summary()["discharge"]["discharged_mass"] == pytest.approx(out["mass"].sum())
+    assert sim.run()["status"] == "finished"
+    assert not sim.step(10)  # nothing left to step
+
+
+def test_a_callback_can_stop_the_stepping(small_hopper):
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper))
+    assert sim.run(callback=lambda s: s.time < 1.0, every=100)["status"] == "running"
+    assert 1.0 <= sim.time < 1.0 + 100 * sim.settings["time"]["step"] + 1e-9
+    with pytest.raises(ZeroDivisionError):
+        sim.step(10, callback=lambda s: 1 / 0, every=5)
+    with pytest.raises(ValueError, match="every"):
+        sim.step(10, callback=print, every=0)
+
+
+def test_checkpoint_and_resume_go_on_bit_for_bit(small_hopper, tmp_path):
+    straight = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper))
+    straight.run()
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper))
+    sim.run_until(time=4.5)
+    sim.checkpoint(tmp_path / "at-4.5.bin")
+    del sim
+    resumed = hopperdem.Simulation.resume(tmp_path / "at-4.5.bin")
+    assert resumed.time == pytest.approx(4.5) and resumed.phase == "discharge"
+    resumed.run()
+    assert np.array_equal(resumed.discharge, straight.discharge)
+    assert np.array_equal(resumed.particles.position, straight.particles.position)
+    with pytest.raises(hopperdem.CheckpointError, match="holds no resumable run"):
+        hopperdem.Simulation.resume(tmp_path)
+    (tmp_path / "damaged.bin").write_bytes((tmp_path / "at-4.5.bin").read_bytes()[:-10])
+    with pytest.raises(hopperdem.CheckpointError):
+        hopperdem.Simulation.resume(tmp_path / "damaged.bin")
+
+
+def test_the_gil_is_released_while_stepping(small_hopper):
+    """Another Python thread runs all along: no gap in it as long as the stepping."""
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper).set("time.stop", 40).set("particles.count", 200))
+    worker = threading.Thread(target=sim.run_until, kwargs={"time": 8})
+    stamps = [time.perf_counter()]
+    worker.start()
+    while worker.is_alive():
+        stamps.append(time.perf_counter())
+    worker.join()
+    total = stamps[-1] - stamps[0]
+    assert sim.time == pytest.approx(8)
+    assert total > 0.2, "too short a run to tell"
+    assert np.max(np.diff(stamps)) < 0.5 * total
+
+
+def test_ctrl_c_stops_with_a_checkpoint_and_resumes(small_hopper, tmp_path):
+    """SIGINT while stepping: KeyboardInterrupt with a note, the checkpoint written; resumed, the
+    run ends with the command line's bytes."""
+    run_command_line("run", small_hopper, "--out", tmp_path / "cli", "--no-plot", "--quiet")
+    script = tmp_path / "interrupted.py"
+    script.write_text(textwrap.dedent(f"""
+        import sys, hopperdem
+        sim = hopperdem.Simulation(hopperdem.Scenario.load({str(small_hopper)!r}), out={str(tmp_path / "py")!r})
+        told = []
+        def ready(s):  # Ctrl-C in a callback or in the steps: the same clean stop
+            if s.time > 3 and not told:
+                told.append(print("ready", flush=True))
+        try:
+            sim.run(callback=ready, every=50)
+        except KeyboardInterrupt as stop:
+            print("interrupted", stop.__notes__[0], flush=True)
+            sys.exit(130)
+        """))
+    child = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, env=os.environ)
+    assert child.stdout.readline().strip() == "ready"
+    child.send_signal(signal.SIGINT)
+    output = child.stdout.read()
+    assert child.wait(timeout=60) == 130, output
+    assert "interrupted hopperdem: stopped at t = " in output and "hopperdem.Simulation.resume(" in output
+    import json
+    assert json.loads((tmp_path / "py" / "summary.json").read_text())["status"] == "interrupted"
+    sim = hopperdem.Simulation.resume(tmp_path / "py")
+    assert sim.out == tmp_path / "py"
+    assert sim.run()["status"] == "finished"
+    expected, actual = result_files(tmp_path / "cli"), result_files(tmp_path / "py")
+    for name in expected:
+        assert expected[name] == actual[name], f"{name} differs"
