@@ -1,7 +1,9 @@
 # The Python module: build/python/hopperdem/ is the package (`import hopperdem` with that folder
 # on the path; scripts/setup.sh puts it there for Debian's /usr/bin/python3).
-pybind11_add_module(hopperdem_python module.cpp)
-set_target_properties(hopperdem_python PROPERTIES OUTPUT_NAME _core
+# NO_EXTRAS: no link-time optimisation (the engine it links is not built for it; LTO only
+# lengthens the build) and no stripping; hidden symbols as pybind11 advises.
+pybind11_add_module(hopperdem_python NO_EXTRAS module.cpp)
+set_target_properties(hopperdem_python PROPERTIES OUTPUT_NAME _core CXX_VISIBILITY_PRESET hidden
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hopperdem)
 target_link_libraries(hopperdem_python PRIVATE hopperdem_core)
 configure_file(hopperdem/__init__.py ${CMAKE_BINARY_DIR}/python/hopperdem/__init__.py COPYONLY)

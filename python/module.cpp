@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstddef>
 #include <filesystem>
 #include <functional>
@@ -251,27 +252,26 @@ class PySimulation {
 public:
   PySimulation(const PyScenario& scenario, std::optional<fs::path> out, bool progress, double checkpoint_seconds,
                double checkpoint_interval)
-      : session_(scenario.resolved(), options(out, progress, checkpoint_seconds, checkpoint_interval,
-                                             scenario.overrides())),
+      : session_(in_one_process(scenario.resolved()),
+                 options(out, progress, checkpoint_seconds, checkpoint_interval, scenario.overrides())),
         out_(std::move(out)) {}
 
   // `path`: a run's folder (its checkpoint.bin; the run goes on there, as `hopperdem resume`)
   // or a checkpoint file (the outputs go to `out`, none without).
   static std::unique_ptr<PySimulation> resume(const fs::path& path, std::optional<fs::path> out, bool progress,
                                               double checkpoint_seconds, double checkpoint_interval) {
-    fs::path file = path;
+    in_one_process(path);
     if (fs::is_directory(path)) {
-      file = path / "checkpoint.bin";
-      if (!out) out = path;
-      if (!fs::exists(file))
-        throw CheckpointError(fmt::format("'{}' has no checkpoint.bin: {}", path.string(),
-                                          run_status(path) == "finished" ? "the run there has finished"
-                                                                         : "it holds no resumable run"));
+      if (out && fs::absolute(*out) != fs::absolute(path))
+        throw InputError(fmt::format("Simulation.resume('{}', out='{}'): a run folder's run goes on in that folder; "
+                                     "to go on elsewhere, resume its checkpoint file: "
+                                     "Simulation.resume('{}', out='{}')",
+                                     path.string(), out->string(), (path / "checkpoint.bin").string(), out->string()));
+      RunSession session = RunSession::resume(options(path, progress, checkpoint_seconds, checkpoint_interval, {}));
+      return std::unique_ptr<PySimulation>(new PySimulation(std::move(session), path));
     }
-    RunSession session =
-        RunSession::restore(io::read_checkpoint(file), file.string(), options(out, progress, checkpoint_seconds,
-                                                                                checkpoint_interval, {}));
-    if (out) fs::remove(*out / "summary.json");  // the run is live again
+    RunSession session = RunSession::restore(io::read_checkpoint(path), path.string(),
+                                             options(out, progress, checkpoint_seconds, checkpoint_interval, {}));
     return std::unique_ptr<PySimulation>(new PySimulation(std::move(session), std::move(out)));
   }
 
@@ -291,6 +291,14 @@ public:
   }
 
   py::object summary() const { return to_python(final_summary_ ? *final_summary_ : session_.summary()); }
+  // timeseries.csv so far, as a structured array (its columns as fields)
+  py::object timeseries() const {
+    const py::module_ numpy = py::module_::import("numpy");
+    const py::object text = py::module_::import("io").attr("StringIO")(session_.timeseries_csv());
+    return numpy.attr("genfromtxt")(text, py::arg("delimiter") = ",", py::arg("names") = true,
+                                    py::arg("dtype") = py::none(), py::arg("encoding") = "utf-8",
+                                    py::arg("ndmin") = 1);
+  }
   void checkpoint(const fs::path& file) { session_.checkpoint(file); }
 
   int dimension() const { return session_.dimension(); }
@@ -352,6 +360,17 @@ public:
 
 private:
   PySimulation(RunSession session, std::optional<fs::path> out) : session_(std::move(session)), out_(std::move(out)) {}
+
+  // Under mpirun every process would run the whole scenario into the same files: refused.
+  template <class T>
+  static T&& in_one_process(T&& value) {
+    for (const char* variable : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"})
+      if (const char* size = std::getenv(variable); size && std::atoi(size) > 1)
+        throw InputError(fmt::format("the Python module runs as one process, and this is one of {} under mpirun: "
+                                     "run the scenario over MPI ranks with `mpirun hopperdem run SCENARIO`",
+                                     size));
+    return std::forward<T>(value);
+  }
 
   static RunOptions options(const std::optional<fs::path>& out, bool progress, double checkpoint_seconds,
                             double checkpoint_interval, const std::vector<std::string>& overrides) {
@@ -545,6 +564,8 @@ PYBIND11_MODULE(_core, m) {
            py::arg("every") = 1, callback_help)
       .def("run", &PySimulation::run, py::kw_only(), py::arg("callback") = py::none(), py::arg("every") = 1,
            "Steps to the end; returns the summary")
+      .def_property_readonly("timeseries", &PySimulation::timeseries,
+                             "timeseries.csv's rows so far as a structured array: time, phase, particles_inside, ...")
       .def("summary", &PySimulation::summary, "summary.json's contents as of now ('status': running or finished)")
       .def("checkpoint", &PySimulation::checkpoint, py::arg("path"), "Saves the whole state (Simulation.resume)")
       .def_property_readonly("dimension", &PySimulation::dimension)

@@ -181,3 +181,54 @@ def test_ctrl_c_stops_with_a_checkpoint_and_resumes(small_hopper, tmp_path):
     expected, actual = result_files(tmp_path / "cli"), result_files(tmp_path / "py")
     for name in expected:
         assert expected[name] == actual[name], f"{name} differs"
+
+
+def test_timeseries_is_the_csv_so_far(small_hopper, tmp_path):
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper), out=tmp_path)
+    sim.run()
+    series = sim.timeseries
+    with open(tmp_path / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(series) == len(rows) and series.dtype.names == tuple(rows[0].keys())
+    assert np.array_equal(series["time"], [float(r["time"]) for r in rows])
+    assert list(series["phase"]) == [r["phase"] for r in rows]
+    assert series["particles_inside"][-1] == sim.summary()["particles"]["remaining"]
+
+
+def test_under_mpirun_it_says_to_use_the_command_line(small_hopper, monkeypatch):
+    monkeypatch.setenv("OMPI_COMM_WORLD_SIZE", "2")
+    with pytest.raises(hopperdem.InputError, match="runs as one process.*mpirun hopperdem run"):
+        hopperdem.Simulation(hopperdem.Scenario.load(small_hopper))
+
+
+def test_without_out_nothing_is_written(small_hopper, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper), checkpoint_seconds=1e-6,
+                               checkpoint_interval=0.5)
+    assert sim.run()["status"] == "finished"
+    assert list(tmp_path.iterdir()) == [small_hopper]
+
+
+def test_periodic_checkpoints_resume_as_the_command_line(small_hopper, tmp_path):
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper), out=tmp_path / "py", checkpoint_interval=1)
+    sim.run_until(time=5.5)  # the checkpoint at t = 5 is there, as a crash would leave it
+    del sim
+    resumed = hopperdem.Simulation.resume(tmp_path / "py")
+    assert resumed.time == pytest.approx(5.0)
+    resumed.run()
+    run_command_line("run", small_hopper, "--out", tmp_path / "cli", "--no-plot", "--quiet")
+    expected, actual = result_files(tmp_path / "cli"), result_files(tmp_path / "py")
+    for name in expected:
+        assert expected[name] == actual[name], f"{name} differs"
+
+
+def test_a_run_folder_goes_on_in_that_folder(small_hopper, tmp_path):
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper), out=tmp_path / "py", checkpoint_interval=1)
+    sim.run_until(time=2.5)
+    with pytest.raises(hopperdem.InputError, match="goes on in that folder.*resume its checkpoint file"):
+        hopperdem.Simulation.resume(tmp_path / "py", out=tmp_path / "elsewhere")
+    branch = hopperdem.Simulation.resume(tmp_path / "py" / "checkpoint.bin", out=tmp_path / "elsewhere")
+    branch.run()
+    sim.run()  # the original, from t = 2.5 on: the branch from t = 2 ends the same
+    assert (tmp_path / "elsewhere" / "summary.json").exists()
+    assert (tmp_path / "elsewhere" / "discharge.csv").read_bytes() == (tmp_path / "py" / "discharge.csv").read_bytes()

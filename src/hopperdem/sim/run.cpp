@@ -84,6 +84,7 @@ public:
     text_ += '\n';
   }
   void write() const { io::write_file_atomically(path_, text_); }
+  const std::string& text() const { return text_; }
   template <class Archive>
   void transfer(Archive& archive) {
     archive(text_);
@@ -143,7 +144,7 @@ public:
       if (!state->at_end()) state->fail("data after the end of the run's state");
       resumed_at_.push_back(sim_.time());
     }
-    const double interval = options.write_files ? options.checkpoint.simulated_interval : 0.0;
+    const double interval = options.checkpoint.simulated_interval;
     next_checkpoint_time_ = interval > 0 ? (std::floor(sim_.time() / interval + 1e-9) + 1) * interval : INFINITY;
     start_ = last_checkpoint_ = last_progress_ = Clock::now();
     if (!state) {
@@ -285,6 +286,7 @@ public:
   // The summary as summary.json would have it now, without writing it ("running" until the end).
   json summary() const { return make_summary(sim_.phase() == Phase::done ? "finished" : "running"); }
 
+  const std::string& timeseries_csv() const { return timeseries_.text(); }
   const Simulation<D>& simulation() const { return sim_; }
   Simulation<D>& simulation() { return sim_; }
 
@@ -320,6 +322,7 @@ private:
   }
 
   bool checkpoint_due(double t) {
+    if (!options_.write_files) return false;  // no folder to write it to
     if (t >= next_checkpoint_time_) {
       while (next_checkpoint_time_ <= t) next_checkpoint_time_ += options_.checkpoint.simulated_interval;
       return true;
@@ -707,6 +710,9 @@ json RunSession::summary() const {
 json RunSession::describe() const {
   return state_->visit([](const auto& r) { return r.describe(); });
 }
+const std::string& RunSession::timeseries_csv() const {
+  return state_->visit([](const auto& r) -> const std::string& { return r.timeseries_csv(); });
+}
 void RunSession::checkpoint(const fs::path& file) {
   state_->visit([&](auto& r) { r.write_checkpoint(file); });
 }
@@ -729,7 +735,7 @@ std::string run_status(const fs::path& run_directory) {
              : "";
 }
 
-json resume_run(const RunOptions& options) {
+RunSession RunSession::resume(const RunOptions& options) {
   const fs::path file = options.output_directory / kCheckpointFile;
   if (!fs::exists(file)) {
     const std::string status = run_status(options.output_directory);
@@ -740,8 +746,10 @@ json resume_run(const RunOptions& options) {
   }
   RunSession session = RunSession::restore(io::read_checkpoint(file), file.string(), options);
   fs::remove(options.output_directory / "summary.json");  // the run is live again
-  return session.run();
+  return session;
 }
+
+json resume_run(const RunOptions& options) { return RunSession::resume(options).run(); }
 
 json inspect_checkpoint(std::string_view bytes, const std::string& source, const RunOptions& options) {
   return RunSession::restore(io::decode_checkpoint(std::string(bytes), source), source, options).describe();

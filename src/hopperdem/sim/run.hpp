@@ -57,6 +57,8 @@ public:
   // The run a checkpoint holds (every check that resume makes), its outputs going on in
   // options.output_directory. Throws CheckpointError.
   static RunSession restore(const io::CheckpointFile& checkpoint, const std::string& source, const RunOptions& options);
+  // The run in options.output_directory from its checkpoint.bin, going on there (resume_run).
+  static RunSession resume(const RunOptions& options);
   RunSession(RunSession&&) noexcept;
   RunSession& operator=(RunSession&&) noexcept;
   ~RunSession();
@@ -73,6 +75,8 @@ public:
   nlohmann::ordered_json interrupt();
   // summary.json's contents as of now, "running" until the end; nothing is written.
   nlohmann::ordered_json summary() const;
+  // timeseries.csv's rows so far (written or not).
+  const std::string& timeseries_csv() const;
   // Dimension, time, phase and particle count.
   nlohmann::ordered_json describe() const;
   // The whole state, resumable bit for bit (restore), to `file`.
