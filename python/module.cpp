@@ -227,7 +227,7 @@ py::dtype discharge_dtype() {
 
 // The particles' arrays at one moment, each a read-only view (rows: the engine's slots).
 struct ParticleArrays {
-  py::object position, velocity, angular_velocity, diameter, mass, id, species, inserted;
+  py::object position, velocity, angular_velocity, diameter, mass, id, species, inserted, discharged;
   std::size_t count = 0;
 };
 
@@ -290,16 +290,23 @@ public:
     return summary();
   }
 
-  py::object summary() const { return to_python(final_summary_ ? *final_summary_ : session_.summary()); }
+  py::object summary() const {
+    check_not_stepping("summary");
+    return to_python(final_summary_ ? *final_summary_ : session_.summary());
+  }
   // timeseries.csv so far, as a structured array (its columns as fields)
   py::object timeseries() const {
+    check_not_stepping("timeseries");
     const py::module_ numpy = py::module_::import("numpy");
     const py::object text = py::module_::import("io").attr("StringIO")(session_.timeseries_csv());
     return numpy.attr("genfromtxt")(text, py::arg("delimiter") = ",", py::arg("names") = true,
                                     py::arg("dtype") = py::none(), py::arg("encoding") = "utf-8",
                                     py::arg("ndmin") = 1);
   }
-  void checkpoint(const fs::path& file) { session_.checkpoint(file); }
+  void checkpoint(const fs::path& file) {
+    check_not_stepping("checkpoint");
+    session_.checkpoint(file);
+  }
 
   int dimension() const { return session_.dimension(); }
   bool finished() const { return final_summary_.has_value(); }
@@ -316,6 +323,7 @@ public:
   py::object settings() const { return to_python(json::parse(io::resolved_as_json(session_.scenario()))); }
 
   ParticleArrays particles() {
+    check_not_stepping("particles");
     return with_simulation([&](auto& s) {
       constexpr int D = dimension_of<std::remove_cvref_t<decltype(s)>>::value;
       Particles<D>& p = s.particles();
@@ -332,10 +340,13 @@ public:
       a.id = view(p.id, py::dtype("u8"), {n}, {static_cast<py::ssize_t>(sizeof(ParticleId))});
       a.species = view(p.species, py::dtype("i4"), {n}, {static_cast<py::ssize_t>(sizeof(std::int32_t))});
       a.inserted = view(p.inserted, py::dtype("f8"), {n}, {f8});
+      static_assert(sizeof(char) == sizeof(bool));  // the flags are 0 or 1: numpy's bools
+      a.discharged = view(p.discharged, py::dtype("?"), {n}, {1});
       return a;
     });
   }
   py::object contacts() {
+    check_not_stepping("contacts");
     return with_simulation([&](auto& s) -> py::object {
       constexpr int D = dimension_of<std::remove_cvref_t<decltype(s)>>::value;
       // the engine's own list: a view into it (contact_records() is const for the outputs)
@@ -345,6 +356,7 @@ public:
     });
   }
   py::object discharge() {
+    check_not_stepping("discharge");
     return with_simulation([&](auto& s) -> py::object {
       auto& events = const_cast<std::vector<DischargeEvent>&>(s.discharge_events());
       const auto n = static_cast<py::ssize_t>(events.size());
@@ -383,18 +395,32 @@ private:
     return o;
   }
 
+  // While one Python thread steps (the GIL released), another must neither step nor look into
+  // the arrays the engine is changing.
+  void check_not_stepping(const char* what) const {
+    if (stepping_)
+      throw std::runtime_error(fmt::format("{}: the simulation is stepping in another thread; look at it in a "
+                                           "callback or once the stepping call has returned",
+                                           what));
+  }
 
   // The steps, the GIL released, back in Python every 50 ms for Ctrl-C and every `every` steps
   // for the callback (which stops the stepping by returning False). The step before Python code
   // runs records all its contacts (`contacts`). True while the run goes on.
   bool drive(const StepLimits& limits, const py::object& callback, std::uint64_t every) {
     if (every == 0) throw py::value_error("every must be at least 1");
+    check_not_stepping("step");
     release_views();
     const bool calls_back = !callback.is_none();
     std::uint64_t done = 0;
     while (!finished() && limits.more(done)) {
       bool going = true, call_back = false;
       {
+        stepping_ = true;
+        const struct Done {
+          bool& flag;
+          ~Done() { flag = false; }  // the GIL is back by then: a member destroyed after `unlocked`
+        } done_stepping{stepping_};
         py::gil_scoped_release unlocked;
         const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(50);
         do {
@@ -430,7 +456,14 @@ private:
     PyErr_NormalizeException(&type, &value, &trace);
     std::string note;
     if (out_) {
-      session_.interrupt();
+      try {
+        session_.interrupt();
+      } catch (...) {  // a checkpoint that could not be written says so instead
+        Py_XDECREF(type);
+        Py_XDECREF(value);
+        Py_XDECREF(trace);
+        throw;
+      }
       note = fmt::format("hopperdem: stopped at t = {:.4f}; checkpoint and outputs so far in {}; go on with "
                          "hopperdem.Simulation.resume('{}') or `hopperdem resume {}`",
                          time(), out_->string(), out_->string(), out_->string());
@@ -487,6 +520,7 @@ private:
   std::optional<fs::path> out_;
   std::optional<json> final_summary_;
   std::vector<LiveView> views_;  // taken since the last step
+  bool stepping_ = false;        // in the steps, the GIL released
 };
 
 }  // namespace
@@ -545,6 +579,7 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("id", &ParticleArrays::id)
       .def_readonly("species", &ParticleArrays::species)
       .def_readonly("inserted", &ParticleArrays::inserted)
+      .def_readonly("discharged", &ParticleArrays::discharged)
       .def("__len__", [](const ParticleArrays& a) { return a.count; });
 
   const char* callback_help = "callback(sim) every `every` steps; returning False stops the stepping";

@@ -232,3 +232,36 @@ def test_a_run_folder_goes_on_in_that_folder(small_hopper, tmp_path):
     sim.run()  # the original, from t = 2.5 on: the branch from t = 2 ends the same
     assert (tmp_path / "elsewhere" / "summary.json").exists()
     assert (tmp_path / "elsewhere" / "discharge.csv").read_bytes() == (tmp_path / "py" / "discharge.csv").read_bytes()
+
+
+def test_three_dimensions(tmp_path):
+    sim = hopperdem.Simulation(hopperdem.Scenario.from_dict({
+        "particles.count": 150, "hopper": {"diameter": 8, "orifice": 4, "height": 12},
+        "time": {"open": 3, "stop": 6}, "fill.rate": 100}))
+    sim.run_until(time=4)
+    p, c = sim.particles, sim.contacts
+    n = len(p)
+    assert sim.dimension == 3 and n > 100
+    assert p.position.shape == (n, 3) and p.angular_velocity.shape == (n, 3)
+    assert c.dtype["point"].shape == (3,) and len(c) > n
+    assert np.all(p.mass == pytest.approx(hopperdem.particle_density(3) * np.pi / 6 * p.diameter ** 3))
+    # the ones counted as out but not yet removed are below the outlet (height 0)
+    assert p.discharged.any() and np.all(p.position[p.discharged, 2] < 0)
+    assert np.all(np.isin(p.id[p.discharged], sim.discharge["id"]))
+    assert sim.summary()["dimension"] == 3
+
+
+def test_another_thread_cannot_look_in_while_it_steps(small_hopper):
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper).set("time.stop", 1000))
+    stop = threading.Event()
+    worker = threading.Thread(target=sim.run, kwargs={"callback": lambda s: not stop.is_set(), "every": 500})
+    worker.start()
+    time.sleep(0.2)  # the worker is in its steps whenever this thread holds the GIL
+    try:
+        for look in (lambda: sim.particles, lambda: sim.contacts, sim.summary, lambda: sim.step(1)):
+            with pytest.raises(RuntimeError, match="stepping in another thread"):
+                look()
+    finally:
+        stop.set()
+        worker.join()
+    assert len(sim.particles) > 0  # once it has returned
