@@ -13,34 +13,12 @@
 namespace hopperdem {
 namespace {
 
-// A 2D flat-bottomed hopper of 10σ with an outlet of 1.6σ, discs of σ, clogs looked for after a
-// quiet second. One disc rests on the base far from the outlet, so that the open hopper is not
-// empty: the test places the others once the gate has gone.
-Settings arch_hopper() {
-  Settings s = scenes::small_hopper(2);
-  s.fill.method = FillMethod::none;
-  s.count = 0;
-  s.hopper = {10.0, 1.6, 90.0, 20.0};
-  s.sizes.polydispersity = 0.0;
-  s.open = 0.01;
-  s.stop = 100.0;
-  s.clogging.enabled = true;
-  s.clogging.quiet_time = 1.0;
-  return s;
-}
+using scenes::arch_hopper;
+using scenes::place_arch;
 
 void open_with_witness(Simulation<2>& sim) {
-  sim.add_particle({{4.0, 0.5}}, {}, 0.0, 1.0);
-  sim.run_until(sim.settings().open + sim.settings().step);
+  scenes::open_with_witness(sim);
   ASSERT_EQ(sim.phase(), Phase::discharge);
-}
-
-// Two discs resting on the outlet's edges and on each other (centres at ±0.5, 0.4: each is 0.5
-// from its edge and 1 from the other), a third on top: an arch that carries itself.
-void place_arch(Simulation<2>& sim) {
-  sim.add_particle({{-0.5, 0.4}}, {}, 0.0, 1.0);
-  sim.add_particle({{0.5, 0.4}}, {}, 0.0, 1.0);
-  sim.add_particle({{0.0, 0.4 + std::sqrt(0.75)}}, {}, 0.0, 1.0);
 }
 
 TEST(Clogging, AHandPlacedArchIsFoundAndMovedToTheTop) {

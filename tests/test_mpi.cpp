@@ -143,6 +143,37 @@ TEST(Ranks, ShortRunInAMeshPyramidAgreesWithOneRank) {
   check_agreement<3>(s);
 }
 
+// Clogging over ranks: the hand-placed arch over a 1.6σ outlet (test_clogging.cpp) found from
+// the particles of every rank, its particles moved to the top of the bed, the arch formed and
+// found again: the same clogs as one rank, the particles at the same places to rounding.
+TEST(Ranks, ClogsAreFoundAndBrokenAsOnOneRank) {
+  // 21 000 steps of a few dozen discs: their collectives dominate, and on 3 or 4 ranks
+  // oversubscribing this machine's 2 cores each waits for a time slice (200 s on 3 ranks).
+  if (world().size() > 2) GTEST_SKIP() << "run on 1 and 2 ranks";
+  const Settings s = scenes::arch_hopper();
+  Simulation<2> spread(s), serial(s, Communicator::single());
+  for (Simulation<2>* sim : {&spread, &serial}) {
+    scenes::open_with_witness(*sim);
+    scenes::place_arch(*sim);
+    for (int row = 0; row < 4; ++row)  // a bed over it, on every rank's slab as the slabs are cut
+      for (int column = 0; column < 8; ++column)
+        sim->add_particle({{-3.85 + 1.1 * column, 2.6 + 1.1 * row}}, {}, 0.0, 1.0);
+    sim->run_until(21.0);  // four clogs
+  }
+  ASSERT_GE(serial.clogs().size(), 2u) << "the arch should form again after it is broken";
+  ASSERT_EQ(spread.clogs().size(), serial.clogs().size());
+  for (std::size_t k = 0; k < serial.clogs().size(); ++k) {
+    EXPECT_EQ(spread.clogs()[k].detected, serial.clogs()[k].detected) << "clog " << k;
+    EXPECT_EQ(spread.clogs()[k].avalanche, serial.clogs()[k].avalanche) << "clog " << k;
+    EXPECT_EQ(spread.clogs()[k].moved, serial.clogs()[k].moved) << "clog " << k;
+  }
+  const auto all = everyone(spread);
+  if (world().parallel()) {  // the bed really is spread over the ranks
+    EXPECT_LT(world().max(static_cast<std::uint64_t>(spread.engine().owned())), all.size());
+  }
+  EXPECT_LT(largest_difference(all, serial), 1e-9);
+}
+
 // The slabs are cut by work, not by particle count: a dense bed (every sphere touching its
 // lattice neighbours: 1 + 6 · 0.25 units) below sparse spheres that touch nothing (1 unit).
 // All drift sideways together, so that the lists are rebuilt and the slabs re-cut from the
