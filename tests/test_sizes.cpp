@@ -80,6 +80,35 @@ TEST(Sizes, TruncatedLognormalStaysInItsBoundsWithItsMean) {
   EXPECT_GT(below_median, 0.3 * n);  // the truncation cuts both tails, the lower more
 }
 
+// The mean volume the memory estimate counts centres by: E[d^3] of every kind against the mean
+// of its draws, within four standard errors.
+TEST(Sizes, MeanPowersAreThoseOfTheDraws) {
+  SizeDistribution uniform, discrete, lognormal;
+  uniform.polydispersity = 0.3;
+  discrete.kind = SizeKind::discrete;
+  discrete.sizes = {1.0, 0.5};
+  discrete.number_fractions = number_fractions_from_mass(discrete.sizes, {0.7, 0.3}, 3);
+  lognormal.kind = SizeKind::lognormal;
+  lognormal.median = 0.7;
+  lognormal.spread = 1.3;
+  for (const SizeDistribution* d : {&uniform, &discrete, &lognormal}) {
+    std::mt19937_64 random(11);
+    const int n = 40000;
+    double sum = 0, sum2 = 0;
+    for (int k = 0; k < n; ++k) {
+      const double volume = std::pow(d->draw(random).diameter, 3);
+      sum += volume;
+      sum2 += volume * volume;
+    }
+    const double mean = sum / n, error = 4.0 * std::sqrt((sum2 / n - mean * mean) / n);
+    EXPECT_NEAR(d->mean_power(3), mean, error) << "kind " << static_cast<int>(d->kind);
+  }
+  SizeDistribution one;
+  one.polydispersity = 0.0;
+  EXPECT_DOUBLE_EQ(one.mean_power(3), 1.0);
+  EXPECT_DOUBLE_EQ(discrete.mean_power(1), discrete.mean_diameter());
+}
+
 // SPEC's uniform δ takes one number per particle exactly as the runs before mixtures did.
 TEST(Sizes, UniformDrawIsSpecsSpread) {
   SizeDistribution d;

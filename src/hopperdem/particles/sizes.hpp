@@ -39,19 +39,24 @@ struct SizeDistribution {
   }
 
   // The number-weighted mean diameter (Beverloo's d).
-  double mean_diameter() const {
+  double mean_diameter() const { return mean_power(1); }
+
+  // The number-weighted mean of d^k: k = 1 the mean diameter, k = D the mean volume over σ^D's.
+  double mean_power(int k) const {
     switch (kind) {
-      case SizeKind::uniform: return 1.0 - 0.5 * polydispersity;
+      case SizeKind::uniform:  // d uniform in [1 − δ, 1]
+        return polydispersity > 0 ? (1.0 - std::pow(1.0 - polydispersity, k + 1)) / ((k + 1) * polydispersity) : 1.0;
       case SizeKind::discrete: {
         double mean = 0;
-        for (std::size_t k = 0; k < sizes.size(); ++k) mean += number_fractions[k] * sizes[k];
+        for (std::size_t j = 0; j < sizes.size(); ++j) mean += number_fractions[j] * std::pow(sizes[j], k);
         return mean;
       }
-      case SizeKind::lognormal: {  // E[d | a ≤ d ≤ 1] of the lognormal with μ = ln median, s = ln spread
+      case SizeKind::lognormal: {  // E[d^k | a ≤ d ≤ 1] of the lognormal with μ = ln median, s = ln spread
         const double mu = std::log(median), s = std::log(spread);
         auto phi = [](double x) { return 0.5 * std::erfc(-x / std::numbers::sqrt2); };
         const double a = (std::log(smallest_size) - mu) / s, b = (0.0 - mu) / s;
-        return median * std::exp(0.5 * s * s) * (phi(b - s) - phi(a - s)) / (phi(b) - phi(a));
+        return std::pow(median, k) * std::exp(0.5 * k * k * s * s) * (phi(b - k * s) - phi(a - k * s)) /
+               (phi(b) - phi(a));
       }
     }
     return 1.0;

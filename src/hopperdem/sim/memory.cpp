@@ -14,13 +14,16 @@ namespace hopperdem {
 
 namespace {
 
-// Pairs per particle within a reach: half the particles of a settled bed (solid fraction 0.64
-// in 3D, 0.82 in 2D, of particles σ = 1) between 0.85 σ, nearer than which there are no
-// centres, and the reach.
-double pairs_per_particle(int dimension, double reach) {
-  constexpr double core = 0.85;
-  if (dimension == 2) return 0.5 * (0.82 / (std::numbers::pi / 4)) * std::numbers::pi * (reach * reach - core * core);
-  return 0.5 * (0.64 / (std::numbers::pi / 6)) * (4.0 / 3.0) * std::numbers::pi *
+// Pairs per particle within `ratio` times the mean diameter d plus `skin`: half the particles
+// of a settled bed (solid fraction 0.64 in 3D, 0.82 in 2D, its particles' mean volume from the
+// size distribution) between 0.85 d, nearer than which there are no centres, and that reach.
+// Small particles of a mixture pack more centres within the skin, which is a length, not a ratio.
+double pairs_per_particle(int dimension, const SizeDistribution& sizes, double ratio, double skin) {
+  const double d = sizes.mean_diameter(), reach = ratio * d + skin, core = 0.85 * d;
+  const double volume = sizes.mean_power(dimension);
+  if (dimension == 2)
+    return 0.5 * (0.82 / (std::numbers::pi / 4 * volume)) * std::numbers::pi * (reach * reach - core * core);
+  return 0.5 * (0.64 / (std::numbers::pi / 6 * volume)) * (4.0 / 3.0) * std::numbers::pi *
          (reach * reach * reach - core * core * core);
 }
 
@@ -31,10 +34,10 @@ MemoryEstimate estimate(const Settings& s) {
   configure_neighbor_grid(grid, s, container);
   const double n = std::max(s.count, 0);
   const double threads = resolve_threads(s.threads);
-  const double reach = cutoff_ratio(s.law) + s.skin;
-  const double pairs = n * pairs_per_particle(D, reach);
-  const double near = n * pairs_per_particle(D, cutoff_ratio(s.law) + NeighborList<D>::kContactSkinFraction * s.skin);
-  const double contacts = n * pairs_per_particle(D, cutoff_ratio(s.law));
+  const double cutoff = cutoff_ratio(s.law);
+  const double pairs = n * pairs_per_particle(D, s.sizes, cutoff, s.skin);
+  const double near = n * pairs_per_particle(D, s.sizes, cutoff, NeighborList<D>::kContactSkinFraction * s.skin);
+  const double contacts = n * pairs_per_particle(D, s.sizes, cutoff, 0.0);
 
   MemoryEstimate m;
   // Particles<D>: five vectors, five scalars, id, flag, wall histories; the lists' reference
