@@ -594,11 +594,14 @@ PYBIND11_MODULE(_core, m) {
                   py::arg("checkpoint_interval") = 0.0,
                   "A run from a run folder's checkpoint (it goes on there) or from a checkpoint file (outputs to out)")
       .def("step", &PySimulation::step, py::arg("n") = 1, py::kw_only(), py::arg("callback") = py::none(),
-           py::arg("every") = 1, callback_help)
+           py::arg("every") = 1, (std::string("n steps; True while the run goes on. ") + callback_help).c_str())
       .def("run_until", &PySimulation::run_until, py::arg("time"), py::kw_only(), py::arg("callback") = py::none(),
-           py::arg("every") = 1, callback_help)
+           py::arg("every") = 1,
+           (std::string("Steps until `time` (to within half a step); True while the run goes on. ") + callback_help)
+               .c_str())
       .def("run", &PySimulation::run, py::kw_only(), py::arg("callback") = py::none(), py::arg("every") = 1,
-           "Steps to the end; returns the summary")
+           (std::string("Steps to the end (time.stop, or the hopper empty); returns the summary. ") + callback_help)
+               .c_str())
       .def_property_readonly("timeseries", &PySimulation::timeseries,
                              "timeseries.csv's rows so far as a structured array: time, phase, particles_inside, ...")
       .def("summary", &PySimulation::summary, "summary.json's contents as of now ('status': running or finished)")
