@@ -839,10 +839,14 @@ def plot_fields(run: Run, window: str):
     extent = (lateral[0] - field.spacing / 2, lateral[-1] + field.spacing / 2,
               height[0] - field.spacing / 2, height[-1] + field.spacing / 2)
     width = extent[1] - extent[0]
+    # Tall enough for the images at their aspect, with the titles, the axis and the colour bar
+    # below (2.2 in): else the layout has no room and the figure's title runs over the panels'.
+    panel = max(2.6, 1.2 + 2.4 * width / max(top, 1.0))
+    tall = min(9.0, max(4.8, 2.2 + (panel - 0.4) * max(top, 1.0) / max(width, 1e-9)))
     fig, axes = figure(4 + len(rest), f"Coarse-grained fields, {window} window "
                           f"(w = {run.get('fields', 'width', default=0.5)}σ, "
                           f"{run.get('fields', 'samples', window, default='?')} snapshots)",
-                       size=(max(2.6, 1.2 + 2.4 * width / max(top, 1.0)), 4.8), sharey=True)
+                       size=(panel, tall), sharey=True)
     bed = solid[rows] > 0.1
     shown = [("speed", np.where(bed, speed[rows], np.nan), SPEED_AXIS, "viridis"),
              ("solid fraction", solid[rows], "ν", "cividis"),
