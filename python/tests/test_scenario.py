@@ -82,3 +82,15 @@ def test_a_file_that_is_not_there_or_not_toml(tmp_path):
         hopperdem.Scenario.load(broken)
     with pytest.raises(KeyError, match="no setting 'hopper.width'"):
         hopperdem.Scenario.from_dict({})["hopper.width"]
+
+
+def test_a_mesh_scenario_read_by_tomllib_is_the_files(tmp_path):
+    """Lists of dicts are arrays of tables ([[mesh.surfaces]]); relative STL paths are taken
+    from base_directory."""
+    import tomllib
+    from conftest import SOURCE
+    path = SOURCE / "examples" / "mesh" / "paper-3d-mf-stl.toml"
+    settings = tomllib.loads(path.read_text())
+    assert hopperdem.Scenario.from_dict(settings, base_directory=path.parent).toml == hopperdem.Scenario.load(path).toml
+    with pytest.raises(hopperdem.InputError, match="cannot read STL file '.*paper-3d-mf/walls.stl'"):
+        hopperdem.Scenario.from_dict(settings, base_directory=tmp_path)
