@@ -69,6 +69,16 @@ hopperdem::CheckpointPolicy parse_checkpoint_every(const std::string& text) {
   return {0, value * unit};
 }
 
+// The options of a command that runs a scenario as several child runs (sweep, study clogging).
+void add_child_run_options(CLI::App* command, std::vector<std::string>& overrides, std::string& out,
+                           hopperdem::app::ChildRunOptions& runs) {
+  command->add_option("--set", overrides, "override a setting for every run: key.path=value (repeatable)");
+  command->add_option("--out,-o", out, "output folder")->capture_default_str();
+  command->add_option("--jobs,-j", runs.jobs, "runs side by side")->check(CLI::PositiveNumber);
+  command->add_flag("--reuse", runs.reuse, "keep finished runs already in the output folder and resume interrupted ones");
+  command->add_flag("--no-plot", [&runs](std::int64_t) { runs.plots = false; }, "skip each run's pictures");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -140,12 +150,7 @@ int main(int argc, char** argv) {
   sweep->add_option("--vary", sweep_options.vary,
                     "a setting and its values: KEY=start:stop:step (stop included) or KEY=a,b,c (repeatable: the grid)")
       ->required();
-  sweep->add_option("--set", sweep_options.overrides, "override a setting for every run: key.path=value (repeatable)");
-  sweep->add_option("--out,-o", sweep_out, "output folder")->capture_default_str();
-  sweep->add_option("--jobs,-j", sweep_options.runs.jobs, "runs side by side")->check(CLI::PositiveNumber);
-  sweep->add_flag("--reuse", sweep_options.runs.reuse,
-                  "keep finished runs already in the output folder and resume interrupted ones");
-  sweep->add_flag("--no-plot", [&](std::int64_t) { sweep_options.runs.plots = false; }, "skip each run's pictures");
+  add_child_run_options(sweep, sweep_options.overrides, sweep_out, sweep_options.runs);
 
   hopperdem::app::ClogStudyOptions clog_options;
   std::string clog_scenario, clog_out = clog_options.output_directory.string();
@@ -157,12 +162,7 @@ int main(int argc, char** argv) {
   clogging->add_option("scenario", clog_scenario, "scenario file (TOML)")->required();
   clogging->add_option("--orifice", clog_options.orifices, "the orifices B, in sigma: a,b,c (two or more)")->required();
   clogging->add_option("--clogs", clog_options.clogs, "clogs per orifice")->capture_default_str();
-  clogging->add_option("--set", clog_options.overrides, "override a setting for every run: key.path=value (repeatable)");
-  clogging->add_option("--out,-o", clog_out, "output folder")->capture_default_str();
-  clogging->add_option("--jobs,-j", clog_options.runs.jobs, "runs side by side")->check(CLI::PositiveNumber);
-  clogging->add_flag("--reuse", clog_options.runs.reuse,
-                     "keep finished runs already in the output folder and resume interrupted ones");
-  clogging->add_flag("--no-plot", [&](std::int64_t) { clog_options.runs.plots = false; }, "skip each run's pictures");
+  add_child_run_options(clogging, clog_options.overrides, clog_out, clog_options.runs);
 
   CLI11_PARSE(app, argc, argv);
 
