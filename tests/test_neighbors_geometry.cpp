@@ -427,8 +427,8 @@ TEST(WallContacts, BoundingTestIsConservative) {
 namespace hopperdem {
 namespace {
 
-// Threads: a run is reproducible for a given thread count (bit for bit) and agrees with the
-// single-threaded run to rounding; particle sorting on or off changes only rounding too.
+// Threads: a run is the same bit for bit on any thread count; particle sorting on or off
+// (another order of the pair list) changes only rounding.
 template <int D>
 Simulation<D> settled(int threads, int sort_interval = 20) {
   return short_settling_run<D>([&](Settings& s) {
@@ -439,10 +439,10 @@ Simulation<D> settled(int threads, int sort_interval = 20) {
 
 template <int D>
 void check_thread_independence() {
-  const Simulation<D> one = settled<D>(1), two = settled<D>(2), again = settled<D>(2), unsorted = settled<D>(2, 0);
+  const Simulation<D> one = settled<D>(1), two = settled<D>(2), three = settled<D>(3), unsorted = settled<D>(2, 0);
   ASSERT_GT(one.particles().size(), 50u);
-  EXPECT_LT(largest_difference(one.particles(), two.particles()), 1e-6);
-  EXPECT_EQ(largest_difference(two.particles(), again.particles()), 0.0);
+  EXPECT_EQ(largest_difference(one.particles(), two.particles()), 0.0);
+  EXPECT_EQ(largest_difference(one.particles(), three.particles()), 0.0);
   EXPECT_LT(largest_difference(two.particles(), unsorted.particles()), 1e-6);
   EXPECT_EQ(one.counters().contacts, two.counters().contacts);
 }

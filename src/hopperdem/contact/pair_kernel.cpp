@@ -386,6 +386,7 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
   LaneCounters counters{0, 0, hn::Zero(d), hn::Zero(d), hn::Zero(d)};
   std::uint64_t contacts = 0;
   Results<D> out;
+  ForceSink<D> sink = p.sink;
 
   // A vector of entries at a time, in list order. Most entries of the contact list touch, so
   // every lane is computed and those that do not touch are masked: no listing of the touching
@@ -471,17 +472,15 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
     for (std::size_t b = 0; b * 8 < lanes; ++b)
       for (unsigned touching = bits[b]; touching; touching &= touching - 1) {
         const std::size_t m = 8 * b + static_cast<std::size_t>(__builtin_ctz(touching));
-        const std::size_t pi = p.pairs[first + m].i, pj = p.pairs[first + m].j;
+        const std::uint32_t pi = p.pairs[first + m].i, pj = p.pairs[first + m].j;
         Vec<D> f;
         for (int k = 0; k < D; ++k) f[k] = out.force[k][m];
-        p.force[pi] += f;
-        p.force[pj] -= f;
         if constexpr (D == 3) {
-          p.torque[pi] += Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}};
-          p.torque[pj] += Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}};
+          sink.add(pi, f, Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}});
+          sink.add(pj, -f, Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}});
         } else {
-          p.torque[pi] += out.torque_i[0][m];
-          p.torque[pj] += out.torque_j[0][m];
+          sink.add(pi, f, out.torque_i[0][m]);
+          sink.add(pj, -f, out.torque_j[0][m]);
         }
       }
   }

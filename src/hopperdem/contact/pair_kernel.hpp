@@ -8,6 +8,7 @@
 // not in contact masked (their histories deleted), the others' results added in order.
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "hopperdem/contact/contact_force.hpp"
 #include "hopperdem/contact/normal_laws.hpp"
@@ -31,6 +32,37 @@ struct alignas(32) ParticleRows {
 template <int D>
 void pack_rows(const Particles<D>& particles, std::size_t begin, std::size_t end, ParticleRows* rows);
 
+// Where a pass adds a contact's force and torque on one of its particles. On one thread: into
+// the particle arrays. On several, each over a contiguous share of the list: a share adds
+// straight into the particles it is the first share to touch, and defers its terms on the
+// others, which are added after the pass in share order (engine.cpp). Every particle's terms are
+// then summed in list order, as on one thread: the same bits on any thread count.
+template <int D>
+struct ForceSink {
+  struct Deferred {
+    std::uint32_t slot;
+    Vec<D> force;
+    Spin<D> torque;
+  };
+  Vec<D>* force;
+  Spin<D>* torque;
+  // per slot, the first share of the list that touches it (null: one share, all added here)
+  const std::uint16_t* first_share = nullptr;
+  std::uint16_t share = 0;
+  std::vector<Deferred>* deferred = nullptr;
+
+  // Adds `f` and `t` on the particle in `slot` (a - b rounds as a + (-b): the second particle of
+  // a pair gets -f, as the loop's force[j] -= f gave it).
+  void add(std::uint32_t slot, const Vec<D>& f, const Spin<D>& t) {
+    if (first_share && first_share[slot] != share) {
+      deferred->push_back({slot, f, t});
+      return;
+    }
+    force[slot] += f;
+    torque[slot] += t;
+  }
+};
+
 template <int D>
 struct PairPass {
   // the particles
@@ -48,8 +80,7 @@ struct PairPass {
   ContactConventions conventions;
   double cutoff_ratio, dt;
   // accumulated into
-  Vec<D>* force;
-  Spin<D>* torque;
+  ForceSink<D> sink;
   ContactCounters* counters;
 };
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 
@@ -77,8 +78,6 @@ Engine<D>::Engine(const Settings& settings, const Communicator& comm)
   if (container_.patches.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
     throw InputError("too many wall patches");  // int32 in WallHistory
   threads_ = resolve_threads(settings.threads);
-  thread_force_.resize(threads_);
-  thread_torque_.resize(threads_);
   thread_counters_.resize(threads_);
   thread_records_.resize(threads_);
   wall_materials_ = {settings.wall_pair};
@@ -404,33 +403,38 @@ void Engine<D>::compute_forces() {
     p.torque[i] = Spin<D>{};
   }
   for (auto& c : thread_counters_) c = {};
-  for (auto& r : thread_records_) r.clear();
+  records_.clear();
+  // Each pass's records joined in thread order, the pairs' before the walls': the order of
+  // one thread (each thread's share is contiguous).
+  auto join_records = [&] {
+    for (auto& r : thread_records_) {
+      records_.insert(records_.end(), r.begin(), r.end());
+      r.clear();
+    }
+  };
   // Dispatch on the normal law and the tangential model once per force pass, not per contact.
   std::visit(
       [&](const auto& law, const auto& tangential) {
         auto t0 = Clock::now();
         pair_forces(law, tangential);
+        join_records();
         stage_times_.pair_forces += seconds_since(t0);
         t0 = Clock::now();
         wall_forces(law, tangential);
+        join_records();
         stage_times_.wall_forces += seconds_since(t0);
       },
       settings_.law, settings_.tangential);
   counters_ = {};
-  records_.clear();
-  for (int t = 0; t < threads_; ++t) {  // in thread order: deterministic
-    counters_.merge(thread_counters_[t]);
-    records_.insert(records_.end(), thread_records_[t].begin(), thread_records_[t].end());
-  }
+  for (const auto& c : thread_counters_) counters_.merge(c);
   damping_limited_total_ += counters_.damping_limited;
 }
 
-// One particle–particle contact of the pair list (SPEC §3), accumulated into `force` and
-// `torque` (the particle arrays, or a thread's private buffers).
+// One particle–particle contact of the pair list (SPEC §3), added through `sink`.
 template <int D>
 template <class Law, class Tangential>
-void Engine<D>::pair_contact(const Law& law, const Tangential& tangential, std::size_t k, Vec<D>* force, Spin<D>* torque,
-                                 ContactCounters& counters, std::vector<ContactRecord<D>>& records) {
+void Engine<D>::pair_contact(const Law& law, const Tangential& tangential, std::size_t k, ForceSink<D>& sink,
+                             ContactCounters& counters, std::vector<ContactRecord<D>>& records) {
   Particles<D>& p = particles_;
   const MaterialPair& material = settings_.particle_pair;
   const ContactConventions& conventions = settings_.conventions;
@@ -469,10 +473,8 @@ void Engine<D>::pair_contact(const Law& law, const Tangential& tangential, std::
   ContactCounters not_counted;
   const ContactResult<D> f = contact_force(law, tangential, geometry, history, material, settings_.step,
                                            counted ? counters : not_counted, conventions);
-  force[i] += f.force_on_i;
-  force[j] -= f.force_on_i;
-  torque[i] += cross(lever_i * normal, f.tangential);  // T_i = a_i n × F_t (SPEC §3.4)
-  torque[j] += cross(lever_j * normal, f.tangential);  // T_j = a_j n × F_t
+  sink.add(i, f.force_on_i, cross(lever_i * normal, f.tangential));   // T_i = a_i n × F_t (SPEC §3.4)
+  sink.add(j, -f.force_on_i, cross(lever_j * normal, f.tangential));  // T_j = a_j n × F_t
   if (recording_ == Recording::all && counted)
     records.push_back({false, p.id[i], p.id[j], p.position[i] + lever_i * normal, normal, f.force_on_i,
                        f.elastic_normal, f.tangential, history,
@@ -480,10 +482,11 @@ void Engine<D>::pair_contact(const Law& law, const Tangential& tangential, std::
 }
 
 // The pair loop, over the contact list. With several threads each works on a contiguous share
-// of it into its own force buffers, which are then added in thread order: the result is the
-// same for a given thread count, and differs between thread counts only by rounding. A share
-// goes through the vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop)
-// unless the contacts are to be listed for a measurement, the law is one it lacks, or
+// of it, adding straight into the particles it is the first share to touch and deferring the
+// rest, added after it in share order (ForceSink): each particle's forces are summed in list
+// order whatever the thread count, so the bits are those of one thread. A share goes through
+// the vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop) unless the
+// contacts are to be listed for a measurement, the law is one it lacks, or
 // simulation.vector_pass is off.
 template <int D>
 template <class Law, class Tangential>
@@ -491,16 +494,16 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
   Particles<D>& p = particles_;
   const std::size_t pairs = neighbors_.contact_pairs().size(), n = p.size();
   const bool vector = settings_.vector_pass && recording_ != Recording::all && vector_pass_covers(settings_.law);
-  auto share = [&](std::size_t begin, std::size_t end, Vec<D>* force, Spin<D>* torque, ContactCounters& counters,
+  auto share = [&](std::size_t begin, std::size_t end, ForceSink<D> sink, ContactCounters& counters,
                    std::vector<ContactRecord<D>>& records) {
     if (!vector) {
-      for (std::size_t k = begin; k < end; ++k) pair_contact(law, tangential, k, force, torque, counters, records);
+      for (std::size_t k = begin; k < end; ++k) pair_contact(law, tangential, k, sink, counters, records);
       return;
     }
     vector_pair_pass(PairPass<D>{particle_rows_.data(), neighbors_.contact_pairs().data(),
                                  neighbors_.contact_history().data(), begin, end, owned(), law, tangential,
-                                 settings_.particle_pair, settings_.conventions, cutoff_ratio_, settings_.step, force,
-                                 torque, &counters});
+                                 settings_.particle_pair, settings_.conventions, cutoff_ratio_, settings_.step, sink,
+                                 &counters});
   };
   if (vector) {
     particle_rows_.resize(n);
@@ -508,62 +511,50 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
     pack_rows(p, n * thread_index() / threads_, n * (thread_index() + 1) / threads_, particle_rows_.data());
   }
   if (threads_ == 1) {
-    share(0, pairs, p.force.data(), p.torque.data(), thread_counters_[0], thread_records_[0]);
+    share(0, pairs, {p.force.data(), p.torque.data()}, thread_counters_[0], thread_records_[0]);
     return;
   }
-  // A share of the list touches a window of slots (the list runs through the particles in slot
-  // order, each with its neighbours): only that part of a thread's buffers is cleared and added.
-  if (share_windows_revision_ != neighbors_.contact_revision() ||
-      share_windows_.size() != static_cast<std::size_t>(threads_)) {
-    share_windows_.assign(threads_, SlotWindow{});
-#pragma omp parallel for num_threads(threads_) schedule(static, 1)
-    for (int t = 0; t < threads_; ++t) {
-      SlotWindow window;  // none until a pair is seen
+  // Which share touches each slot first, found again whenever the contact list changes.
+  const auto& contact_pairs = neighbors_.contact_pairs();
+  if (first_share_revision_ != neighbors_.contact_revision() || first_share_threads_ != threads_ ||
+      first_share_.size() != n) {
+    first_share_.assign(n, std::numeric_limits<std::uint16_t>::max());
+#pragma omp parallel num_threads(threads_)
+    {
+      const auto t = static_cast<std::uint16_t>(thread_index());
+      auto claim = [&](std::uint32_t slot) {  // the lowest share wins
+        std::atomic_ref<std::uint16_t> first(first_share_[slot]);
+        std::uint16_t seen = first.load(std::memory_order_relaxed);
+        while (t < seen && !first.compare_exchange_weak(seen, t, std::memory_order_relaxed)) {
+        }
+      };
       for (std::size_t k = pairs * t / threads_; k < pairs * (t + 1) / threads_; ++k) {
-        const auto [i, j] = neighbors_.contact_pairs()[k];
-        window = {std::min<std::size_t>({window.first, i, j}), std::max<std::size_t>({window.last, i, j})};
+        claim(contact_pairs[k].i);
+        claim(contact_pairs[k].j);
       }
-      share_windows_[t] = window;
     }
-    share_windows_revision_ = neighbors_.contact_revision();
+    first_share_revision_ = neighbors_.contact_revision();
+    first_share_threads_ = threads_;
   }
-  std::size_t buffered_first = n, buffered_last = 0;
-  for (int t = 1; t < threads_; ++t) {
-    buffered_first = std::min(buffered_first, share_windows_[t].first);
-    buffered_last = std::max(buffered_last, share_windows_[t].last);
-  }
+  deferred_.resize(threads_);
 #pragma omp parallel num_threads(threads_)
   {
-    // Thread 0 accumulates straight into the particle arrays, the others into their buffers.
     const int t = thread_index();
-    Vec<D>* force = p.force.data();
-    Spin<D>* torque = p.torque.data();
-    if (t > 0) {
-      const SlotWindow window = share_windows_[t];
-      if (thread_force_[t].size() < n) {
-        thread_force_[t].resize(n);
-        thread_torque_[t].resize(n);
-      }
-      if (window.first <= window.last) {
-        std::fill(thread_force_[t].begin() + window.first, thread_force_[t].begin() + window.last + 1, Vec<D>{});
-        std::fill(thread_torque_[t].begin() + window.first, thread_torque_[t].begin() + window.last + 1, Spin<D>{});
-      }
-      force = thread_force_[t].data();
-      torque = thread_torque_[t].data();
-    }
     ContactCounters counters;  // on this thread's stack: the threads' counters would share cache lines
-    share(pairs * t / threads_, pairs * (t + 1) / threads_, force, torque, counters, thread_records_[t]);
+    deferred_[t].clear();
+    share(pairs * t / threads_, pairs * (t + 1) / threads_,
+          {p.force.data(), p.torque.data(), first_share_.data(), static_cast<std::uint16_t>(t), &deferred_[t]}, counters,
+          thread_records_[t]);
     thread_counters_[t].merge(counters);
 #pragma omp barrier
-    if (buffered_first <= buffered_last) {
-#pragma omp for schedule(static)
-      for (std::size_t i = buffered_first; i <= buffered_last; ++i)
-        for (int u = 1; u < threads_; ++u)
-          if (i >= share_windows_[u].first && i <= share_windows_[u].last) {
-            p.force[i] += thread_force_[u][i];
-            p.torque[i] += thread_torque_[u][i];
-          }
-    }
+    // The deferred terms in share order, each thread adding those on its own range of slots.
+    const std::size_t low = n * t / threads_, high = n * (t + 1) / threads_;
+    for (int u = 1; u < threads_; ++u)
+      for (const auto& term : deferred_[u])
+        if (term.slot >= low && term.slot < high) {
+          p.force[term.slot] += term.force;
+          p.torque[term.slot] += term.torque;
+        }
   }
 }
 

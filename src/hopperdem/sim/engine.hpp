@@ -115,7 +115,7 @@ private:
   void rebuild_neighbors(bool sort);
   void compute_forces();
   template <class Law, class Tangential>
-  void pair_contact(const Law& law, const Tangential& tangential, std::size_t k, Vec<D>* force, Spin<D>* torque,
+  void pair_contact(const Law& law, const Tangential& tangential, std::size_t k, ForceSink<D>& sink,
                     ContactCounters& counters, std::vector<ContactRecord<D>>& records);
   template <class Law, class Tangential>
   void pair_forces(const Law& law, const Tangential& tangential);
@@ -162,8 +162,7 @@ private:
   Recording recording_ = Recording::none;
   std::vector<ContactRecord<D>> records_;
 
-  // threads: each has its own force buffers (pair loop), counters and records, merged in
-  // thread order so that a run is reproducible for a given thread count
+  // threads: each has its own counters and records, merged in thread order
   int threads_ = 1;
   std::vector<ParticleRows> particle_rows_;  // the vector pair pass's copy of the particles
   // The distinct wall materials (one for the analytic containers; a mesh's surfaces may each
@@ -172,15 +171,13 @@ private:
   std::vector<std::uint8_t> patch_material_;
   // thread t's particle–wall contacts of material m, for the vector kernel: [t * materials + m]
   std::vector<ContactBatch<D>> wall_batches_;
-  std::vector<std::vector<Vec<D>>> thread_force_;
-  std::vector<std::vector<Spin<D>>> thread_torque_;
-  // The slots each thread's share of the contact list touches, [first, last] (first > last: none),
-  // as of contact-list revision share_windows_revision_: only these of its buffers are used.
-  struct SlotWindow {
-    std::size_t first = std::numeric_limits<std::size_t>::max(), last = 0;
-  };
-  std::vector<SlotWindow> share_windows_;
-  std::uint64_t share_windows_revision_ = ~std::uint64_t{0};
+  // With several threads: the first share of the contact list to touch each slot (as of
+  // contact-list revision first_share_revision_ and first_share_threads_ threads), and each
+  // share's terms on the slots of earlier shares (ForceSink).
+  std::vector<std::uint16_t> first_share_;
+  std::uint64_t first_share_revision_ = ~std::uint64_t{0};
+  int first_share_threads_ = 0;
+  std::vector<std::vector<typename ForceSink<D>::Deferred>> deferred_;
   std::vector<ContactCounters> thread_counters_;
   std::vector<std::vector<ContactRecord<D>>> thread_records_;
   std::uint64_t damping_limited_total_ = 0;
