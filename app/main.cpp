@@ -113,6 +113,10 @@ int main(int argc, char** argv) {
   resume->add_flag("--quiet,-q", quiet, "no progress line");
   resume->add_flag("--no-plot", no_plot, "skip the pictures");
   resume->add_option("--checkpoint-every", checkpoint_every, checkpoint_help);
+  int resume_threads = 0;
+  resume->add_option("--threads", resume_threads,
+                     "threads to go on with (default: the scenario's simulation.threads); the results are the same on any")
+      ->check(CLI::Range(1, 1024));
 
   CLI::App* check = app.add_subcommand("check", "validate a scenario and print the fully resolved settings");
   check->add_option("scenario", scenario_file, "scenario file (TOML)")->required();
@@ -214,6 +218,7 @@ int main(int argc, char** argv) {
     hopperdem::io::Scenario scenario;
     if (app.got_subcommand("resume")) {
       options.output_directory = resume_directory;
+      options.threads = resume_threads;
     } else {
       scenario = hopperdem::io::load_scenario(scenario_file, overrides);
       if (app.got_subcommand("shape")) {

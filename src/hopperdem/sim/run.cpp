@@ -684,8 +684,10 @@ RunSession RunSession::restore(const io::CheckpointFile& checkpoint, const std::
   auto state = std::make_unique<State>(State{
       io::parse_scenario(settings, scenario_source + " (as saved in " + source + ")", {}, base), options, {}});
   if (state->scenario.settings.dimension != checkpoint.dimension) saved.fail("a scenario of another dimension");
+  // The thread count it ran on is recorded; it changes no sum (the forces are added in list
+  // order on any), so the run goes on with the scenario's or the one asked for.
   if (threads < 1 || threads > 1024) saved.fail("a thread count outside 1 to 1024");
-  state->scenario.settings.threads = threads;  // the same partition of the work: the same sums
+  if (options.threads > 0) state->scenario.settings.threads = options.threads;
   state->start(&saved);
   return RunSession(std::move(state));
 }

@@ -31,6 +31,8 @@ struct RunOptions {
   // false: no files at all (a run driven from Python for its arrays and its summary alone);
   // the run still measures everything summary.json would hold.
   bool write_files = true;
+  // A resumed run's threads (0: the scenario's simulation.threads); the bytes are the same on any.
+  int threads = 0;
 };
 
 // Mean discharge rate over the quasi-steady window (SPEC §6): least-squares slope of the
@@ -99,7 +101,7 @@ nlohmann::ordered_json run_scenario(const io::Scenario& scenario, const RunOptio
 std::string run_status(const std::filesystem::path& run_directory);
 
 // Goes on with the run in options.output_directory from its checkpoint.bin, bit for bit as if
-// it had never stopped (same build, same thread count: the checkpoint holds both). Throws
+// it had never stopped, on any thread count (the same build: the checkpoint holds its version). Throws
 // CheckpointError for a missing, damaged or incompatible checkpoint.
 nlohmann::ordered_json resume_run(const RunOptions& options);
 
