@@ -17,16 +17,21 @@ add_executable(hopperdem_tests
   test_sizes.cpp
   test_clogging.cpp
   test_checkpoint.cpp
+  test_reproducibility.cpp
 )
 target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)
 # ctest runs tests side by side. Threads that wait at a barrier for a thread of another test
 # wait for a whole time slice, so the tests that run several threads (and the command-line
 # tests: the program uses every core) take the lock "cores" and run one at a time.
-set(HOPPERDEM_THREADED_TESTS "Threads.*:*TwoThreads*")
-gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${HOPPERDEM_THREADED_TESTS}"
+# Validation/*: the slow runs of the validation label (ctest -L validation), which .ci/run adds
+# to the fast suite.
+set(HOPPERDEM_THREADED_TESTS "Threads.*:*TwoThreads*:Fast/Reproducible.*")
+gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${HOPPERDEM_THREADED_TESTS}:Validation/*"
                      TEST_LIST hopperdem_serial_tests)
 gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${HOPPERDEM_THREADED_TESTS}"
                      TEST_LIST hopperdem_threaded_tests PROPERTIES RESOURCE_LOCK cores)
+gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Validation/*"
+                     TEST_LIST hopperdem_validation_tests PROPERTIES RESOURCE_LOCK cores LABELS validation)
 
 add_executable(hopperdem_cli_tests test_cli.cpp)
 target_link_libraries(hopperdem_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
@@ -65,13 +70,15 @@ if(MPI_CXX_FOUND)
     # One thread per rank: the ranks already oversubscribe the cores.
     set_tests_properties(Ranks.OnRanks${ranks} PROPERTIES RESOURCE_LOCK cores ENVIRONMENT "OMP_NUM_THREADS=1")
   endforeach()
+  # Three and four ranks on two cores: a minute together, in the validation label.
+  set_tests_properties(Ranks.OnRanks3 Ranks.OnRanks4 PROPERTIES LABELS validation)
   add_test(NAME Ranks.CommandLineUnderMpirun
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mpirun.sh $<TARGET_FILE:hopperdem> ${MPIEXEC_EXECUTABLE}
                    ${PROJECT_SOURCE_DIR}/examples/paper-2d-ff.toml)
-  set_tests_properties(Ranks.CommandLineUnderMpirun PROPERTIES RESOURCE_LOCK cores)
+  set_tests_properties(Ranks.CommandLineUnderMpirun PROPERTIES RESOURCE_LOCK cores LABELS validation)
   add_test(NAME Ranks.PaperDischargeOn2And4Ranks
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi_discharge.sh $<TARGET_FILE:hopperdem> ${MPIEXEC_EXECUTABLE}
                    ${PROJECT_SOURCE_DIR}/examples)
   # Alone: ranks that oversubscribe the cores slow down tenfold beside other work.
-  set_tests_properties(Ranks.PaperDischargeOn2And4Ranks PROPERTIES RUN_SERIAL TRUE TIMEOUT 1800)
+  set_tests_properties(Ranks.PaperDischargeOn2And4Ranks PROPERTIES RUN_SERIAL TRUE TIMEOUT 1800 LABELS validation)
 endif()

@@ -49,27 +49,12 @@ std::string scenario_text(int dimension) {
 using test_support::own_test_directory;
 using test_support::read_file;
 
-// Every output file, and summary.json without its wall-clock parts.
+// Every output file, and summary.json without its wall-clock parts; the resumed run says it was.
 void expect_same_outputs(const fs::path& expected, const fs::path& actual) {
-  std::size_t files = 0;
-  for (const auto& entry : fs::recursive_directory_iterator(expected)) {
-    if (!entry.is_regular_file()) continue;
-    const fs::path relative = fs::relative(entry.path(), expected);
-    if (relative == "summary.json" || relative == "run.json") continue;
-    ++files;
-    ASSERT_TRUE(fs::exists(actual / relative)) << relative;
-    EXPECT_TRUE(read_file(entry.path()) == read_file(actual / relative)) << relative << " differs";
-  }
-  EXPECT_GT(files, 10u);
-  auto a = nlohmann::json::parse(read_file(expected / "summary.json"));
+  test_support::expect_same_run_outputs(expected, actual, true);
   auto b = nlohmann::json::parse(read_file(actual / "summary.json"));
   EXPECT_EQ(b["status"], "finished");
   EXPECT_TRUE(b.contains("resumed_at"));
-  for (auto* s : {&a, &b}) {
-    s->erase("performance");
-    s->erase("resumed_at");
-  }
-  EXPECT_EQ(a.dump(1), b.dump(1));
   EXPECT_FALSE(fs::exists(actual / "checkpoint.bin")) << "a finished run leaves no checkpoint";
 }
 

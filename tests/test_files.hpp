@@ -1,6 +1,7 @@
 #pragma once
 // File helpers shared by the tests.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include <filesystem>
@@ -24,6 +25,38 @@ inline std::filesystem::path own_test_directory() {
   for (char& c : name)
     if (c == '/') c = '_';  // parameterised tests
   return std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+}
+
+// Two runs' outputs byte for byte: every file `actual` holds is in `expected` with the same
+// bytes (and, when `complete`, the other way round), and summary.json's contents but for
+// wall-clock figures, the resume's time and the thread count.
+inline void expect_same_run_outputs(const std::filesystem::path& expected, const std::filesystem::path& actual,
+                                    bool complete) {
+  namespace fs = std::filesystem;
+  auto compared = [](const fs::path& relative) {
+    return relative != "summary.json" && relative != "run.json" && relative != "checkpoint.bin";
+  };
+  std::size_t files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(actual)) {
+    const fs::path relative = fs::relative(entry.path(), actual);
+    if (!entry.is_regular_file() || !compared(relative)) continue;
+    ++files;
+    EXPECT_TRUE(read_file(entry.path()) == read_file(expected / relative)) << relative << " differs";
+  }
+  EXPECT_GT(files, 3u);
+  if (complete)
+    for (const auto& entry : fs::recursive_directory_iterator(expected)) {
+      const fs::path relative = fs::relative(entry.path(), expected);
+      if (entry.is_regular_file() && compared(relative)) EXPECT_TRUE(fs::exists(actual / relative)) << relative << " is missing";
+    }
+  auto a = nlohmann::json::parse(read_file(expected / "summary.json"));
+  auto b = nlohmann::json::parse(read_file(actual / "summary.json"));
+  for (auto* s : {&a, &b}) {
+    s->erase("performance");
+    s->erase("resumed_at");
+    if (s->contains("parallel")) (*s)["parallel"].erase("threads_per_rank");
+  }
+  EXPECT_EQ(a.dump(1), b.dump(1));
 }
 
 }  // namespace hopperdem::test_support
