@@ -57,6 +57,7 @@ add_library(hopperdem_core
   src/hopperdem/parallel/communicator.cpp
   src/hopperdem/geometry/hopper.cpp
   src/hopperdem/geometry/mesh.cpp
+  src/hopperdem/geometry/mesh_volume.cpp
   src/hopperdem/measure/coarse_grain.cpp
   src/hopperdem/measure/field_map.cpp
   src/hopperdem/sim/engine.cpp

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <vector>
 
+#include "hopperdem/geometry/section_profile.hpp"
 #include "hopperdem/geometry/walls.hpp"
 
 namespace hopperdem {
@@ -38,6 +39,9 @@ struct Container {
   // Mesh: contacts with one smooth region whose normals are closer than the feature angle
   // (this is its cosine) are one contact.
   double feature_cosine = 1.0;
+  // Mesh: the cross-sections of the region inside the walls (granular_sections in mesh.hpp),
+  // computed once when it is built; the analytic shapes' measures are formulas.
+  SectionProfile sections;
 
   // The outlet plane is height 0 (a mesh's surfaces leave it open where the orifice is).
   bool has_outlet() const { return kind != ContainerKind::box; }

@@ -338,6 +338,7 @@ Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, doub
   }
   c.lower = all.lower;
   c.upper = all.upper;
+  c.sections = granular_sections(c);
   return c;
 }
 

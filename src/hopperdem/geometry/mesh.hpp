@@ -83,8 +83,21 @@ class SlabWalls {
 // bare plate, does not), and a gate must cover the opening they leave there.
 std::string outlet_problem(const Container<3>& container);
 
+// The horizontal cross-sections of the region inside a mesh container's walls above the outlet
+// plane (its measure below a height: the bulk density's volume, the slices'). Inside is where
+// the filling places particles (SlabWalls), so an insert's inside is not. In each horizontal
+// plane the walls' cuts bound that region: its area is the sum over the cuts of (p × q)_z / 2,
+// each cut p → q with the region on its left (the divergence theorem in the plane, for the
+// field (x, y)/2; summed over the heights, the divergence theorem for (x, y, 0)/2, whose flux
+// through the horizontal caps vanishes). Which side of a triangle the region lies on: the
+// triangles are turned alike across each edge they share with one other triangle, and each
+// connected piece so turned the way probes beside its largest triangles find the region, so
+// windings need not agree. The gate is left out (the region's bottom is the outlet plane it
+// covers), and so is a piece with no inside on either side (a plate outside the walls).
+SectionProfile granular_sections(const Container<3>& container);
+
 // The container of these surfaces: one patch per triangle (degenerate triangles left out),
-// the bounding box of all of them.
+// the bounding box of all of them, the cross-sections of the region inside them.
 Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, double feature_angle_degrees);
 
 }  // namespace hopperdem
