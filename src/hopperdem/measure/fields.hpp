@@ -37,9 +37,11 @@ double lateral_distance(const Vec<D>& x) {
   return std::sqrt(lateral2);
 }
 
-// Container volume (3D) or area (2D) below height h (hopper or box).
+// Container volume (3D) or area (2D) below height h: the hopper's and the box's by formula, a
+// mesh's from its triangles (built with it).
 template <int D>
 double container_measure_below(const Container<D>& c, double h) {
+  if (c.kind == ContainerKind::mesh) return c.sections.measure_below(h);
   if (c.kind == ContainerKind::box) return (D == 2 ? c.box.width : c.box.width * c.box.depth) * std::max(h, 0.0);
   const double transition = c.transition_height();
   const double low = std::clamp(h, 0.0, transition), high = std::max(h - transition, 0.0);
