@@ -469,20 +469,24 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential) {
     // The touching ones' forces added in list order.
     std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
     hn::StoreMaskBits(d, valid, bits);
-    for (std::size_t b = 0; b * 8 < lanes; ++b)
-      for (unsigned touching = bits[b]; touching; touching &= touching - 1) {
-        const std::size_t m = 8 * b + static_cast<std::size_t>(__builtin_ctz(touching));
-        const std::uint32_t pi = p.pairs[first + m].i, pj = p.pairs[first + m].j;
-        Vec<D> f;
-        for (int k = 0; k < D; ++k) f[k] = out.force[k][m];
-        if constexpr (D == 3) {
-          sink.add(pi, f, Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}});
-          sink.add(pj, -f, Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}});
-        } else {
-          sink.add(pi, f, out.torque_i[0][m]);
-          sink.add(pj, -f, out.torque_j[0][m]);
+    auto add_touching = [&]<bool kOneShare>() {
+      for (std::size_t b = 0; b * 8 < lanes; ++b)
+        for (unsigned touching = bits[b]; touching; touching &= touching - 1) {
+          const std::size_t m = 8 * b + static_cast<std::size_t>(__builtin_ctz(touching));
+          const std::uint32_t pi = p.pairs[first + m].i, pj = p.pairs[first + m].j;
+          Vec<D> f;
+          for (int k = 0; k < D; ++k) f[k] = out.force[k][m];
+          if constexpr (D == 3) {
+            sink.template add<kOneShare>(pi, f, Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}});
+            sink.template add<kOneShare>(pj, -f, Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}});
+          } else {
+            sink.template add<kOneShare>(pi, f, out.torque_i[0][m]);
+            sink.template add<kOneShare>(pj, -f, out.torque_j[0][m]);
+          }
         }
-      }
+    };
+    if (sink.first_share) add_touching.template operator()<false>();
+    else add_touching.template operator()<true>();
   }
 
   fold_counters(counters, contacts, *p.counters);

@@ -52,12 +52,15 @@ struct ForceSink {
   std::vector<Deferred>* deferred = nullptr;
 
   // Adds `f` and `t` on the particle in `slot` (a - b rounds as a + (-b): the second particle of
-  // a pair gets -f, as the loop's force[j] -= f gave it).
+  // a pair gets -f, as the loop's force[j] -= f gave it). kOneShare: the caller knows that
+  // first_share is null (a hot loop tests that once, not per term).
+  template <bool kOneShare = false>
   void add(std::uint32_t slot, const Vec<D>& f, const Spin<D>& t) {
-    if (first_share && first_share[slot] != share) {
-      deferred->push_back({slot, f, t});
-      return;
-    }
+    if constexpr (!kOneShare)
+      if (first_share && first_share[slot] != share) {
+        deferred->push_back({slot, f, t});
+        return;
+      }
     force[slot] += f;
     torque[slot] += t;
   }
