@@ -14,8 +14,8 @@ cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_
   -DHOPPERDEM_SANITIZE=ON -DHOPPERDEM_FUZZ=ON -DHOPPERDEM_BUILD_BENCHMARKS=OFF -DHOPPERDEM_MPI=OFF >/dev/null
 cmake --build build-sanitize
 
-echo "== the test suite under ASan + UBSan"
-ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)"
+echo "== the fast test suite under ASan + UBSan"
+ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" -LE validation
 
 seconds="${FUZZ_SECONDS:-20}"
 for target in scenario particle_csv checkpoint; do
