@@ -14,8 +14,12 @@ cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_
   -DHOPPERDEM_SANITIZE=ON -DHOPPERDEM_FUZZ=ON -DHOPPERDEM_BUILD_BENCHMARKS=OFF -DHOPPERDEM_MPI=OFF >/dev/null
 cmake --build build-sanitize
 
+# The fast suite but for the tests that repeat whole runs from many checkpoints: under the
+# sanitizers they took 4 of its 8 minutes, and the same runs, checkpoints and resumes are
+# sanitized once each in the rest (Resume.*, Reproducible.EveryOutput*, CommandLine.*).
 echo "== the fast test suite under ASan + UBSan"
-ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" -LE validation
+ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" -LE validation \
+  -E 'ResumedFromAnyInstant|SignalCheckpointsAndResume|KilledRunResumes|Mesh/Resume.InEachPhase'
 
 seconds="${FUZZ_SECONDS:-20}"
 for target in scenario particle_csv checkpoint; do

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,7 @@ struct Case {
   std::string toml;
   const char* witness;  // a count in summary.json that shows the run did what it is here for
 };
+void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }  // in test names, not its bytes
 // In the fast suite: a 2D hopper filled faster than its slab takes it (particles put off), a 3D
 // mesh hopper with a sliding gate, and a clogging run; in the validation label (ctest -L
 // validation) an analytic 3D hopper and a mixture.
