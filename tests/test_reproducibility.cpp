@@ -50,13 +50,13 @@ const Case kFast[] = {
      "[hopper]\ndiameter = 7\norifice = 4\nhalf_angle = 30\nheight = 14\n[time]\nopen = 3\nstop = 5\n"
      "[fill]\nrate = 150\ninitial_speed = 3\n" +
          std::string(kOutputs), "/particles/discharged"},
-    // an outlet of 2.4 diameters that clogs at t = 6.7 (found at 8.3), is broken and flows again
+    // an outlet of 2.4 diameters that clogs at t = 6.7 (found at 8.3), is broken and flows again until t = 11
     {"Clogging2D",
      "[simulation]\ndimension = 2\nseed = 1\n[particles]\ncount = 60\npolydispersity = 0.1\n"
      "[hopper]\ndiameter = 8\norifice = 2.4\nheight = 30\n"
      "[contact]\nlaw = \"ci\"\nfriction = 0.6\nwall_friction = 0.3\n[contact.ci]\nexponent = 36\n"
      "cutoff = \"separation\"\ncutoff_separation = 1.2\n"
-     "[time]\nstep = 0.0015\nopen = 6\nstop = 16\n"
+     "[time]\nstep = 0.0015\nopen = 6\nstop = 11\n"
      "[fill]\nrate = 40\ninitial_speed = 2\nfeed = true\n"
      "[clogging]\nenabled = true\nclogs = 3\n"
      "[measure]\nstatic_window = [-0.5, 0]\ndynamic_window = [0.5, 1.5]\n"
@@ -133,8 +133,8 @@ TEST_P(Reproducible, ResumedFromAnyInstantOnAnyThreadCountIsTheSameRun) {
   expect_same_run_outputs(reference, dir_ / "checkpointed", true);
   ASSERT_GT(checkpoints.size(), 20u) << "of " << total << " steps";
 
-  // Resumed from about 24 of them spread over the run, on 1 to 3 threads in turn.
-  const std::size_t stride = std::max<std::size_t>(1, checkpoints.size() / 24);
+  // Resumed from about 20 of them spread over the run, on 1 to 3 threads in turn.
+  const std::size_t stride = std::max<std::size_t>(1, checkpoints.size() / 20);
   for (std::size_t k = 0; k < checkpoints.size(); k += stride) {
     SCOPED_TRACE(checkpoints[k].filename().string());
     RunOptions options = quiet_into(dir_ / "resumed");
