@@ -80,6 +80,7 @@ Engine<D>::Engine(const Settings& settings, const Communicator& comm)
   threads_ = resolve_threads(settings.threads);
   thread_counters_.resize(threads_);
   thread_records_.resize(threads_);
+  deferred_.resize(threads_);
   wall_materials_ = {settings.wall_pair};
   patch_material_.assign(container_.patches.size(), 0);
   for (std::size_t w = 0; w < container_.patches.size() && !settings.surface_pairs.empty(); ++w) {
@@ -516,8 +517,7 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
   }
   // Which share touches each slot first, found again whenever the contact list changes.
   const auto& contact_pairs = neighbors_.contact_pairs();
-  if (first_share_revision_ != neighbors_.contact_revision() || first_share_threads_ != threads_ ||
-      first_share_.size() != n) {
+  if (first_share_revision_ != neighbors_.contact_revision() || first_share_.size() != n) {
     first_share_.assign(n, std::numeric_limits<std::uint16_t>::max());
 #pragma omp parallel num_threads(threads_)
     {
@@ -534,9 +534,7 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
       }
     }
     first_share_revision_ = neighbors_.contact_revision();
-    first_share_threads_ = threads_;
   }
-  deferred_.resize(threads_);
 #pragma omp parallel num_threads(threads_)
   {
     const int t = thread_index();

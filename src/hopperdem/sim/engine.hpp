@@ -172,11 +172,10 @@ private:
   // thread t's particle–wall contacts of material m, for the vector kernel: [t * materials + m]
   std::vector<ContactBatch<D>> wall_batches_;
   // With several threads: the first share of the contact list to touch each slot (as of
-  // contact-list revision first_share_revision_ and first_share_threads_ threads), and each
-  // share's terms on the slots of earlier shares (ForceSink).
+  // contact-list revision first_share_revision_; the thread count is the engine's for life), and
+  // each share's terms on the slots of earlier shares (ForceSink).
   std::vector<std::uint16_t> first_share_;
   std::uint64_t first_share_revision_ = ~std::uint64_t{0};
-  int first_share_threads_ = 0;
   std::vector<std::vector<typename ForceSink<D>::Deferred>> deferred_;
   std::vector<ContactCounters> thread_counters_;
   std::vector<std::vector<ContactRecord<D>>> thread_records_;
