@@ -68,7 +68,7 @@ namespace {
 // The combined response the contact loop uses agrees with the separate formulas.
 template <class Law>
 void expect_response_matches(const Law& law, double r) {
-  const NormalResponse response = law.response(r, kShape);
+  const NormalResponse response = normal_response(law, r, kShape);
   EXPECT_NEAR(response.force, law.force(r, kShape), 1e-12 * std::abs(response.force));
   EXPECT_NEAR(response.stiffness, law.stiffness(r, kShape), 1e-12 * std::abs(response.stiffness));
 }

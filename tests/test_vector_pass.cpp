@@ -106,7 +106,10 @@ std::vector<Case> cases() {
   other.wall = WallModel::plane;
   std::vector<Case> all;
   const std::pair<const char*, NormalLaw> laws[] = {
-      {"hooke", HookeLaw{500.0}}, {"hertz", HertzLaw{5000.0}}, {"ci36", ContinuousLaw{36.0, 1.2}}};
+      {"hooke", HookeLaw{500.0}},
+      {"hertz", HertzLaw{5000.0}},
+      {"ci36", ContinuousLaw{36.0, 1.2}},
+      {"ci36.5", ContinuousLaw{36.5, 1.2}}};  // a power std::pow takes, lane by lane
   for (const auto& [law_name, law] : laws)
     for (const auto& [model_name, model] :
          {std::pair<const char*, TangentialModel>{"mindlin", MindlinTangential{}}, {"linear", LinearTangential{}}})
@@ -144,12 +147,7 @@ TEST(VectorPairPass, SameBitsOnEveryInstructionSet) {
   hwy::SetSupportedTargetsForTest(0);  // back to the CPU's own
 }
 
-TEST(VectorPairPass, CoversEveryLawButANonIntegerPower) {
-  EXPECT_TRUE(vector_pass_covers(HookeLaw{}));
-  EXPECT_TRUE(vector_pass_covers(ContinuousLaw{36.0, 1.2}));
-  EXPECT_FALSE(vector_pass_covers(ContinuousLaw{36.5, 1.2}));
-  EXPECT_NE(std::string(vector_target()), "");
-}
+TEST(VectorPairPass, NamesItsInstructionSet) { EXPECT_NE(std::string(vector_target()), ""); }
 
 }  // namespace
 }  // namespace hopperdem

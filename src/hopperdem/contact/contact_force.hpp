@@ -3,12 +3,15 @@
 // geometry → elastic normal force → normal damping → no-attraction clamp → tangential force
 // with memory → damping → Coulomb cap. The normal law and the tangential model are two slots
 // (as LAMMPS's GranularModel composes normal, damping and tangential sub-models): each a small
-// type, the loops templates on both, so a contact has no branch on either. Pure functions; the
-// tangential history is an explicit argument so the caller decides where it lives.
+// parameter type, the loops templates on both, so a contact has no branch on either. The
+// arithmetic is written once, in contact_model-inl.hpp, for one contact (here: the scalar
+// reference, contact_force) and for a SIMD vector of contacts (pair_kernel.cpp). Pure functions;
+// the tangential history is an explicit argument so the caller decides where it lives.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string_view>
+#include <type_traits>
 #include <variant>
 
 #include "hopperdem/contact/normal_laws.hpp"
@@ -89,145 +92,17 @@ struct ContactResult {
   double normal_stiffness = 0;  // k_N
 };
 
-namespace detail {
-// A dashpot coefficient: a fraction of critical damping 2c√(m k), c itself or c m, limited to
-// m/Δt, the largest an explicit step integrates stably.
-inline double dashpot(double fraction, double mass, double stiffness, double dt, const ContactConventions& conventions,
-                      ContactCounters& counters) {
-  double gamma = conventions.damping == DampingModel::critical_fraction ? 2.0 * fraction * std::sqrt(mass * stiffness)
-                 : conventions.damping == DampingModel::absolute        ? fraction
-                                                                        : fraction * mass;
-  if (conventions.limit_damping && gamma * dt > mass) {
-    gamma = mass / dt;
-    ++counters.damping_limited;
-  }
-  return gamma;
-}
-// Rotates a stored δ_t onto the current tangent plane, keeping its magnitude (eq. 18).
-template <int D>
-[[gnu::always_inline]] inline void rotate_onto_tangent_plane(Vec<D>& displacement, const Vec<D>& normal) {
-  const double stored = norm2(displacement);
-  if (stored > 0.0) {
-    displacement -= dot(displacement, normal) * normal;
-    const double projected = norm2(displacement);
-    if (projected > 0.0) displacement *= std::sqrt(stored / projected);
-  }
-}
-
-// μ times the normal force the Coulomb cap is taken against (a convention).
-[[gnu::always_inline]] inline double coulomb_limit(const MaterialPair& material, double elastic_normal, double total_normal,
-                            const ContactConventions& conventions) {
-  return material.friction *
-         std::max(conventions.coulomb_cap == CoulombCap::total ? total_normal : elastic_normal, 0.0);
-}
-}  // namespace detail
-
-// Mindlin-type friction with memory (SPEC §3.3, eqs 10–14, 17–18). Updates δ_t in place and
-// returns the tangential force on i, F_t.
-template <int D>
-Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, const Vec<D>& tangential_velocity,
-                                double elastic_normal, double total_normal, double overlap, double effective_mass,
-                                const MaterialPair& material, double dt, ContactCounters& counters,
-                                const ContactConventions& conventions = {}) {
-  // 3: rotate the stored δ_t onto the current tangent plane, keeping its magnitude (eq. 18).
-  detail::rotate_onto_tangent_plane(displacement, normal);
-  displacement += tangential_velocity * dt;
-
-  // 4: gross sliding at δ_max = δ_R δ_n (eq. 13).
-  const double limit = material.displacement_ratio * overlap;
-  if (limit <= 0.0 || material.friction <= 0.0) {
-    if (limit <= 0.0) displacement = {};
-    return {};
-  }
-  // The divisions are independent of one another so that they overlap (the kernel is bound by
-  // the latency of its divisions and square roots).
-  const double inverse_limit = 1.0 / limit;
-  const double magnitude2 = norm2(displacement);
-  const double magnitude = std::sqrt(magnitude2);
-  const double inverse_magnitude = magnitude2 > 0.0 ? 1.0 / magnitude : 0.0;
-  double used = magnitude, inverse_used = inverse_magnitude;
-  if (magnitude2 > limit * limit) {
-    displacement *= limit * inverse_magnitude;
-    used = limit;
-    inverse_used = inverse_limit;
-    ++counters.sliding;
-  }
-  // 5: F_T = −μ F_N [1 − (1 − |δ_t|/δ_max)^{3/2}] δ_t/|δ_t| (eq. 10).
-  // Clamped: at gross sliding used = limit, and a fused multiply-add (-march=native, aarch64)
-  // makes 1 − limit·(1/limit) a rounding below zero, whose square root is NaN.
-  const double remaining = std::max(1.0 - used * inverse_limit, 0.0);
-  const double root = std::sqrt(remaining);
-  Vec<D> force = displacement * (-material.friction * elastic_normal * (1.0 - remaining * root) * inverse_used);
-  // 6: damping (eq. 11) with the Mindlin slope: initially k_T0 = 3 μ F_N / (2 δ_max).
-  const double initial_stiffness = 1.5 * material.friction * elastic_normal * inverse_limit;
-  const double stiffness =
-      conventions.tangential_slope == DampingSlope::initial ? initial_stiffness : initial_stiffness * root;
-  force -= tangential_velocity *
-           detail::dashpot(material.tangential_damping, effective_mass, stiffness, dt, conventions, counters);
-  // Coulomb cap (convention: on the total tangential force, against μ F_n).
-  const double cap = detail::coulomb_limit(material, elastic_normal, total_normal, conventions);
-  const double force_magnitude2 = norm2(force);
-  if (force_magnitude2 > cap * cap) force *= cap / std::sqrt(force_magnitude2);
-  return force;
-}
-
-// The linear tangential spring with a Coulomb cap (Cundall & Strack 1979; LAMMPS
-// gran/hooke/history, LIGGGHTS tangential history): F_t = −k_t δ_t − γ_t v_t, δ_t carried and
-// rotated as in the Mindlin model. Where |F_t| would exceed μ F_n it is capped, and δ_t is
-// reset to the displacement that gives the capped force with the same dashpot term, so the
-// spring holds exactly μ F_n while sliding (as pair_gran_hooke_history does). Not SPEC's model:
-// an option (contact.tangential = "linear") for cross-code comparison.
-// k_t: the setting, or 2/7 of the contact's normal stiffness (LAMMPS's NULL): with it a
-// sphere's tangential and normal contact periods are equal.
+// k_t of the linear tangential model: the setting, or 2/7 of the contact's normal stiffness
+// (LAMMPS's NULL): with it a sphere's tangential and normal contact periods are equal.
 inline double linear_tangential_stiffness(const MaterialPair& material, double normal_stiffness) {
   return material.tangential_stiffness > 0.0 ? material.tangential_stiffness : 2.0 / 7.0 * normal_stiffness;
 }
 
-template <int D>
-Vec<D> linear_tangential_force(Vec<D>& displacement, const Vec<D>& normal, const Vec<D>& tangential_velocity,
-                               double elastic_normal, double total_normal, double normal_stiffness,
-                               double effective_mass, const MaterialPair& material, double dt,
-                               ContactCounters& counters, const ContactConventions& conventions = {}) {
-  detail::rotate_onto_tangent_plane(displacement, normal);
-  displacement += tangential_velocity * dt;
-  const double stiffness = linear_tangential_stiffness(material, normal_stiffness);
-  if (stiffness <= 0.0) {  // no spring to hold a displacement
-    displacement = {};
-    return {};
-  }
-  const double gamma =
-      detail::dashpot(material.tangential_damping, effective_mass, stiffness, dt, conventions, counters);
-  Vec<D> force = displacement * -stiffness - tangential_velocity * gamma;
-  const double cap = detail::coulomb_limit(material, elastic_normal, total_normal, conventions);
-  const double force_magnitude2 = norm2(force);
-  if (force_magnitude2 > cap * cap) {
-    const double scale = cap / std::sqrt(force_magnitude2);
-    // −k_t δ' − γ v = scale (−k_t δ − γ v)  ⇔  δ' = scale (δ + γ v/k_t) − γ v/k_t
-    const Vec<D> dashpot_displacement = tangential_velocity * (gamma / stiffness);
-    displacement = scale * (displacement + dashpot_displacement) - dashpot_displacement;
-    force *= scale;
-    ++counters.sliding;
-  }
-  return force;
-}
-
-// The tangential slot. A model's `force` sees the contact after the normal force; its
-// `displacement_limit` is the |δ_t| at which the contact slides, for the δ_t/δ_max records.
-template <int D>
-struct TangentialContact {
-  Vec<D> normal;
-  Vec<D> velocity;  // tangential relative velocity v_t
-  double elastic_normal, total_normal, overlap, normal_stiffness, effective_mass;
-};
-
+// The tangential slot's models (their arithmetic: tangential_force in contact_model-inl.hpp).
+// A model's `displacement_limit` is the |δ_t| at which the contact slides, for the δ_t/δ_max
+// records.
 struct MindlinTangential {  // SPEC §3.3 (the default)
   static constexpr std::string_view name = "mindlin";
-  template <int D>
-  Vec<D> force(Vec<D>& displacement, const TangentialContact<D>& c, const MaterialPair& material, double dt,
-               ContactCounters& counters, const ContactConventions& conventions) const {
-    return mindlin_tangential_force(displacement, c.normal, c.velocity, c.elastic_normal, c.total_normal, c.overlap,
-                                    c.effective_mass, material, dt, counters, conventions);
-  }
   double displacement_limit(const MaterialPair& material, double overlap, double, double) const {
     return material.displacement_ratio * overlap;  // δ_max = δ_R δ_n (eq. 13)
   }
@@ -235,12 +110,6 @@ struct MindlinTangential {  // SPEC §3.3 (the default)
 
 struct LinearTangential {
   static constexpr std::string_view name = "linear";
-  template <int D>
-  Vec<D> force(Vec<D>& displacement, const TangentialContact<D>& c, const MaterialPair& material, double dt,
-               ContactCounters& counters, const ContactConventions& conventions) const {
-    return linear_tangential_force(displacement, c.normal, c.velocity, c.elastic_normal, c.total_normal,
-                                   c.normal_stiffness, c.effective_mass, material, dt, counters, conventions);
-  }
   double displacement_limit(const MaterialPair& material, double, double total_normal, double normal_stiffness) const {
     const double stiffness = linear_tangential_stiffness(material, normal_stiffness);
     return stiffness > 0.0 ? material.friction * std::max(total_normal, 0.0) / stiffness : 0.0;  // μ F_n / k_t
@@ -249,30 +118,114 @@ struct LinearTangential {
 
 using TangentialModel = std::variant<MindlinTangential, LinearTangential>;
 
+
+// The contact's arithmetic for one contact at a time: a lane is a double, a mask a bool.
+namespace one_lane {
+struct Lanes {
+  using V = double;
+  using M = bool;
+  static double set(double x) { return x; }
+  static double zero() { return 0.0; }
+  static double sqrt(double x) { return std::sqrt(x); }
+  static double neg(double x) { return -x; }
+  static double pow(double x, double p) { return std::pow(x, p); }
+  static double select(bool m, double yes, double no) { return m ? yes : no; }
+  static double when(bool m, double x) { return m ? x : 0.0; }
+  static bool both(bool a, bool b) { return a && b; }
+  static bool and_not(bool a, bool b) { return !a && b; }
+  static bool negate(bool m) { return !m; }
+  static std::uint64_t count(bool m) { return m ? 1 : 0; }
+};
+#include "hopperdem/contact/contact_model-inl.hpp"
+
+template <int D>
+VVec<D> lanes_of(const Vec<D>& v) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = v[k];
+  return r;
+}
+template <int D>
+Vec<D> vec_of(const VVec<D>& v) {
+  Vec<D> r;
+  for (int k = 0; k < D; ++k) r[k] = v.c[k];
+  return r;
+}
+// The counters of one contact, started from the pass's so far, and added back.
+inline LaneCounters lanes_of(const ContactCounters& c) {
+  return {0, 0, c.largest_overlap, c.largest_normal_force, c.largest_tangential_force2};
+}
+inline void add_into(const LaneCounters& lanes, ContactCounters& c) {
+  c.sliding += lanes.sliding;
+  c.damping_limited += lanes.damping_limited;
+  c.largest_overlap = lanes.largest_overlap;
+  c.largest_normal_force = lanes.largest_normal;
+  c.largest_tangential_force2 = lanes.largest_tangential2;
+}
+// One model's tangential force on its own (the analytic tests drive the models this way).
+template <int D, class Tangential>
+Vec<D> tangential_force_of(const Tangential& model, Vec<D>& displacement, const Vec<D>& normal,
+                           const Vec<D>& tangential_velocity, double elastic_normal, double total_normal,
+                           double overlap, double normal_stiffness, double effective_mass,
+                           const MaterialPair& material, double dt, ContactCounters& counters,
+                           const ContactConventions& conventions) {
+  VVec<D> history = lanes_of(displacement);
+  LaneCounters lanes = lanes_of(counters);
+  const TangentialLanes<D> slot{lanes_of(normal), lanes_of(tangential_velocity), elastic_normal, total_normal, overlap,
+                                normal_stiffness, effective_mass, true};
+  const Vec<D> force = vec_of(tangential_force(model, history, slot, material, conventions,
+                                               Dashpot{conventions.damping, conventions.limit_damping, dt}, lanes));
+  displacement = vec_of(history);
+  add_into(lanes, counters);
+  return force;
+}
+}  // namespace one_lane
+
+// A normal law's F_N and k_N at separation r, as the contact finds them.
+template <class Law>
+NormalResponse normal_response(const Law& law, double r, const PairShape& shape) {
+  const one_lane::Response n = one_lane::response(law, r, 1.0 / r, shape.sigma, shape.reduced_radius);
+  return {n.force, n.stiffness};
+}
+
+// Mindlin-type friction with memory (SPEC §3.3, eqs 10–14, 17–18). Updates δ_t in place and
+// returns the tangential force on i, F_t.
+template <int D>
+Vec<D> mindlin_tangential_force(Vec<D>& displacement, const Vec<D>& normal, const Vec<D>& tangential_velocity,
+                                double elastic_normal, double total_normal, double overlap, double effective_mass,
+                                const MaterialPair& material, double dt, ContactCounters& counters,
+                                const ContactConventions& conventions = {}) {
+  return one_lane::tangential_force_of(MindlinTangential{}, displacement, normal, tangential_velocity, elastic_normal,
+                                       total_normal, overlap, 0.0, effective_mass, material, dt, counters, conventions);
+}
+
+// The linear tangential spring with a Coulomb cap (contact.tangential = "linear").
+template <int D>
+Vec<D> linear_tangential_force(Vec<D>& displacement, const Vec<D>& normal, const Vec<D>& tangential_velocity,
+                               double elastic_normal, double total_normal, double normal_stiffness,
+                               double effective_mass, const MaterialPair& material, double dt,
+                               ContactCounters& counters, const ContactConventions& conventions = {}) {
+  return one_lane::tangential_force_of(LinearTangential{}, displacement, normal, tangential_velocity, elastic_normal,
+                                       total_normal, 0.0, normal_stiffness, effective_mass, material, dt, counters,
+                                       conventions);
+}
+
 // The whole contact (SPEC §3.1–3.4). `displacement` is this contact's stored δ_t.
 template <int D, class Law, class Tangential>
 ContactResult<D> contact_force(const Law& law, const Tangential& tangential_model, const ContactGeometry<D>& g,
-                               Vec<D>& displacement,
-                               const MaterialPair& material, double dt, ContactCounters& counters,
-                               const ContactConventions& conventions = {}) {
-  const auto [elastic, stiffness] = law.response(g.separation, g.inverse_separation, g.shape);  // F_N, k_N (eqs 1–5)
-  const double approach_speed = dot(g.relative_velocity, g.normal);      // v_n > 0 approaching
-  const double damping =
-      detail::dashpot(material.normal_damping, g.effective_mass, stiffness, dt, conventions, counters);  // eq. 9
-  double total_normal = elastic + damping * approach_speed;
-  if (conventions.no_attraction) total_normal = std::max(total_normal, 0.0);
-  const Vec<D> tangential_velocity = g.relative_velocity - approach_speed * g.normal;
-  const double overlap = g.cutoff - g.separation;  // δ_n measured from the cut-off
-  const Vec<D> tangential = tangential_model.force(
-      displacement, TangentialContact<D>{g.normal, tangential_velocity, elastic, total_normal, overlap, stiffness,
-                                         g.effective_mass},
-      material, dt, counters, conventions);
+                               Vec<D>& displacement, const MaterialPair& material, double dt,
+                               ContactCounters& counters, const ContactConventions& conventions = {}) {
+  using namespace one_lane;
+  VVec<D> history = lanes_of(displacement);
+  LaneCounters lanes = lanes_of(counters);
+  const GeometryLanes<D> geometry{lanes_of(g.normal), lanes_of(g.relative_velocity), g.separation,
+                                  g.inverse_separation, g.shape.sigma, g.shape.reduced_radius, g.cutoff,
+                                  g.effective_mass, true};
+  const ForceLanes<D> f = contact_lanes(law, tangential_model, geometry, history, material, conventions,
+                                        Dashpot{conventions.damping, conventions.limit_damping, dt}, lanes);
+  displacement = vec_of(history);
   ++counters.contacts;
-  counters.largest_overlap = std::max(counters.largest_overlap, g.shape.sigma - g.separation);
-  counters.largest_normal_force = std::max(counters.largest_normal_force, elastic);
-  // Squared here, rooted once per pass by the caller (no extra square root per contact).
-  counters.largest_tangential_force2 = std::max(counters.largest_tangential_force2, norm2(tangential));
-  return {tangential - total_normal * g.normal, tangential, elastic, total_normal, stiffness};
+  add_into(lanes, counters);
+  return {vec_of(f.force_on_i), vec_of(f.tangential), f.elastic_normal, f.total_normal, f.normal_stiffness};
 }
 
 }  // namespace hopperdem

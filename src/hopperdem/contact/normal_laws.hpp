@@ -15,9 +15,10 @@ struct PairShape {
   double reduced_radius;  // R* = R_i R_j/(R_i + R_j)
 };
 
-// Elastic force and local stiffness together: the contact loop needs both, and for the CI
-// law they share the expensive power. `response(r, 1/r, shape)` takes the reciprocal the
-// contact has already computed for its normal (the CI law divides by r twice otherwise).
+// Elastic force and local stiffness together: the contact needs both, and for the CI law they
+// share the expensive power. A law's `response`, the one the contact uses, is its lane code in
+// contact_model-inl.hpp (normal_response in contact_force.hpp for one separation); the
+// closed forms here (force, stiffness, energy) are for the time-step check and the analysis.
 struct NormalResponse {
   double force;      // F_N
   double stiffness;  // k_N = −dF_N/dr
@@ -52,12 +53,6 @@ struct HertzLaw {
     const double overlap = s.sigma - r;
     return 8.0 / 15.0 * modulus * std::sqrt(s.reduced_radius) * overlap * overlap * std::sqrt(overlap);
   }
-  NormalResponse response(double r, double, const PairShape& s) const {
-    const double overlap = s.sigma - r;
-    const double root = std::sqrt(s.reduced_radius * overlap);  // √(R* δ)
-    return {4.0 / 3.0 * modulus * root * overlap, 2.0 * modulus * root};
-  }
-  NormalResponse response(double r, const PairShape& s) const { return response(r, 1.0 / r, s); }
 };
 
 // Continuous interaction (eq. 2): F_N = (σ_ij/r)^{n+1} for r < σ_c = cutoff_ratio·σ_ij,
@@ -69,11 +64,6 @@ struct ContinuousLaw {
 
   double cutoff_ratio() const { return ratio; }
   double force(double r, const PairShape& s) const { return power_of(s.sigma / r); }
-  NormalResponse response(double, double inverse_r, const PairShape& s) const {
-    const double f = power_of(s.sigma * inverse_r);
-    return {f, (exponent + 1.0) * f * inverse_r};
-  }
-  NormalResponse response(double r, const PairShape& s) const { return response(r, 1.0 / r, s); }
   // x^(n+1): by repeated squaring where n + 1 is an integer up to 1024, else std::pow.
   double power_of(double x) const {
     const double power = exponent + 1.0;
@@ -102,8 +92,6 @@ struct HookeLaw {
     const double overlap = s.sigma - r;
     return 0.5 * spring * overlap * overlap;
   }
-  NormalResponse response(double r, double, const PairShape& s) const { return {force(r, s), spring}; }
-  NormalResponse response(double r, const PairShape& s) const { return response(r, 1.0 / r, s); }
 };
 
 using NormalLaw = std::variant<HertzLaw, ContinuousLaw, HookeLaw>;

@@ -1,9 +1,8 @@
 // The vector pair pass and wall batches (pair_kernel.hpp). Compiled once per instruction set
-// by Highway's foreach_target; each operation below mirrors one of contact_force.hpp and
-// normal_laws.hpp in the same order (no fused multiply-adds, std::max's choice on ties),
-// which is what keeps the results bit-identical to the scalar reference. A change to the
-// contact there must be made here too: the tests VectorPairPass.* compare the two on every
-// law and model.
+// by Highway's foreach_target. The contact itself is contact_model-inl.hpp's, the same code as
+// the scalar reference's, here on a vector of contacts; this file gathers the contacts into
+// lanes and adds their forces in list order. The tests VectorPairPass.* check the whole pass
+// (gathers, masks, partial vectors, histories) against the scalar loop on every law and model.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "hopperdem/contact/pair_kernel.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
@@ -22,269 +21,30 @@ namespace {
 namespace hn = hwy::HWY_NAMESPACE;
 using DF = hn::ScalableTag<double>;
 using DI = hn::RebindToSigned<DF>;
-using V = hn::Vec<DF>;
 using VI = hn::Vec<DI>;
-using M = hn::Mask<DF>;
 
-template <int D>
-struct VVec {
-  V c[D];
-};
-// The angular quantity: a vector in 3D, a scalar in 2D.
-template <int D>
-using VSpin = std::conditional_t<D == 3, VVec<3>, V>;
-
-// std::max(a, b): b if a < b, else a (so a zero's sign and a NaN go as in the scalar code).
-HWY_INLINE V max_of(V a, V b) { return hn::IfThenElse(hn::Lt(a, b), b, a); }
-
-template <int D>
-HWY_INLINE V dot(const VVec<D>& a, const VVec<D>& b) {
-  V s = hn::Zero(DF());  // the scalar dot starts from 0: 0 + (−0) is +0
-  for (int k = 0; k < D; ++k) s = hn::Add(s, hn::Mul(a.c[k], b.c[k]));
-  return s;
-}
-template <int D>
-HWY_INLINE VVec<D> scaled(const VVec<D>& a, V s) {
-  VVec<D> r;
-  for (int k = 0; k < D; ++k) r.c[k] = hn::Mul(a.c[k], s);
-  return r;
-}
-template <int D>
-HWY_INLINE VVec<D> plus(const VVec<D>& a, const VVec<D>& b) {
-  VVec<D> r;
-  for (int k = 0; k < D; ++k) r.c[k] = hn::Add(a.c[k], b.c[k]);
-  return r;
-}
-template <int D>
-HWY_INLINE VVec<D> minus(const VVec<D>& a, const VVec<D>& b) {
-  VVec<D> r;
-  for (int k = 0; k < D; ++k) r.c[k] = hn::Sub(a.c[k], b.c[k]);
-  return r;
-}
-template <int D>
-HWY_INLINE VVec<D> zeros() {
-  VVec<D> r;
-  for (int k = 0; k < D; ++k) r.c[k] = hn::Zero(DF());
-  return r;
-}
-template <int D>
-HWY_INLINE VVec<D> select(M m, const VVec<D>& yes, const VVec<D>& no) {
-  VVec<D> r;
-  for (int k = 0; k < D; ++k) r.c[k] = hn::IfThenElse(m, yes.c[k], no.c[k]);
-  return r;
-}
-template <int D>
-HWY_INLINE VVec<D> zero_unless(M m, const VVec<D>& a) {
-  VVec<D> r;
-  for (int k = 0; k < D; ++k) r.c[k] = hn::IfThenElseZero(m, a.c[k]);
-  return r;
-}
-// w × r (math/vec.hpp's cross for an angular quantity and a vector)
-HWY_INLINE VVec<3> spin_cross(const VVec<3>& a, const VVec<3>& b) {
-  return {{hn::Sub(hn::Mul(a.c[1], b.c[2]), hn::Mul(a.c[2], b.c[1])),
-           hn::Sub(hn::Mul(a.c[2], b.c[0]), hn::Mul(a.c[0], b.c[2])),
-           hn::Sub(hn::Mul(a.c[0], b.c[1]), hn::Mul(a.c[1], b.c[0]))}};
-}
-HWY_INLINE VVec<2> spin_cross(V w, const VVec<2>& r) { return {{hn::Mul(hn::Neg(w), r.c[1]), hn::Mul(w, r.c[0])}}; }
-// a × b of two vectors, as an angular quantity
-HWY_INLINE VVec<3> torque_cross(const VVec<3>& a, const VVec<3>& b) { return spin_cross(a, b); }
-HWY_INLINE V torque_cross(const VVec<2>& a, const VVec<2>& b) {
-  return hn::Sub(hn::Mul(a.c[0], b.c[1]), hn::Mul(a.c[1], b.c[0]));
-}
-
-// --- the normal laws (normal_laws.hpp: response) ---
-struct Response {
-  V force, stiffness;
-};
-HWY_INLINE Response response(const HookeLaw& law, V r, V, V sigma, V) {
-  const V spring = hn::Set(DF(), law.spring);
-  return {hn::Mul(spring, hn::Sub(sigma, r)), spring};
-}
-HWY_INLINE Response response(const HertzLaw& law, V r, V, V sigma, V reduced_radius) {
-  const V overlap = hn::Sub(sigma, r);
-  const V root = hn::Sqrt(hn::Mul(reduced_radius, overlap));
-  return {hn::Mul(hn::Mul(hn::Set(DF(), 4.0 / 3.0 * law.modulus), root), overlap),
-          hn::Mul(hn::Set(DF(), 2.0 * law.modulus), root)};
-}
-HWY_INLINE Response response(const ContinuousLaw& law, V, V inverse_r, V sigma, V) {
-  V x = hn::Mul(sigma, inverse_r), f = hn::Set(DF(), 1.0);  // integer_power, the same squarings
-  for (auto n = static_cast<unsigned>(law.exponent + 1.0); n; n >>= 1u) {
-    if (n & 1u) f = hn::Mul(f, x);
-    x = hn::Mul(x, x);
+// The contact's arithmetic (contact_model-inl.hpp) on a vector of contacts.
+struct Lanes {
+  using V = hn::Vec<DF>;
+  using M = hn::Mask<DF>;
+  static HWY_INLINE V set(double x) { return hn::Set(DF(), x); }
+  static HWY_INLINE V zero() { return hn::Zero(DF()); }
+  static HWY_INLINE V sqrt(V x) { return hn::Sqrt(x); }
+  static HWY_INLINE V neg(V x) { return hn::Neg(x); }
+  static V pow(V x, double p) {  // std::pow lane by lane: no vector twin rounds alike
+    alignas(64) double lane[HWY_MAX_BYTES / sizeof(double)];
+    hn::Store(x, DF(), lane);
+    for (std::size_t k = 0; k < hn::Lanes(DF()); ++k) lane[k] = std::pow(lane[k], p);
+    return hn::Load(DF(), lane);
   }
-  return {f, hn::Mul(hn::Mul(hn::Set(DF(), law.exponent + 1.0), f), inverse_r)};
-}
-
-// What the contact's lanes count (ContactCounters), kept as vectors until the pass ends.
-struct LaneCounters {
-  std::uint64_t sliding = 0, damping_limited = 0;
-  V largest_overlap, largest_normal, largest_tangential2;
+  static HWY_INLINE V select(M m, V yes, V no) { return hn::IfThenElse(m, yes, no); }
+  static HWY_INLINE V when(M m, V x) { return hn::IfThenElseZero(m, x); }
+  static HWY_INLINE M both(M a, M b) { return hn::And(a, b); }
+  static HWY_INLINE M and_not(M a, M b) { return hn::AndNot(a, b); }
+  static HWY_INLINE M negate(M m) { return hn::Not(m); }
+  static HWY_INLINE std::uint64_t count(M m) { return hn::CountTrue(DF(), m); }
 };
-
-// detail::dashpot; a limited dashpot is counted on the lanes `counted`.
-struct Dashpot {
-  DampingModel model;
-  bool limit;
-  double dt;
-  V operator()(double fraction, V mass, V stiffness, M counted, std::uint64_t& limited) const {
-    const DF d;
-    V gamma = model == DampingModel::critical_fraction
-                  ? hn::Mul(hn::Set(d, 2.0 * fraction), hn::Sqrt(hn::Mul(mass, stiffness)))
-              : model == DampingModel::absolute ? hn::Set(d, fraction)
-                                                : hn::Mul(hn::Set(d, fraction), mass);
-    if (limit) {
-      const M over = hn::Gt(hn::Mul(gamma, hn::Set(d, dt)), mass);
-      gamma = hn::IfThenElse(over, hn::Div(mass, hn::Set(d, dt)), gamma);
-      limited += hn::CountTrue(d, hn::And(over, counted));
-    }
-    return gamma;
-  }
-};
-
-// detail::rotate_onto_tangent_plane
-template <int D>
-HWY_INLINE VVec<D> rotate_onto_tangent_plane(const VVec<D>& displacement, const VVec<D>& normal) {
-  const DF d;
-  const V stored = dot(displacement, displacement);
-  const M nonzero = hn::Gt(stored, hn::Zero(d));
-  const VVec<D> projected = minus(displacement, scaled(normal, dot(displacement, normal)));
-  const V projected2 = dot(projected, projected);
-  const M rescale = hn::And(nonzero, hn::Gt(projected2, hn::Zero(d)));
-  const VVec<D> rescaled = scaled(projected, hn::Sqrt(hn::Div(stored, projected2)));
-  return select(nonzero, select(rescale, rescaled, projected), displacement);
-}
-
-// detail::coulomb_limit
-HWY_INLINE V coulomb_limit(const MaterialPair& material, V elastic, V total, CoulombCap cap) {
-  return hn::Mul(hn::Set(DF(), material.friction), max_of(cap == CoulombCap::total ? total : elastic, hn::Zero(DF())));
-}
-
-template <int D>
-struct TangentialLanes {
-  VVec<D> normal, velocity;
-  V elastic, total, overlap, normal_stiffness, mass;
-  M counted;  // the lanes whose contacts this pass counts (ContactCounters)
-};
-
-// Both models' first step: δ_t rotated onto the tangent plane and advanced by v_t Δt.
-template <int D>
-HWY_INLINE VVec<D> advanced(const VVec<D>& displacement, const TangentialLanes<D>& c, double dt) {
-  return plus(rotate_onto_tangent_plane(displacement, c.normal), scaled(c.velocity, hn::Set(DF(), dt)));
-}
-
-// mindlin_tangential_force
-template <int D>
-HWY_INLINE VVec<D> tangential_force(const MindlinTangential&, VVec<D>& displacement, const TangentialLanes<D>& c,
-                                    const MaterialPair& material, const ContactConventions& conventions,
-                                    const Dashpot& dashpot, LaneCounters& counters) {
-  const DF d;
-  const V zero = hn::Zero(d);
-  displacement = advanced(displacement, c, dashpot.dt);
-  const V limit = hn::Mul(hn::Set(d, material.displacement_ratio), c.overlap);
-  const M no_limit = hn::Le(limit, zero);
-  displacement = select(no_limit, zeros<D>(), displacement);
-  if (material.friction <= 0.0) return zeros<D>();
-  const M live = hn::AndNot(no_limit, c.counted);  // the lanes the scalar code goes on with
-  const V inverse_limit = hn::Div(hn::Set(d, 1.0), limit);
-  const V magnitude2 = dot(displacement, displacement);
-  const V magnitude = hn::Sqrt(magnitude2);
-  const V inverse_magnitude = hn::IfThenElseZero(hn::Gt(magnitude2, zero), hn::Div(hn::Set(d, 1.0), magnitude));
-  const M sliding = hn::Gt(magnitude2, hn::Mul(limit, limit));
-  displacement = select(sliding, scaled(displacement, hn::Mul(limit, inverse_magnitude)), displacement);
-  const V used = hn::IfThenElse(sliding, limit, magnitude);
-  const V inverse_used = hn::IfThenElse(sliding, inverse_limit, inverse_magnitude);
-  counters.sliding += hn::CountTrue(d, hn::And(sliding, live));
-  const V remaining = max_of(hn::Sub(hn::Set(d, 1.0), hn::Mul(used, inverse_limit)), zero);
-  const V root = hn::Sqrt(remaining);
-  const V coefficient = hn::Mul(hn::Mul(hn::Mul(hn::Set(d, -material.friction), c.elastic),
-                                        hn::Sub(hn::Set(d, 1.0), hn::Mul(remaining, root))),
-                                inverse_used);
-  VVec<D> force = scaled(displacement, coefficient);
-  const V initial_stiffness = hn::Mul(hn::Mul(hn::Set(d, 1.5 * material.friction), c.elastic), inverse_limit);
-  const V stiffness =
-      conventions.tangential_slope == DampingSlope::initial ? initial_stiffness : hn::Mul(initial_stiffness, root);
-  force = minus(force, scaled(c.velocity, dashpot(material.tangential_damping, c.mass, stiffness, live,
-                                                  counters.damping_limited)));
-  const V cap = coulomb_limit(material, c.elastic, c.total, conventions.coulomb_cap);
-  const V force2 = dot(force, force);
-  force = select(hn::Gt(force2, hn::Mul(cap, cap)), scaled(force, hn::Div(cap, hn::Sqrt(force2))), force);
-  return zero_unless(hn::Not(no_limit), force);
-}
-
-// linear_tangential_force
-template <int D>
-HWY_INLINE VVec<D> tangential_force(const LinearTangential&, VVec<D>& displacement, const TangentialLanes<D>& c,
-                                    const MaterialPair& material, const ContactConventions& conventions,
-                                    const Dashpot& dashpot, LaneCounters& counters) {
-  const DF d;
-  const V zero = hn::Zero(d);
-  displacement = advanced(displacement, c, dashpot.dt);
-  const V stiffness = material.tangential_stiffness > 0.0 ? hn::Set(d, material.tangential_stiffness)
-                                                          : hn::Mul(hn::Set(d, 2.0 / 7.0), c.normal_stiffness);
-  const M no_spring = hn::Le(stiffness, zero);
-  const M live = hn::AndNot(no_spring, c.counted);
-  const V gamma = dashpot(material.tangential_damping, c.mass, stiffness, live, counters.damping_limited);
-  VVec<D> force = minus(scaled(displacement, hn::Neg(stiffness)), scaled(c.velocity, gamma));
-  const V cap = coulomb_limit(material, c.elastic, c.total, conventions.coulomb_cap);
-  const V force2 = dot(force, force);
-  const M sliding = hn::Gt(force2, hn::Mul(cap, cap));
-  const V scale = hn::Div(cap, hn::Sqrt(force2));
-  const VVec<D> dashpot_displacement = scaled(c.velocity, hn::Div(gamma, stiffness));
-  displacement = select(sliding, minus(scaled(plus(displacement, dashpot_displacement), scale), dashpot_displacement),
-                        displacement);
-  force = select(sliding, scaled(force, scale), force);
-  counters.sliding += hn::CountTrue(d, hn::And(sliding, live));
-  displacement = select(no_spring, zeros<D>(), displacement);
-  return select(no_spring, zeros<D>(), force);
-}
-
-// A vector of contacts as contact_force sees one (ContactGeometry), and what it gives.
-template <int D>
-struct GeometryLanes {
-  VVec<D> normal, relative_velocity;
-  V separation, inverse_separation, sigma, reduced_radius, cutoff, mass;
-  // the lanes that hold a contact this pass counts: one in the list's range that touches, and
-  // of a pair straddling two ranks only on the rank of its lower id's particle
-  M counted;
-};
-template <int D>
-struct ForceLanes {  // ContactResult
-  VVec<D> force_on_i, tangential;
-  V elastic_normal, total_normal, normal_stiffness;
-};
-
-// contact_force: the normal force, its damping, the tangential force; counted on the lanes `counted`.
-template <int D, class Law, class Tangential>
-HWY_INLINE ForceLanes<D> contact_lanes(const Law& law, const Tangential& tangential, const GeometryLanes<D>& g,
-                                       VVec<D>& displacement, const MaterialPair& material,
-                                       const ContactConventions& conventions, const Dashpot& dashpot,
-                                       LaneCounters& counters) {
-  const DF d;
-  const Response normal_response = response(law, g.separation, g.inverse_separation, g.sigma, g.reduced_radius);
-  const V approach_speed = dot(g.relative_velocity, g.normal);
-  const V damping = dashpot(material.normal_damping, g.mass, normal_response.stiffness, g.counted,
-                            counters.damping_limited);
-  V total = hn::Add(normal_response.force, hn::Mul(damping, approach_speed));
-  if (conventions.no_attraction) total = max_of(total, hn::Zero(d));
-  const VVec<D> tangential_velocity = minus(g.relative_velocity, scaled(g.normal, approach_speed));
-  const TangentialLanes<D> lanes_in{g.normal,
-                                    tangential_velocity,
-                                    normal_response.force,
-                                    total,
-                                    hn::Sub(g.cutoff, g.separation),
-                                    normal_response.stiffness,
-                                    g.mass,
-                                    g.counted};
-  const VVec<D> tangential_force_i =
-      tangential_force(tangential, displacement, lanes_in, material, conventions, dashpot, counters);
-  counters.largest_overlap =
-      max_of(counters.largest_overlap, hn::IfThenElseZero(g.counted, hn::Sub(g.sigma, g.separation)));
-  counters.largest_normal = max_of(counters.largest_normal, hn::IfThenElseZero(g.counted, normal_response.force));
-  counters.largest_tangential2 =
-      max_of(counters.largest_tangential2, hn::IfThenElseZero(g.counted, dot(tangential_force_i, tangential_force_i)));
-  return {minus(tangential_force_i, scaled(g.normal, total)), tangential_force_i, normal_response.force, total,
-          normal_response.stiffness};
-}
+#include "hopperdem/contact/contact_model-inl.hpp"
 
 // The lane counters added into a pass's ContactCounters.
 HWY_INLINE void fold_counters(const LaneCounters& lanes, std::uint64_t contacts, ContactCounters& c) {
@@ -566,12 +326,6 @@ HWY_EXPORT(TargetName);
 HWY_EXPORT(BatchPass2);
 HWY_EXPORT(BatchPass3);
 
-bool vector_pass_covers(const NormalLaw& law) {
-  const auto* ci = std::get_if<ContinuousLaw>(&law);
-  if (!ci) return true;
-  const double power = ci->exponent + 1.0;
-  return power == std::floor(power) && power <= 1024.0;  // as ContinuousLaw::force
-}
 template <int D>
 void pack_rows(const Particles<D>& particles, std::size_t begin, std::size_t end, ParticleRows* rows) {
   // Element by element: a row built apart and copied whole went through the stack.

@@ -1,10 +1,9 @@
 #pragma once
 // The particle–particle force pass over a range of the pair list, vectorised across contacts
 // with Google Highway and dispatched at run time to the widest instruction set the CPU has
-// (AVX-512, AVX2, SSE4 on x86-64; NEON or SVE on aarch64). It does the arithmetic of
-// contact_force (the scalar reference) in the same order with the same roundings, so its
-// forces, torques and histories are the same to the last bit, on every target; forces are
-// added in list order. A vector of consecutive entries at a time: all lanes computed, those
+// (AVX-512, AVX2, SSE4 on x86-64; NEON or SVE on aarch64). Its contacts are contact_force's
+// (the scalar reference) code, contact_model-inl.hpp, on lanes, so its forces, torques and
+// histories are the same to the last bit, on every target; forces are added in list order. A vector of consecutive entries at a time: all lanes computed, those
 // not in contact masked (their histories deleted), the others' results added in order.
 #include <cstddef>
 #include <cstdint>
@@ -142,10 +141,6 @@ struct ContactBatch {
   }
 };
 
-// Whether the vector pass covers this law: all but a CI exponent n whose n + 1 is not an
-// integer up to 1024 (std::pow has no vector twin that rounds alike); the caller then loops
-// over contact_force itself.
-bool vector_pass_covers(const NormalLaw& law);
 void vector_pair_pass(const PairPass<2>& pass);
 void vector_pair_pass(const PairPass<3>& pass);
 // contact_force on every contact of the batch (the same bits), counted into `counters`.

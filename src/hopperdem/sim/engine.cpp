@@ -487,14 +487,13 @@ void Engine<D>::pair_contact(const Law& law, const Tangential& tangential, std::
 // rest, added after it in share order (ForceSink): each particle's forces are summed in list
 // order whatever the thread count, so the bits are those of one thread. A share goes through
 // the vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop) unless the
-// contacts are to be listed for a measurement, the law is one it lacks, or
-// simulation.vector_pass is off.
+// contacts are to be listed for a measurement or simulation.vector_pass is off.
 template <int D>
 template <class Law, class Tangential>
 void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
   Particles<D>& p = particles_;
   const std::size_t pairs = neighbors_.contact_pairs().size(), n = p.size();
-  const bool vector = settings_.vector_pass && recording_ != Recording::all && vector_pass_covers(settings_.law);
+  const bool vector = settings_.vector_pass && recording_ != Recording::all;
   auto share = [&](std::size_t begin, std::size_t end, ForceSink<D> sink, ContactCounters& counters,
                    std::vector<ContactRecord<D>>& records) {
     if (!vector) {
@@ -578,7 +577,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
   // The contacts are found particle by particle, computed a batch at a time (by the vector
   // kernel, or by contact_force one by one where it lacks the law or is switched off), then
   // added to their particles in order.
-  const bool vector = settings_.vector_pass && vector_pass_covers(settings_.law);
+  const bool vector = settings_.vector_pass;
   if (wall_candidates_revision_ != neighbors_.revision()) find_wall_candidates();
   const bool listed = patches.size() > 64;  // candidates in lists, else in a bit mask
   const bool meshed = container_.kind == ContainerKind::mesh;

@@ -1,0 +1,298 @@
+// The contact of SPEC §3, written once for every lane type: geometry → elastic normal force
+// (the law's `response`) → normal damping → no-attraction clamp → tangential force with memory
+// → damping → Coulomb cap. The scalar reference and the vector pass are the same code:
+//   - contact_force.hpp includes this file inside namespace hopperdem::one_lane, where
+//     `Lanes` is one contact (V = double, M = bool): contact_force() and the models' scalar
+//     entry points;
+//   - pair_kernel.cpp includes it once per instruction set inside Highway's HWY_NAMESPACE, where
+//     `Lanes` is a SIMD vector of contacts (V = hn::Vec, M = hn::Mask).
+// It is text included inside a namespace (as Highway's own -inl headers are, per target): a
+// template defined once outside a target's region could not call that target's vector code.
+// So it has no include guard and includes nothing; its includer provides <cmath>, <cstdint>,
+// <type_traits>, math/vec.hpp, normal_laws.hpp, the types of contact_force.hpp and `Lanes` with
+//   using V, M;  set(x), zero(), sqrt(v), neg(v), pow(v, p) (lane by lane, std::pow),
+//   select(m, yes, no), when(m, v) (v where m, else 0), both(a, b), and_not(a, b) (!a && b),
+//   negate(m), count(m) (lanes set), and + - * / < > <= on V.
+// Every operation is one of IEEE arithmetic in a fixed order (no fused multiply-adds; max_of
+// chooses as std::max on ties and NaN), so each lane's bits are the scalar contact's bits.
+//
+// Adding a model: its parameter struct beside the others (normal_laws.hpp, contact_force.hpp),
+// its lane code here (a `response` overload for a normal law, a `tangential_force` overload for
+// a tangential model), its registry row (io/settings.cpp) and its analytic tests.
+
+using V = Lanes::V;
+using M = Lanes::M;
+
+template <int D>
+struct VVec {
+  V c[D];
+};
+// The angular quantity: a vector in 3D, a scalar in 2D.
+template <int D>
+using VSpin = std::conditional_t<D == 3, VVec<3>, V>;
+
+// std::max(a, b): b if a < b, else a (so a zero's sign and a NaN go as in std::max).
+[[gnu::always_inline]] inline V max_of(V a, V b) { return Lanes::select(a < b, b, a); }
+
+template <int D>
+[[gnu::always_inline]] inline V dot(const VVec<D>& a, const VVec<D>& b) {
+  V s = Lanes::zero();  // math/vec.hpp's dot starts from 0: 0 + (−0) is +0
+  for (int k = 0; k < D; ++k) s = s + a.c[k] * b.c[k];
+  return s;
+}
+template <int D>
+[[gnu::always_inline]] inline VVec<D> scaled(const VVec<D>& a, V s) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = a.c[k] * s;
+  return r;
+}
+template <int D>
+[[gnu::always_inline]] inline VVec<D> plus(const VVec<D>& a, const VVec<D>& b) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = a.c[k] + b.c[k];
+  return r;
+}
+template <int D>
+[[gnu::always_inline]] inline VVec<D> minus(const VVec<D>& a, const VVec<D>& b) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = a.c[k] - b.c[k];
+  return r;
+}
+template <int D>
+[[gnu::always_inline]] inline VVec<D> zeros() {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = Lanes::zero();
+  return r;
+}
+template <int D>
+[[gnu::always_inline]] inline VVec<D> select(M m, const VVec<D>& yes, const VVec<D>& no) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = Lanes::select(m, yes.c[k], no.c[k]);
+  return r;
+}
+template <int D>
+[[gnu::always_inline]] inline VVec<D> zero_unless(M m, const VVec<D>& a) {
+  VVec<D> r;
+  for (int k = 0; k < D; ++k) r.c[k] = Lanes::when(m, a.c[k]);
+  return r;
+}
+// w × r (math/vec.hpp's cross for an angular quantity and a vector)
+[[gnu::always_inline]] inline VVec<3> spin_cross(const VVec<3>& a, const VVec<3>& b) {
+  return {{a.c[1] * b.c[2] - a.c[2] * b.c[1], a.c[2] * b.c[0] - a.c[0] * b.c[2], a.c[0] * b.c[1] - a.c[1] * b.c[0]}};
+}
+[[gnu::always_inline]]
+inline VVec<2> spin_cross(V w, const VVec<2>& r) { return {{Lanes::neg(w) * r.c[1], w * r.c[0]}}; }
+// a × b of two vectors, as an angular quantity
+[[gnu::always_inline]] inline VVec<3> torque_cross(const VVec<3>& a, const VVec<3>& b) { return spin_cross(a, b); }
+[[gnu::always_inline]]
+inline V torque_cross(const VVec<2>& a, const VVec<2>& b) { return a.c[0] * b.c[1] - a.c[1] * b.c[0]; }
+
+// --- the normal laws (SPEC §3.1, paper eqs 1–5): F_N and k_N = −dF_N/dr together ---
+// Each takes r, its reciprocal (the normal was found with it), σ_ij and R*.
+struct Response {
+  V force, stiffness;
+};
+// Hooke (eq. 3): F_N = k (σ_ij − r), k_N = k.
+[[gnu::always_inline]] inline Response response(const HookeLaw& law, V r, V, V sigma, V) {
+  const V spring = Lanes::set(law.spring);
+  return {spring * (sigma - r), spring};
+}
+// Hertz (eq. 1): F_N = (4/3) E* √(R* δ) δ, k_N = 2 E* √(R* δ) (eq. 4), δ = σ_ij − r.
+[[gnu::always_inline]] inline Response response(const HertzLaw& law, V r, V, V sigma, V reduced_radius) {
+  const V overlap = sigma - r;
+  const V root = Lanes::sqrt(reduced_radius * overlap);
+  return {Lanes::set(4.0 / 3.0 * law.modulus) * root * overlap, Lanes::set(2.0 * law.modulus) * root};
+}
+// Continuous interaction (eq. 2): F_N = (σ_ij/r)^{n+1}, k_N = (n+1) F_N / r (eq. 5); the power
+// by repeated squaring where n + 1 is an integer up to 1024 (integer_power), else std::pow.
+[[gnu::always_inline]] inline Response response(const ContinuousLaw& law, V, V inverse_r, V sigma, V) {
+  V x = sigma * inverse_r, f = Lanes::set(1.0);
+  const double power = law.exponent + 1.0;
+  if (power == std::floor(power) && power <= 1024.0) {
+    for (auto n = static_cast<unsigned>(power); n; n >>= 1u) {
+      if (n & 1u) f = f * x;
+      x = x * x;
+    }
+  } else {
+    f = Lanes::pow(x, power);
+  }
+  return {f, Lanes::set(power) * f * inverse_r};
+}
+
+// What a pass's contacts count (ContactCounters), kept in lanes until the pass ends.
+struct LaneCounters {
+  std::uint64_t sliding = 0, damping_limited = 0;
+  V largest_overlap, largest_normal, largest_tangential2;
+};
+
+// A dashpot coefficient: a fraction of critical damping 2c√(m k), c itself or c m, limited to
+// m/Δt (the largest an explicit step integrates stably); a limited one is counted on `counted`.
+struct Dashpot {
+  DampingModel model;
+  bool limit;
+  double dt;
+  [[gnu::always_inline]] V operator()(double fraction, V mass, V stiffness, M counted, std::uint64_t& limited) const {
+    V gamma = model == DampingModel::critical_fraction ? Lanes::set(2.0 * fraction) * Lanes::sqrt(mass * stiffness)
+              : model == DampingModel::absolute        ? Lanes::set(fraction)
+                                                       : Lanes::set(fraction) * mass;
+    if (limit) {
+      const M over = gamma * Lanes::set(dt) > mass;
+      gamma = Lanes::select(over, mass / Lanes::set(dt), gamma);
+      limited += Lanes::count(Lanes::both(over, counted));
+    }
+    return gamma;
+  }
+};
+
+// Rotates a stored δ_t onto the current tangent plane, keeping its magnitude (eq. 18).
+template <int D>
+[[gnu::always_inline]] inline VVec<D> rotate_onto_tangent_plane(const VVec<D>& displacement, const VVec<D>& normal) {
+  const V stored = dot(displacement, displacement);
+  const M nonzero = stored > Lanes::zero();
+  const VVec<D> projected = minus(displacement, scaled(normal, dot(displacement, normal)));
+  const V projected2 = dot(projected, projected);
+  const M rescale = Lanes::both(nonzero, projected2 > Lanes::zero());
+  const VVec<D> rescaled = scaled(projected, Lanes::sqrt(stored / projected2));
+  return select(nonzero, select(rescale, rescaled, projected), displacement);
+}
+
+// μ times the normal force the Coulomb cap is taken against (a convention).
+[[gnu::always_inline]] inline V coulomb_limit(const MaterialPair& material, V elastic, V total, CoulombCap cap) {
+  return Lanes::set(material.friction) * max_of(cap == CoulombCap::total ? total : elastic, Lanes::zero());
+}
+
+// The tangential slot: what a model's `tangential_force` sees of the contact after the normal force.
+template <int D>
+struct TangentialLanes {
+  VVec<D> normal, velocity;  // velocity: the tangential relative velocity v_t
+  V elastic, total, overlap, normal_stiffness, mass;
+  M counted;  // the lanes whose contacts are counted (ContactCounters)
+};
+
+// Both models' first step: δ_t rotated onto the tangent plane and advanced by v_t Δt.
+template <int D>
+[[gnu::always_inline]] inline VVec<D> advanced(const VVec<D>& displacement, const TangentialLanes<D>& c, double dt) {
+  return plus(rotate_onto_tangent_plane(displacement, c.normal), scaled(c.velocity, Lanes::set(dt)));
+}
+
+// Mindlin-type friction with memory (SPEC §3.3, eqs 10–14, 17–18): δ_t updated in place, the
+// tangential force on i returned.
+template <int D>
+[[gnu::always_inline]]
+inline VVec<D> tangential_force(const MindlinTangential&, VVec<D>& displacement, const TangentialLanes<D>& c,
+                                const MaterialPair& material, const ContactConventions& conventions,
+                                const Dashpot& dashpot, LaneCounters& counters) {
+  const V zero = Lanes::zero(), one = Lanes::set(1.0);
+  displacement = advanced(displacement, c, dashpot.dt);
+  // gross sliding at δ_max = δ_R δ_n (eq. 13); no limit: no displacement held
+  const V limit = Lanes::set(material.displacement_ratio) * c.overlap;
+  const M no_limit = limit <= zero;
+  displacement = select(no_limit, zeros<D>(), displacement);
+  if (material.friction <= 0.0) return zeros<D>();
+  const M live = Lanes::and_not(no_limit, c.counted);  // the contacts that go on, counted
+  // The divisions are independent of one another so that they overlap (the kernel is bound by
+  // the latency of its divisions and square roots).
+  const V inverse_limit = one / limit;
+  const V magnitude2 = dot(displacement, displacement);
+  const V magnitude = Lanes::sqrt(magnitude2);
+  const V inverse_magnitude = Lanes::when(magnitude2 > zero, one / magnitude);
+  const M sliding = magnitude2 > limit * limit;
+  displacement = select(sliding, scaled(displacement, limit * inverse_magnitude), displacement);
+  const V used = Lanes::select(sliding, limit, magnitude);
+  const V inverse_used = Lanes::select(sliding, inverse_limit, inverse_magnitude);
+  counters.sliding += Lanes::count(Lanes::both(sliding, live));
+  // F_T = −μ F_N [1 − (1 − |δ_t|/δ_max)^{3/2}] δ_t/|δ_t| (eq. 10). Clamped: at gross sliding
+  // used = limit, and a fused multiply-add (-march=native, aarch64) makes 1 − limit·(1/limit) a
+  // rounding below zero, whose square root is NaN.
+  const V remaining = max_of(one - used * inverse_limit, zero);
+  const V root = Lanes::sqrt(remaining);
+  const V coefficient = Lanes::set(-material.friction) * c.elastic * (one - remaining * root) * inverse_used;
+  VVec<D> force = scaled(displacement, coefficient);
+  // damping (eq. 11) with the Mindlin slope: initially k_T0 = 3 μ F_N / (2 δ_max)
+  const V initial_stiffness = Lanes::set(1.5 * material.friction) * c.elastic * inverse_limit;
+  const V stiffness =
+      conventions.tangential_slope == DampingSlope::initial ? initial_stiffness : initial_stiffness * root;
+  force = minus(force, scaled(c.velocity, dashpot(material.tangential_damping, c.mass, stiffness, live,
+                                                  counters.damping_limited)));
+  // Coulomb cap (convention: on the total tangential force, against μ F_n)
+  const V cap = coulomb_limit(material, c.elastic, c.total, conventions.coulomb_cap);
+  const V force2 = dot(force, force);
+  force = select(force2 > cap * cap, scaled(force, cap / Lanes::sqrt(force2)), force);
+  return zero_unless(Lanes::negate(no_limit), force);
+}
+
+// The linear tangential spring with a Coulomb cap (Cundall & Strack 1979; LAMMPS
+// gran/hooke/history, LIGGGHTS tangential history): F_t = −k_t δ_t − γ_t v_t, δ_t carried and
+// rotated as in the Mindlin model. Where |F_t| would exceed μ F_n it is capped, and δ_t is reset
+// to the displacement that gives the capped force with the same dashpot term, so the spring
+// holds exactly μ F_n while sliding (as pair_gran_hooke_history does). Not SPEC's model: an
+// option (contact.tangential = "linear") for cross-code comparison.
+template <int D>
+[[gnu::always_inline]]
+inline VVec<D> tangential_force(const LinearTangential&, VVec<D>& displacement, const TangentialLanes<D>& c,
+                                const MaterialPair& material, const ContactConventions& conventions,
+                                const Dashpot& dashpot, LaneCounters& counters) {
+  const V zero = Lanes::zero();
+  displacement = advanced(displacement, c, dashpot.dt);
+  // k_t: the setting, or 2/7 of k_N (linear_tangential_stiffness)
+  const V stiffness = material.tangential_stiffness > 0.0 ? Lanes::set(material.tangential_stiffness)
+                                                          : Lanes::set(2.0 / 7.0) * c.normal_stiffness;
+  const M no_spring = stiffness <= zero;  // no spring to hold a displacement
+  const M live = Lanes::and_not(no_spring, c.counted);
+  const V gamma = dashpot(material.tangential_damping, c.mass, stiffness, live, counters.damping_limited);
+  VVec<D> force = minus(scaled(displacement, Lanes::neg(stiffness)), scaled(c.velocity, gamma));
+  const V cap = coulomb_limit(material, c.elastic, c.total, conventions.coulomb_cap);
+  const V force2 = dot(force, force);
+  const M sliding = force2 > cap * cap;
+  const V scale = cap / Lanes::sqrt(force2);
+  // −k_t δ' − γ v = scale (−k_t δ − γ v)  ⇔  δ' = scale (δ + γ v/k_t) − γ v/k_t
+  const VVec<D> dashpot_displacement = scaled(c.velocity, gamma / stiffness);
+  displacement = select(sliding, minus(scaled(plus(displacement, dashpot_displacement), scale), dashpot_displacement),
+                        displacement);
+  force = select(sliding, scaled(force, scale), force);
+  counters.sliding += Lanes::count(Lanes::both(sliding, live));
+  displacement = select(no_spring, zeros<D>(), displacement);
+  return select(no_spring, zeros<D>(), force);
+}
+
+// A contact as the pass has found it (ContactGeometry), and what it gives (ContactResult).
+template <int D>
+struct GeometryLanes {
+  VVec<D> normal, relative_velocity;  // n from i to j; i's velocity relative to j's at the contact
+  V separation, inverse_separation, sigma, reduced_radius, cutoff, mass;
+  // the lanes that hold a contact this pass counts: one in the list's range that touches, and
+  // of a pair straddling two ranks only on the rank of its lower id's particle
+  M counted;
+};
+template <int D>
+struct ForceLanes {
+  VVec<D> force_on_i, tangential;  // −F_n n + F_t, and F_t (for the torques)
+  V elastic_normal, total_normal, normal_stiffness;
+};
+
+// The whole contact (SPEC §3.1–3.4); `displacement` is its stored δ_t, updated in place.
+template <int D, class Law, class Tangential>
+[[gnu::always_inline]]
+inline ForceLanes<D> contact_lanes(const Law& law, const Tangential& tangential, const GeometryLanes<D>& g,
+                                   VVec<D>& displacement, const MaterialPair& material,
+                                   const ContactConventions& conventions, const Dashpot& dashpot,
+                                   LaneCounters& counters) {
+  const Response normal = response(law, g.separation, g.inverse_separation, g.sigma, g.reduced_radius);
+  const V approach_speed = dot(g.relative_velocity, g.normal);  // v_n > 0 approaching
+  const V damping = dashpot(material.normal_damping, g.mass, normal.stiffness, g.counted, counters.damping_limited);
+  V total = normal.force + damping * approach_speed;  // eq. 9
+  if (conventions.no_attraction) total = max_of(total, Lanes::zero());
+  const VVec<D> tangential_velocity = minus(g.relative_velocity, scaled(g.normal, approach_speed));
+  const TangentialLanes<D> slot{g.normal,           tangential_velocity, normal.force, total,
+                                g.cutoff - g.separation,  // δ_n measured from the cut-off
+                                normal.stiffness,   g.mass,              g.counted};
+  const VVec<D> tangential_force_i =
+      tangential_force(tangential, displacement, slot, material, conventions, dashpot, counters);
+  counters.largest_overlap = max_of(counters.largest_overlap, Lanes::when(g.counted, g.sigma - g.separation));
+  counters.largest_normal = max_of(counters.largest_normal, Lanes::when(g.counted, normal.force));
+  // squared here, rooted once per pass (no extra square root per contact)
+  counters.largest_tangential2 =
+      max_of(counters.largest_tangential2, Lanes::when(g.counted, dot(tangential_force_i, tangential_force_i)));
+  return {minus(tangential_force_i, scaled(g.normal, total)), tangential_force_i, normal.force, total,
+          normal.stiffness};
+}
