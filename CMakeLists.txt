@@ -52,8 +52,8 @@ add_library(hopperdem_core
   src/hopperdem/io/stl.cpp
   src/hopperdem/io/particle_csv.cpp
   src/hopperdem/io/vtk.cpp
-  src/hopperdem/io/settings.cpp
-  src/hopperdem/io/scenario.cpp
+  src/hopperdem/session/settings.cpp
+  src/hopperdem/session/scenario.cpp
   src/hopperdem/parallel/communicator.cpp
   src/hopperdem/geometry/hopper.cpp
   src/hopperdem/geometry/mesh.cpp
@@ -62,8 +62,8 @@ add_library(hopperdem_core
   src/hopperdem/measure/field_map.cpp
   src/hopperdem/sim/engine.cpp
   src/hopperdem/sim/simulation.cpp
-  src/hopperdem/sim/memory.cpp
-  src/hopperdem/sim/run.cpp
+  src/hopperdem/session/memory.cpp
+  src/hopperdem/session/run.cpp
 )
 target_include_directories(hopperdem_core PUBLIC src)
 # The Python module links it into a shared object.

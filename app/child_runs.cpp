@@ -14,7 +14,7 @@
 
 #include "hopperdem/measure/theory.hpp"
 #include "hopperdem/parallel/threads.hpp"
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/session/run.hpp"
 
 extern char** environ;
 

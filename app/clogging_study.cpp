@@ -6,8 +6,8 @@
 #include <iostream>
 
 #include "hopperdem/io/atomic_file.hpp"
-#include "hopperdem/io/errors.hpp"
-#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/errors.hpp"
+#include "hopperdem/session/scenario.hpp"
 #include "hopperdem/measure/clogging.hpp"
 #include "reproduce.hpp"
 

@@ -19,11 +19,11 @@
 #include <regex>
 
 #include "hopperdem/io/atomic_file.hpp"
-#include "hopperdem/io/errors.hpp"
-#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/errors.hpp"
+#include "hopperdem/session/scenario.hpp"
 #include "hopperdem/io/stl.hpp"
 #include "hopperdem/parallel/communicator.hpp"
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/session/run.hpp"
 #include "clogging_study.hpp"
 #include "reproduce.hpp"
 #include "sweep.hpp"

@@ -21,7 +21,7 @@
 #include "hopperdem/io/base64.hpp"
 #include "hopperdem/measure/theory.hpp"
 #include "hopperdem/parallel/threads.hpp"
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/session/run.hpp"
 
 namespace hopperdem::app {
 

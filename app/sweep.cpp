@@ -7,8 +7,8 @@
 #include <map>
 
 #include "hopperdem/io/atomic_file.hpp"
-#include "hopperdem/io/errors.hpp"
-#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/errors.hpp"
+#include "hopperdem/session/scenario.hpp"
 #include "hopperdem/measure/theory.hpp"
 #include "reproduce.hpp"
 

@@ -8,8 +8,8 @@
 #include <unistd.h>
 
 #include "hopperdem/io/checkpoint.hpp"
-#include "hopperdem/io/errors.hpp"
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/errors.hpp"
+#include "hopperdem/session/run.hpp"
 
 namespace {
 

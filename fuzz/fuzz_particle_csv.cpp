@@ -2,7 +2,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

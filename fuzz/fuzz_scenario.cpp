@@ -5,8 +5,8 @@
 #include <string>
 #include <string_view>
 
-#include "hopperdem/io/errors.hpp"
-#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/errors.hpp"
+#include "hopperdem/session/scenario.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -21,11 +21,11 @@
 #include <vector>
 
 #include "hopperdem/io/checkpoint.hpp"
-#include "hopperdem/io/errors.hpp"
-#include "hopperdem/io/scenario.hpp"
-#include "hopperdem/io/scenario_table.hpp"
+#include "hopperdem/errors.hpp"
+#include "hopperdem/session/scenario.hpp"
+#include "hopperdem/session/scenario_table.hpp"
 #include "hopperdem/measure/theory.hpp"
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/session/run.hpp"
 #include "hopperdem/sim/simulation.hpp"
 
 namespace py = pybind11;

@@ -56,6 +56,10 @@ if(HOPPERDEM_RUNS_FMA)
   gtest_discover_tests(hopperdem_fma_tests DISCOVERY_TIMEOUT 60)
 endif()
 
+# The folders' dependency order (docs/ARCHITECTURE.md): no include runs up it.
+add_test(NAME Architecture.LowerFolderNeverIncludesAHigherOne
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check_layers.py ${CMAKE_SOURCE_DIR})
+
 # The plotting script (Debian's /usr/bin/python3 with python3-matplotlib).
 add_test(NAME PlotScript.AllFiguresFromSyntheticRuns COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.sh)
 

@@ -10,9 +10,9 @@
 
 #include "hopperdem/io/archive.hpp"
 #include "hopperdem/io/checkpoint.hpp"
-#include "hopperdem/io/errors.hpp"
-#include "hopperdem/io/scenario.hpp"
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/errors.hpp"
+#include "hopperdem/session/scenario.hpp"
+#include "hopperdem/session/run.hpp"
 #include "test_files.hpp"
 
 namespace hopperdem {

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <random>
 
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 #include "hopperdem/sim/simulation.hpp"
 #include "scenes.hpp"
 

@@ -22,7 +22,7 @@
 #include <algorithm>
 
 #include "hopperdem/io/atomic_file.hpp"
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
 #include "hopperdem/io/vtk.hpp"
 #include "test_files.hpp"

@@ -10,7 +10,7 @@
 #include "hopperdem/measure/residence.hpp"
 #include "hopperdem/measure/theory.hpp"
 #include "hopperdem/measure/wall_stress.hpp"
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/session/run.hpp"
 
 namespace hopperdem {
 namespace {

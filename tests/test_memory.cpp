@@ -5,7 +5,7 @@
 #include <fstream>
 #include <string>
 
-#include "hopperdem/sim/memory.hpp"
+#include "hopperdem/session/memory.hpp"
 #include "hopperdem/sim/simulation.hpp"
 #include "scenes.hpp"
 

@@ -13,8 +13,8 @@
 
 #include "hopperdem/geometry/mesh.hpp"
 #include "hopperdem/geometry/patch_grid.hpp"
-#include "hopperdem/io/errors.hpp"
-#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/errors.hpp"
+#include "hopperdem/session/scenario.hpp"
 #include "hopperdem/io/stl.hpp"
 #include "hopperdem/measure/wall_stress.hpp"
 #include "hopperdem/sim/simulation.hpp"

@@ -9,7 +9,7 @@
 #include <map>
 #include <set>
 
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 
 #include "hopperdem/sim/simulation.hpp"
 #include "scenes.hpp"

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "hopperdem/io/checkpoint.hpp"
-#include "hopperdem/io/scenario.hpp"
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/session/scenario.hpp"
+#include "hopperdem/session/run.hpp"
 #include "test_files.hpp"
 
 namespace hopperdem {

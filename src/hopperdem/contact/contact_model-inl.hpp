@@ -18,7 +18,7 @@
 //
 // Adding a model: its parameter struct beside the others (normal_laws.hpp, contact_force.hpp),
 // its lane code here (a `response` overload for a normal law, a `tangential_force` overload for
-// a tangential model), its registry row (io/settings.cpp) and its analytic tests.
+// a tangential model), its registry row (session/settings.cpp) and its analytic tests.
 
 using V = Lanes::V;
 using M = Lanes::M;

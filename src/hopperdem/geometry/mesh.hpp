@@ -61,7 +61,7 @@ std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, dou
 //   over `depth`, with flat vertical end walls ("ends");
 // - insert: the cone with an inverted cone on a closed base above the orifice ("insert");
 // - eccentric: a flat-bottomed cylinder with its orifice off the axis by `eccentricity`.
-// The measures must make a hopper (io/scenario.cpp checks them: an orifice inside the base, ...).
+// The measures must make a hopper (session/scenario.cpp checks them: an orifice inside the base, ...).
 std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape& shape);
 
 // A mesh container's walls near a horizontal slab, for placing new particles there: a point is
@@ -78,7 +78,7 @@ class SlabWalls {
   std::vector<Triangle> triangles_;
 };
 
-// What is wrong with a mesh container's outlet (io/scenario refuses such a mesh), or "": the
+// What is wrong with a mesh container's outlet (session/scenario refuses such a mesh), or "": the
 // walls must enclose the outlet plane z = 0 laterally (a mesh placed above or below it, or a
 // bare plate, does not), and a gate must cover the opening they leave there.
 std::string outlet_problem(const Container<3>& container);

@@ -14,7 +14,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 
 namespace hopperdem::io {
 

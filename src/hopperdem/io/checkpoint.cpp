@@ -10,7 +10,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 
 namespace hopperdem::io {
 namespace {

@@ -17,7 +17,7 @@
 
 #include <fmt/format.h>
 
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 
 namespace hopperdem::io {
 namespace {

@@ -12,7 +12,7 @@
 #include <string>
 
 #include "hopperdem/io/atomic_file.hpp"
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 
 namespace hopperdem::io {
 

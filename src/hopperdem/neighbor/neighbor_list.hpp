@@ -22,7 +22,7 @@
 #include <fmt/ranges.h>
 
 #include "hopperdem/contact/pair_kernel.hpp"
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 #include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/particles/particles.hpp"
 

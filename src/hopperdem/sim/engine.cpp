@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "hopperdem/contact/pair_kernel.hpp"
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 
 namespace hopperdem {
 

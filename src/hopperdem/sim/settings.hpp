@@ -1,6 +1,6 @@
 #pragma once
 // Everything a run needs, as plain data. Filled and validated from a scenario file by
-// io/scenario (whose registry holds each setting's key path, unit, meaning and default);
+// session/scenario (whose registry holds each setting's key path, unit, meaning and default);
 // tests and benchmarks may fill it directly.
 #include <cstdint>
 #include <string>

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "hopperdem/geometry/mesh.hpp"
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
 
 namespace hopperdem {

@@ -6,7 +6,7 @@
 #include <toml++/toml.h>
 #include <vector>
 
-#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/session/scenario.hpp"
 
 namespace hopperdem::io {
 

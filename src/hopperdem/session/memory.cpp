@@ -1,4 +1,4 @@
-#include "hopperdem/sim/memory.hpp"
+#include "hopperdem/session/memory.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>

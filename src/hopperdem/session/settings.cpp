@@ -3,7 +3,7 @@
 // conventions of SPEC.md; where 2D and 3D differ, both are given.
 #include <fmt/format.h>
 
-#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/session/scenario.hpp"
 
 namespace hopperdem::io {
 

@@ -1,4 +1,4 @@
-#include "hopperdem/sim/run.hpp"
+#include "hopperdem/session/run.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -15,7 +15,7 @@
 #include "hopperdem/io/archive.hpp"
 #include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/checkpoint.hpp"
-#include "hopperdem/io/errors.hpp"
+#include "hopperdem/errors.hpp"
 #include "hopperdem/io/vtk.hpp"
 #include "hopperdem/measure/clogging.hpp"
 #include "hopperdem/measure/residence.hpp"

@@ -9,7 +9,7 @@
 #include <variant>
 #include <vector>
 
-#include "hopperdem/sim/memory.hpp"
+#include "hopperdem/session/memory.hpp"
 #include "hopperdem/sim/settings.hpp"
 
 namespace hopperdem::io {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "hopperdem/io/checkpoint.hpp"
-#include "hopperdem/io/scenario.hpp"
+#include "hopperdem/session/scenario.hpp"
 
 namespace hopperdem {
 
