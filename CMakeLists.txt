@@ -61,6 +61,8 @@ add_library(hopperdem_core
   src/hopperdem/measure/coarse_grain.cpp
   src/hopperdem/measure/field_map.cpp
   src/hopperdem/sim/engine.cpp
+  src/hopperdem/sim/engine_state.cpp
+  src/hopperdem/sim/engine_walls.cpp
   src/hopperdem/sim/simulation.cpp
   src/hopperdem/sim/memory.cpp
   src/hopperdem/sim/run.cpp

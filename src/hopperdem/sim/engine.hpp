@@ -120,6 +120,7 @@ private:
   template <class Law, class Tangential>
   void pair_forces(const Law& law, const Tangential& tangential);
   void sort_particles();
+  void wall_pass();
   template <class Law, class Tangential>
   void wall_forces(const Law& law, const Tangential& tangential);
   void find_wall_candidates();

@@ -1,0 +1,354 @@
+// The engine's walls: a mesh's sliding gate, the particle–wall pass and each particle's
+// candidate patches.
+#include "hopperdem/sim/engine.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "hopperdem/io/errors.hpp"
+
+namespace hopperdem {
+
+template <int D>
+void Engine<D>::slide_gate(const Vec<D>& velocity) {
+  Bounds<D> gate{};
+  bool first = true;
+  for (const auto& patch : container_.patches)
+    if (patch.is_gate) {
+      if (first) gate = patch.bounds(), first = false;
+      gate.include(patch.bounds());
+    }
+  const double speed = norm(velocity);
+  if (first || speed <= 0.0) return;
+  double width = 0.0;  // the gate's extent along the way it slides
+  for (int k = 0; k < D; ++k) width += std::abs(velocity[k] / speed) * (gate.upper[k] - gate.lower[k]);
+  gate_velocity_ = velocity;
+  gate_travel_left_ = width;
+  hold_gate_start();
+}
+
+template <int D>
+void Engine<D>::hold_gate_start() {
+  gate_start_.clear();
+  for (auto& patch : container_.patches) {
+    gate_start_.push_back(patch.shape);
+    if (patch.is_gate) patch.velocity = gate_velocity_;
+  }
+}
+
+template <int D>
+void Engine<D>::place_gate() {
+  if constexpr (D == 3)
+    for (std::size_t w = 0; w < container_.patches.size(); ++w)
+      if (container_.patches[w].is_gate) {
+        Triangle moved = std::get<Triangle>(gate_start_[w]);  // a mesh's (io/scenario checks)
+        moved.translate(gate_moved_);
+        container_.patches[w].shape = moved;
+      }
+  patch_grid_stale_ = true;
+}
+
+template <int D>
+void Engine<D>::move_gate(double dt) {
+  const Vec<D> step = dt * gate_velocity_;
+  gate_moved_ += step;
+  place_gate();
+  gate_travel_left_ -= norm(step);
+  wall_travel_since_rebuild_ += norm(step);
+  if (gate_travel_left_ <= 0.0) {  // out of the way: gone
+    gate_travel_left_ = 0.0;
+    gate_velocity_ = {};
+    for (auto& patch : container_.patches)
+      if (patch.is_gate) patch.active = false, patch.velocity = {};
+  }
+}
+
+// The wall pass, dispatched on the normal law and the tangential model once, not per contact.
+template <int D>
+void Engine<D>::wall_pass() {
+  std::visit([&](const auto& law, const auto& tangential) { wall_forces(law, tangential); }, settings_.law,
+             settings_.tangential);
+}
+
+// Particle–wall contacts: the mirror-image particle of SPEC §4, one history per
+// (particle, patch), one contact where two patches of a surface meet at the same point,
+// and the history handed on when the nearest point moves to the neighbouring patch. Each
+// particle's contacts and histories are its own, so particles are independent.
+template <int D>
+template <class Law, class Tangential>
+void Engine<D>::wall_forces(const Law& law, const Tangential& tangential) {
+  struct Candidate {
+    int patch;
+    Vec<D> point;
+    double distance2;
+  };
+  Particles<D>& p = particles_;
+  const auto& patches = container_.patches;
+  const std::size_t materials = wall_materials_.size();
+  const ContactConventions& conventions = settings_.conventions;
+  const bool mirror = conventions.wall == WallModel::mirror;
+  const double dt = settings_.step;
+  bool overfull = false;
+  // The contacts are found particle by particle, computed a batch at a time (by the vector
+  // kernel, or by contact_force one by one where it lacks the law or is switched off), then
+  // added to their particles in order.
+  const bool vector = settings_.vector_pass && vector_pass_covers(settings_.law);
+  if (wall_candidates_revision_ != neighbors_.revision()) find_wall_candidates();
+  const bool listed = patches.size() > 64;  // candidates in lists, else in a bit mask
+  const bool meshed = container_.kind == ContainerKind::mesh;
+
+#pragma omp parallel num_threads(threads_) reduction(|| : overfull)
+  {
+    const int t = thread_index();
+    ContactCounters counters;  // on this thread's stack (no false sharing), merged below
+    auto& records = thread_records_[t];
+    std::array<Candidate, WallHistory<D>::kCapacity + 1> candidates;
+    std::vector<Candidate> in_reach;  // a particle's patches within its reach, before merging
+    // The batch's contacts: whose, which of its wall histories, where, and the lever arm.
+    struct Owner {
+      std::uint32_t particle;
+      int slot, patch;
+      Vec<D> point;
+      double lever;
+    };
+    ContactBatch<D>* batches = &wall_batches_[t * materials];
+    std::vector<std::array<Owner, ContactBatch<D>::kCapacity>> owners_of(materials);
+    for (std::size_t m = 0; m < materials; ++m) batches[m].count = 0;
+    auto flush = [&](std::size_t m) {
+      ContactBatch<D>& batch = batches[m];
+      const auto& owners = owners_of[m];
+      const MaterialPair& material = wall_materials_[m];
+      if (vector) {
+        vector_contact_batch(batch, settings_.law, settings_.tangential, material, conventions, dt, counters);
+      } else {
+        for (std::size_t m = 0; m < batch.count; ++m) {
+          Vec<D> displacement = batch.get(batch.displacement, m);
+          batch.set_result(m, contact_force(law, tangential, batch.geometry(m), displacement, material, dt, counters,
+                                            conventions),
+                           displacement);
+        }
+      }
+      for (std::size_t m = 0; m < batch.count; ++m) {
+        const Owner& owner = owners[m];
+        const std::size_t i = owner.particle;
+        const Vec<D> normal = batch.get(batch.normal, m), force = batch.get(batch.force_on_i, m),
+                     tangential_force = batch.get(batch.tangential, m), displacement = batch.get(batch.displacement, m);
+        p.force[i] += force;
+        p.torque[i] += cross(owner.lever * normal, tangential_force);
+        p.wall_history[i].displacement[owner.slot] = displacement;
+        if (recording_ != Recording::none)
+          records.push_back({true, p.id[i], static_cast<std::uint64_t>(owner.patch), owner.point, normal, force,
+                             batch.elastic_normal[m], tangential_force, displacement,
+                             tangential.displacement_limit(material, batch.cutoff[m] - batch.separation[m],
+                                                           batch.total_normal[m], batch.normal_stiffness[m])});
+      }
+      batch.count = 0;
+    };
+    // Only this rank's particles near a wall (a ghost's wall contacts are its owner's; the
+    // others have no wall history: find_wall_candidates ended it).
+#pragma omp for schedule(static)
+    for (std::size_t q = 0; q < near_wall_.size(); ++q) {
+      const std::size_t i = near_wall_[q];
+      const double reach = 0.5 * cutoff_ratio_ * p.diameter[i];  // 2h < σ_c
+      int found = 0;
+      // One contact per point of a surface: two patches of a surface with the same nearest
+      // point (their shared edge or corner) are one contact, and so are two triangles of one
+      // smooth region whose planes differ by less than the feature angle (a sphere over a
+      // flat triangulation, in a shallow fold, or over a seam of a faceted cylinder): the
+      // nearer one stands. Triangles of a region facing other ways (across a narrow tube) are
+      // other contacts.
+      const Vec<D>& x = p.position[i];
+      auto within_reach = [&](std::size_t w, auto&& use) {
+        if (!patches[w].active) return;
+        const Vec<D> point = patches[w].nearest(x);
+        if (const double distance2 = norm2(point - x); distance2 < reach * reach)
+          use(Candidate{static_cast<int>(w), point, distance2});
+      };
+      // The patches it may touch, in order (most particles: none).
+      auto each_patch = [&](auto&& use) {
+        if (listed)
+          for (std::uint32_t k = candidate_start_[q]; k < candidate_start_[q + 1]; ++k) use(candidate_patches_[k]);
+        else
+          for (std::uint64_t near = wall_candidates_[i]; near; near &= near - 1)
+            use(static_cast<std::size_t>(std::countr_zero(near)));
+      };
+      // A triangle whose nearest point is on its edge or corner, and on a nearer triangle of
+      // its surface, is no contact: the surface comes closer beside it (all the facets near a
+      // cone's apex, the face beyond a convex edge).
+      auto shadowed = [&](const Candidate& c) {
+        const WallPatch<D>& patch = patches[c.patch];
+        if (patch.smooth_region < 0) return false;  // an analytic patch
+        if constexpr (D == 3)
+          if (norm2(cross(x - c.point, patch.plane_normal)) < 1e-18 * c.distance2) return false;  // inside the face
+        return std::any_of(in_reach.begin(), in_reach.end(), [&](const Candidate& nearer) {
+          const WallPatch<D>& other = patches[nearer.patch];
+          return nearer.distance2 < c.distance2 && other.surface == patch.surface &&
+                 std::abs(dot(c.point - nearer.point, other.plane_normal)) < 1e-9 &&  // in its plane, first
+                 norm2(other.nearest(c.point) - c.point) < 1e-18;
+        });
+      };
+      auto consider = [&](const Candidate& candidate) {
+        const auto w = static_cast<std::size_t>(candidate.patch);
+        const Vec<D>& point = candidate.point;
+        const double distance2 = candidate.distance2;
+        const int region = patches[w].smooth_region;
+        for (int c = 0; c < found; ++c) {
+          const WallPatch<D>& earlier = patches[candidates[c].patch];
+          if (earlier.surface != patches[w].surface) continue;
+          const bool same = norm2(candidates[c].point - point) < 1e-20 ||
+                            (region >= 0 && earlier.smooth_region == region &&
+                             std::abs(dot(earlier.plane_normal, patches[w].plane_normal)) > container_.feature_cosine);
+          if (!same) continue;
+          if (distance2 < candidates[c].distance2) candidates[c] = {static_cast<int>(w), point, distance2};
+          return;
+        }
+        candidates[found++] = {static_cast<int>(w), point, distance2};
+      };
+      if (meshed) {  // all within reach first: a triangle may be shadowed by one listed after it
+        in_reach.clear();
+        each_patch([&](std::size_t w) { within_reach(w, [&](const Candidate& c) { in_reach.push_back(c); }); });
+        for (const Candidate& c : in_reach)
+          if (found <= WallHistory<D>::kCapacity && !shadowed(c)) consider(c);
+      } else {
+        each_patch([&](std::size_t w) {
+          if (found <= WallHistory<D>::kCapacity) within_reach(w, consider);
+        });
+      }
+      if (found > WallHistory<D>::kCapacity) {
+        overfull = true;
+        found = WallHistory<D>::kCapacity;
+      }
+      WallHistory<D>& old = p.wall_history[i];
+      if (found == 0) {  // most particles: nothing to compute, and no history to rewrite unless one ended
+        if (!old.empty()) old = {};
+        continue;
+      }
+      WallHistory<D> fresh;
+      auto touching = [&](int patch) {
+        return std::any_of(candidates.begin(), candidates.begin() + found,
+                           [&](const Candidate& c) { return c.patch == patch; });
+      };
+      for (int c = 0; c < found; ++c) {
+        const Candidate& contact = candidates[c];
+        // Its own history, else that of a patch of the same surface it has just left.
+        int slot = -1;
+        for (int s = 0; s < WallHistory<D>::kCapacity && slot < 0; ++s)
+          if (old.patch[s] == contact.patch) slot = s;
+        for (int s = 0; s < WallHistory<D>::kCapacity && slot < 0; ++s)
+          if (old.patch[s] >= 0 && patches[old.patch[s]].surface == patches[contact.patch].surface &&
+              !touching(old.patch[s]))
+            slot = s;
+        Vec<D> displacement = slot >= 0 ? old.displacement[slot] : Vec<D>{};
+        if (slot >= 0) old.patch[slot] = -1;  // handed on once
+
+        const double h = std::sqrt(contact.distance2);
+        const double inverse_h = 1.0 / h;
+        const Vec<D> normal = (contact.point - p.position[i]) * inverse_h;
+        const double radius = 0.5 * p.diameter[i];
+        // Mirror image (SPEC §4): r = 2h, σ_ij = d_i, R* = R_i/2. Plane: r = h, σ_ij = R* = R_i.
+        const double separation = mirror ? 2.0 * h : h;
+        const PairShape shape = mirror ? PairShape{p.diameter[i], 0.5 * radius} : PairShape{radius, radius};
+        const double lever = conventions.lever_arm == LeverArm::diameter_ratio ? h : radius;
+        const ContactGeometry<D> geometry{normal,
+                                          separation,
+                                          mirror ? 0.5 * inverse_h : inverse_h,  // 1/(2h) exactly
+                                          shape,
+                                          cutoff_ratio_ * shape.sigma,
+                                          p.mass[i],  // m_eff = m_i (SPEC §4)
+                                          p.velocity[i] + cross(p.angular_velocity[i], lever * normal) -
+                                              patches[contact.patch].velocity};
+        fresh.patch[c] = static_cast<std::int32_t>(contact.patch);  // its δ_t comes with the batch
+        const std::size_t m = patch_material_[contact.patch];
+        owners_of[m][batches[m].count] = {static_cast<std::uint32_t>(i), c, contact.patch, contact.point, lever};
+        batches[m].add(geometry, displacement);
+      }
+      old = fresh;  // contacts not seen this step have ended: their histories go
+      for (std::size_t m = 0; m < materials; ++m)
+        if (batches[m].count + WallHistory<D>::kCapacity > ContactBatch<D>::kCapacity) flush(m);  // room for the next
+    }
+    for (std::size_t m = 0; m < materials; ++m) flush(m);
+    thread_counters_[t].merge(counters);
+  }
+  if (domain_.comm().any(overfull))  // every rank stops, not only the one that found it
+    throw SimulationError(fmt::format("t = {:.4f}: a particle touches more than {} wall patches at once", time_,
+                                      WallHistory<D>::kCapacity));
+}
+
+// The wall patches each particle may touch before the next neighbour rebuild: those within its
+// reach plus the skin. Between rebuilds a particle moves less than half the skin from where
+// the list was built, and this is found at that build or later, so less than the skin from
+// here. Removal (renumbering) and a rebuild make it anew. Up to 64 patches (one bit each).
+// A particle with none cannot touch a wall before then: its wall histories end here.
+template <int D>
+void Engine<D>::find_wall_candidates() {
+  Particles<D>& p = particles_;
+  const auto& patches = container_.patches;
+  const std::size_t n = owned();
+  wall_candidates_revision_ = neighbors_.revision();
+  const double skin = neighbors_.skin();
+  if (patches.size() > 64) {
+    find_listed_wall_candidates();
+    return;
+  }
+  wall_candidates_.resize(n);
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double reach = 0.5 * cutoff_ratio_ * p.diameter[i] + skin;
+    std::uint64_t near = 0;
+    for (std::size_t w = 0; w < patches.size(); ++w)
+      if (patches[w].may_touch(p.position[i], reach) && norm2(patches[w].nearest(p.position[i]) - p.position[i]) < reach * reach)
+        near |= std::uint64_t{1} << w;
+    wall_candidates_[i] = near;
+    if (!near && !p.wall_history[i].empty()) p.wall_history[i] = {};
+  }
+  near_wall_.clear();
+  for (std::size_t i = 0; i < n; ++i)
+    if (wall_candidates_[i]) near_wall_.push_back(static_cast<std::uint32_t>(i));
+}
+
+// Beyond 64 patches (a mesh's triangles): each particle's candidates listed, from the patches
+// of its cell in a grid over the walls (made again when a larger particle needs a wider reach).
+template <int D>
+void Engine<D>::find_listed_wall_candidates() {
+  Particles<D>& p = particles_;
+  const auto& patches = container_.patches;
+  const std::size_t n = owned();
+  const double skin = neighbors_.skin();
+  double widest = 0.0;
+  for (std::size_t i = 0; i < n; ++i) widest = std::max(widest, 0.5 * cutoff_ratio_ * p.diameter[i] + skin);
+  if (patch_grid_.empty() || patch_grid_stale_ || widest > patch_grid_.reach())
+    patch_grid_ = PatchGrid<D>(patches, std::max(widest, 0.5 * cutoff_ratio_ + skin));
+  patch_grid_stale_ = false;
+  near_wall_.clear();
+  candidate_start_.assign(1, 0);
+  candidate_patches_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double reach = 0.5 * cutoff_ratio_ * p.diameter[i] + skin;
+    const std::size_t before = candidate_patches_.size();
+    for (const std::uint32_t w : patch_grid_.near(p.position[i]))
+      if (patches[w].may_touch(p.position[i], reach) && norm2(patches[w].nearest(p.position[i]) - p.position[i]) < reach * reach)
+        candidate_patches_.push_back(w);
+    if (candidate_patches_.size() == before) {
+      if (!p.wall_history[i].empty()) p.wall_history[i] = {};
+      continue;
+    }
+    near_wall_.push_back(static_cast<std::uint32_t>(i));
+    candidate_start_.push_back(static_cast<std::uint32_t>(candidate_patches_.size()));
+  }
+}
+
+template void Engine<2>::slide_gate(const Vec<2>&);
+template void Engine<3>::slide_gate(const Vec<3>&);
+template void Engine<2>::hold_gate_start();
+template void Engine<3>::hold_gate_start();
+template void Engine<2>::place_gate();
+template void Engine<3>::place_gate();
+template void Engine<2>::move_gate(double);
+template void Engine<3>::move_gate(double);
+template void Engine<2>::wall_pass();
+template void Engine<3>::wall_pass();
+
+}  // namespace hopperdem
