@@ -80,13 +80,14 @@ public:
   Container<D>& container() { return container_; }  // the experiment opens the gate
   const NeighborList<D>& neighbors() const { return neighbors_; }
   double cutoff_ratio() const { return cutoff_ratio_; }
-  // Over MPI ranks, this rank's slab; its own particles are the first owned() slots, ghosts
-  // (copies of the neighbouring slabs' particles) after them. One rank: all of them.
+  // Over MPI ranks, this rank's slab (its tests look into it); its own particles are the first
+  // owned() slots, ghosts (copies of the neighbouring slabs' particles) after them. One rank:
+  // all of them.
   const Domain<D>& domain() const { return domain_; }
   std::size_t owned() const { return domain_.owned(particles_); }
-  // Every rank's own particles, all their fields, in rank order on rank 0 (the others get
-  // none); collective.
-  Particles<D> gather_particles() const;
+  // This rank's slab holds x: this is the rank to add a particle placed there.
+  bool owns(const Vec<D>& x) const { return domain_.owns(x); }
+  const DomainBalance& balance() const { return domain_.balance(); }  // this rank's
   int threads() const { return threads_; }
   double time() const { return time_; }
   std::uint64_t step_count() const { return step_count_; }
@@ -101,6 +102,38 @@ public:
   const std::vector<ContactRecord<D>>& contact_records() const { return records_; }
   std::uint64_t damping_limited_total() const { return damping_limited_total_; }
   const StageTimes& stage_times() const { return stage_times_; }
+
+  // --- the run over every MPI rank ---
+  // The experiment above the engine asks these, never the ranks themselves. Each is collective
+  // (every rank calls it alike); on one rank it is this rank's value.
+  int rank() const { return domain_.comm().rank(); }  // rank 0 writes the files
+  int ranks() const { return domain_.comm().size(); }
+  bool any_rank(bool x) const { return domain_.comm().any(x); }
+  std::uint64_t global_sum(std::uint64_t x) const { return domain_.comm().sum(x); }
+  std::uint64_t global_count() const;  // every rank's own particles
+  double global_mass() const;
+  // The highest centre among the particles slower than `speed` (0 when none is above 0).
+  double highest_centre(double speed) const;
+  // Every rank's own particles with a centre strictly between the heights, on every rank.
+  struct Sphere {
+    Vec<D> position;
+    double diameter;
+  };
+  std::vector<Sphere> spheres_between(double low, double high) const;
+  // The last force pass's counters, summed (maxima: the largest) over the ranks.
+  ContactCounters global_counters() const;
+  std::uint64_t global_damping_limited_total() const;
+  // The balance's counts summed over the ranks (the imbalance and re-cuts are every rank's).
+  DomainBalance global_balance() const;
+  // Every rank's records (trivially copyable), in rank order, on every rank.
+  template <class T>
+  std::vector<T> gathered(const std::vector<T>& mine) const {
+    return all_gather_records(domain_.comm(), mine);
+  }
+  // Every rank's own particles, all their fields, and every rank's contact records of the last
+  // force pass, in rank order on rank 0 (the others get none).
+  Particles<D> gather_particles() const;
+  std::vector<ContactRecord<D>> gather_contact_records() const;
 
   // --- observers (read-only) ---
   double translational_kinetic_energy() const;

@@ -49,16 +49,10 @@ void Engine<D>::transfer(Archive& archive) {
       damping_limited_total_ = 0;
     }
   } else {
-    ContactCounters counters = counters_;
-    std::vector<std::uint64_t> sums{counters.contacts, counters.sliding, counters.damping_limited,
-                                    damping_limited_total_};
-    if (spread) {
-      comm.sum_in_place(sums);
-      counters = {sums[0], sums[1], sums[2], comm.max(counters.largest_overlap),
-                  comm.max(counters.largest_normal_force), comm.max(counters.largest_tangential_force2)};
-    }
+    ContactCounters counters = global_counters();
+    std::uint64_t damping_limited_total = global_damping_limited_total();
     archive(counters);
-    archive(sums[3]);
+    archive(damping_limited_total);
   }
   archive(stage_times_);  // rank 0's
   domain_.transfer_counters(archive);
@@ -153,6 +147,71 @@ Particles<D> Engine<D>::gather_particles() const {
   append_records(bytes, mine);
   Particles<D> all;
   for (const auto& record : read_records<typename Particles<D>::Record>(domain_.comm().gather(bytes))) all.add(record);
+  return all;
+}
+
+template <int D>
+std::vector<ContactRecord<D>> Engine<D>::gather_contact_records() const {
+  Bytes bytes;
+  append_records(bytes, records_);
+  return read_records<ContactRecord<D>>(domain_.comm().gather(bytes));
+}
+
+// ---------------------------------------------------------------- the run over every rank
+template <int D>
+std::uint64_t Engine<D>::global_count() const {
+  return domain_.comm().sum(static_cast<std::uint64_t>(owned()));
+}
+
+template <int D>
+double Engine<D>::global_mass() const {
+  double mass = 0.0;
+  for (std::size_t i = 0; i < owned(); ++i) mass += particles_.mass[i];
+  return domain_.comm().sum(mass);
+}
+
+template <int D>
+double Engine<D>::highest_centre(double speed) const {
+  const double slow2 = speed * speed;
+  double top = 0.0;
+  for (std::size_t i = 0; i < owned(); ++i)
+    if (norm2(particles_.velocity[i]) < slow2) top = std::max(top, particles_.position[i][D - 1]);
+  return domain_.comm().max(top);
+}
+
+template <int D>
+std::vector<typename Engine<D>::Sphere> Engine<D>::spheres_between(double low, double high) const {
+  std::vector<Sphere> mine;
+  for (std::size_t i = 0; i < owned(); ++i) {
+    const double h = particles_.position[i][D - 1];
+    if (h > low && h < high) mine.push_back({particles_.position[i], particles_.diameter[i]});
+  }
+  return gathered(mine);
+}
+
+template <int D>
+ContactCounters Engine<D>::global_counters() const {
+  const Communicator& comm = domain_.comm();
+  const ContactCounters& c = counters_;
+  if (!comm.parallel()) return c;
+  std::vector<std::uint64_t> sums{c.contacts, c.sliding, c.damping_limited};
+  comm.sum_in_place(sums);
+  return {sums[0], sums[1], sums[2], comm.max(c.largest_overlap), comm.max(c.largest_normal_force),
+          comm.max(c.largest_tangential_force2)};
+}
+
+template <int D>
+std::uint64_t Engine<D>::global_damping_limited_total() const {
+  return domain_.comm().sum(damping_limited_total_);
+}
+
+template <int D>
+DomainBalance Engine<D>::global_balance() const {
+  const Communicator& comm = domain_.comm();
+  DomainBalance all = domain_.balance();
+  all.migrated = comm.sum(all.migrated);
+  all.bytes_sent = comm.sum(all.bytes_sent);
+  all.ghosts = comm.sum(static_cast<std::uint64_t>(all.ghosts));
   return all;
 }
 
@@ -272,6 +331,22 @@ double Engine<D>::elastic_energy() const {
 
 template Particles<2> Engine<2>::gather_particles() const;
 template Particles<3> Engine<3>::gather_particles() const;
+template std::vector<ContactRecord<2>> Engine<2>::gather_contact_records() const;
+template std::vector<ContactRecord<3>> Engine<3>::gather_contact_records() const;
+template std::uint64_t Engine<2>::global_count() const;
+template std::uint64_t Engine<3>::global_count() const;
+template double Engine<2>::global_mass() const;
+template double Engine<3>::global_mass() const;
+template double Engine<2>::highest_centre(double) const;
+template double Engine<3>::highest_centre(double) const;
+template std::vector<Engine<2>::Sphere> Engine<2>::spheres_between(double, double) const;
+template std::vector<Engine<3>::Sphere> Engine<3>::spheres_between(double, double) const;
+template ContactCounters Engine<2>::global_counters() const;
+template ContactCounters Engine<3>::global_counters() const;
+template std::uint64_t Engine<2>::global_damping_limited_total() const;
+template std::uint64_t Engine<3>::global_damping_limited_total() const;
+template DomainBalance Engine<2>::global_balance() const;
+template DomainBalance Engine<3>::global_balance() const;
 template void Engine<2>::check_health() const;
 template void Engine<3>::check_health() const;
 template double Engine<2>::translational_kinetic_energy() const;

@@ -20,7 +20,6 @@
 #include "hopperdem/measure/clogging.hpp"
 #include "hopperdem/measure/residence.hpp"
 #include "hopperdem/measure/run_measurements.hpp"
-#include "hopperdem/parallel/communicator.hpp"
 #include "hopperdem/sim/simulation.hpp"
 
 namespace hopperdem {
@@ -101,6 +100,25 @@ fs::path scenario_base_directory(const io::Scenario& scenario) {
   return fs::absolute(fs::path(scenario.source)).parent_path();
 }
 
+// run.json: what ran, with which settings, built how.
+void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
+  json record;
+  record["program"] = "hopperdem";
+  record["version"] = HOPPERDEM_VERSION;
+  record["build_type"] = HOPPERDEM_BUILD_TYPE;
+  record["scenario"] = scenario.source;
+  record["overrides"] = options.overrides;
+  record["seed"] = scenario.settings.seed;
+  record["started"] = utc_now();
+  record["derived"] = {{"cutoff_ratio", cutoff_ratio(scenario.settings.law)},
+                       {"time_step_limit", scenario.time_step_limit},
+                       {"time_step_check", scenario.time_step_detail},
+                       {"memory_estimate_bytes", scenario.memory.total()},
+                       {"memory_estimate", scenario.memory.describe()}};
+  record["settings"] = json::parse(io::resolved_as_json(scenario));
+  io::write_file_atomically(options.output_directory / "run.json", record.dump(2) + "\n");
+}
+
 template <int D>
 class Runner {
 public:
@@ -131,6 +149,11 @@ public:
     for (double t : times)
       if (t > 0 && t <= s.stop + 1e-9) snapshot_times_.push_back(t);
     if (writer_) {
+      if (!state) {
+        io::prepare_output_directory(directory_);
+        fs::remove(directory_ / "summary.json");  // a stale summary must not pass for this run's
+        write_run_record(scenario, options);
+      }
       fs::create_directories(directory_ / "snapshots");
       for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
       if constexpr (D == 3)  // as built, the gate shut (a resumed run's may have slid: the file is there)
@@ -195,7 +218,7 @@ public:
   void write_checkpoint() { write_checkpoint(directory_ / kCheckpointFile); }
   void write_checkpoint(const fs::path& path) {
     std::optional<io::CheckpointWriter> file;
-    if (comm_.rank() == 0) file.emplace(path, D);
+    if (sim_.engine().rank() == 0) file.emplace(path, D);
     io::ArchiveWriter archive([&](std::string_view piece) {
       if (file) file->append(piece);
     });
@@ -219,7 +242,7 @@ public:
   // The command line's run: step to the end, or until interrupted.
   json run() {
     while (advance()) {
-      if (options_.interrupted && comm_.any(options_.interrupted())) return interrupt();
+      if (options_.interrupted && sim_.engine().any_rank(options_.interrupted())) return interrupt();
     }
     return finish();
   }
@@ -255,7 +278,7 @@ public:
       ++next_snapshot_;
     }
     if (sim_.phase() == Phase::done) return false;  // the end's outputs follow; nothing left to resume
-    if (comm_.any(checkpoint_due(t))) write_checkpoint();  // wall-clock time differs between ranks
+    if (sim_.engine().any_rank(checkpoint_due(t))) write_checkpoint();  // wall-clock time differs between ranks
     if (show_progress_ &&
         std::chrono::duration<double>(Clock::now() - last_progress_).count() >= s.progress_interval) {
       print_progress();
@@ -370,11 +393,11 @@ private:
   }
 
   void write_timeseries_row() {
-    const auto c = sim_.counters_of_all_ranks();
+    const auto c = sim_.engine().global_counters();
     timeseries_.row(fmt::format("{:.6g},{},{},{:.8g},{:.8g},{:.8g},{},{:.6g},{:.4g}", sim_.time(),
                                 phase_name(sim_.phase()), sim_.particles_inside(), sim_.discharged_mass(),
                                 sim_.translational_kinetic_energy(), sim_.rotational_kinetic_energy(), c.contacts,
-                                c.largest_overlap, sim_.engine().domain().balance().imbalance));
+                                c.largest_overlap, sim_.engine().balance().imbalance));
   }
 
   void snapshot() {
@@ -385,13 +408,13 @@ private:
     last_snapshot_time_ = sim_.time();
     const std::string name = fmt::format("snapshot_{:05}", index);
     const std::string label = label_at(sim_.time());
-    if (comm_.parallel()) {
+    if (sim_.engine().ranks() > 1) {
       // VTK in pieces: each rank writes its own particles, rank 0 the .pvtp that lists them.
-      const std::string piece = fmt::format("{}_{}.vtp", name, comm_.rank());
+      const std::string piece = fmt::format("{}_{}.vtp", name, sim_.engine().rank());
       if (options_.write_files)
         io::write_vtp(directory_ / "snapshots" / piece, view_of(sim_.particles(), sim_.engine().owned()));
       std::vector<std::string> pieces;
-      for (int r = 0; r < comm_.size(); ++r) pieces.push_back(fmt::format("{}_{}.vtp", name, r));
+      for (int r = 0; r < sim_.engine().ranks(); ++r) pieces.push_back(fmt::format("{}_{}.vtp", name, r));
       if (writer_) io::write_pvtp(directory_ / "snapshots" / (name + ".pvtp"), pieces);
       pvd_.add(sim_.time(), "snapshots/" + name + ".pvtp", writer_);
     } else {
@@ -402,7 +425,7 @@ private:
     if (scenario_.settings.snapshot_csv) {
       csv = "snapshots/" + name + ".csv";
       if (writer_) io::write_snapshot_csv(directory_ / csv, view);
-      if (scenario_.settings.contact_csv && comm_.any(!state.contact_records().empty())) {
+      if (scenario_.settings.contact_csv && sim_.engine().any_rank(!state.contact_records().empty())) {
         contacts = fmt::format("snapshots/contacts_{:05}.csv", index);
         if (writer_) io::write_file_atomically(directory_ / contacts, contacts_csv(state.contact_records()));
       }
@@ -534,7 +557,7 @@ private:
                          {"open", s.open},
                          {"stop", s.stop},
                          {"end", sim_.time()}};
-    summary["contacts"] = {{"damping_limited", sim_.damping_limited_of_all_ranks()}};
+    summary["contacts"] = {{"damping_limited", sim_.engine().global_damping_limited_total()}};
     summary["dimension"] = D;
     summary["container"] = container_summary();
     summary["hopper"] = {{"diameter", s.hopper.diameter},
@@ -562,19 +585,20 @@ private:
                                 {"wall_forces", st.wall_forces},
                                 {"integration", st.integration},
                                 {"bookkeeping", st.bookkeeping}}}};
-    const DomainBalance& balance = sim_.engine().domain().balance();
+    const Engine<D>& engine = sim_.engine();
+    const DomainBalance balance = engine.global_balance();
     // Each rank's time in the engine's stages (the neighbours' include the ghost exchange).
-    const StageTimes& own = sim_.engine().stage_times();
-    const std::vector<double> busy = all_gather_records(
-        comm_, std::vector<double>{own.neighbors + own.pair_forces + own.wall_forces + own.integration});
-    const double held = std::max(1.0, static_cast<double>(comm_.sum(static_cast<std::uint64_t>(sim_.engine().owned()))));
-    summary["parallel"] = {{"ranks", comm_.size()},
+    const StageTimes& own = engine.stage_times();
+    const std::vector<double> busy =
+        engine.gathered(std::vector<double>{own.neighbors + own.pair_forces + own.wall_forces + own.integration});
+    const double held = std::max(1.0, static_cast<double>(engine.global_count()));
+    summary["parallel"] = {{"ranks", engine.ranks()},
                            {"threads_per_rank", sim_.threads()},
                            {"imbalance", balance.imbalance},
                            {"recuts", balance.recuts},
-                           {"migrated", comm_.sum(balance.migrated)},
-                           {"ghost_fraction", comm_.sum(static_cast<std::uint64_t>(balance.ghosts)) / held},
-                           {"bytes_sent_per_step", static_cast<double>(comm_.sum(balance.bytes_sent)) /
+                           {"migrated", balance.migrated},
+                           {"ghost_fraction", balance.ghosts / held},
+                           {"bytes_sent_per_step", static_cast<double>(balance.bytes_sent) /
                                                        std::max<std::uint64_t>(1, sim_.step_count())},
                            {"note", "stage_seconds are rank 0's; imbalance: the largest work of a rank (particles and contact-list entries) over "
                                     "the mean, at the last list rebuild; ghost_fraction: ghosts over particles held, "
@@ -589,10 +613,9 @@ private:
 
   const io::Scenario& scenario_;
   const RunOptions& options_;
-  // Over MPI ranks every rank runs the same loop; rank 0 writes the files.
-  const Communicator& comm_ = Communicator::world();
-  const bool writer_ = comm_.rank() == 0 && options_.write_files;
   Simulation<D> sim_;
+  // Over MPI ranks every rank runs the same loop; rank 0 writes the files.
+  const bool writer_ = sim_.engine().rank() == 0 && options_.write_files;
   fs::path directory_;
   CsvTable timeseries_, discharge_, snapshot_index_csv_, slices_;
   io::PvdIndex pvd_;
@@ -610,25 +633,6 @@ private:
   bool show_progress_ = false;
   Clock::time_point start_, last_checkpoint_, last_progress_;
 };
-
-
-void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
-  json record;
-  record["program"] = "hopperdem";
-  record["version"] = HOPPERDEM_VERSION;
-  record["build_type"] = HOPPERDEM_BUILD_TYPE;
-  record["scenario"] = scenario.source;
-  record["overrides"] = options.overrides;
-  record["seed"] = scenario.settings.seed;
-  record["started"] = utc_now();
-  record["derived"] = {{"cutoff_ratio", cutoff_ratio(scenario.settings.law)},
-                       {"time_step_limit", scenario.time_step_limit},
-                       {"time_step_check", scenario.time_step_detail},
-                       {"memory_estimate_bytes", scenario.memory.total()},
-                       {"memory_estimate", scenario.memory.describe()}};
-  record["settings"] = json::parse(io::resolved_as_json(scenario));
-  io::write_file_atomically(options.output_directory / "run.json", record.dump(2) + "\n");
-}
 
 }  // namespace
 
@@ -659,11 +663,6 @@ RunSession::~RunSession() = default;
 
 RunSession::RunSession(const io::Scenario& scenario, const RunOptions& options)
     : state_(std::make_unique<State>(State{scenario, options, {}})) {
-  if (options.write_files && Communicator::world().rank() == 0) {
-    io::prepare_output_directory(options.output_directory);
-    fs::remove(options.output_directory / "summary.json");  // a stale summary must not pass for this run's
-    write_run_record(scenario, options);
-  }
   state_->start(nullptr);
 }
 

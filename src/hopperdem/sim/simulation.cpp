@@ -104,7 +104,7 @@ ParticleId Simulation<D>::add_particle(const Vec<D>& position, const Vec<D>& vel
   if (id == kNextId) id = next_id_;
   next_id_ = std::max(next_id_, id + 1);
   // Every rank is given every particle; the one whose slab holds it adds it.
-  if (engine_.domain().owns(position)) engine_.add_particle(id, position, velocity, angular_velocity, diameter, species);
+  if (engine_.owns(position)) engine_.add_particle(id, position, velocity, angular_velocity, diameter, species);
   ++inserted_;
   if (inserted_by_species_.size() <= static_cast<std::size_t>(species)) inserted_by_species_.resize(species + 1, 0);
   ++inserted_by_species_[species];
@@ -133,33 +133,12 @@ void Simulation<D>::run_until(double time) {
 
 template <int D>
 OutputState<D> Simulation<D>::output_state(bool particles, bool contacts) {
-  const Communicator& comm = engine_.domain().comm();
-  if (!comm.parallel()) return {time(), engine_.particles(), engine_.contact_records(), engine_.counters()};
+  if (engine_.ranks() == 1) return {time(), engine_.particles(), engine_.contact_records(), engine_.counters()};
   gathered_particles_ = {};
   gathered_records_.clear();
   if (particles) gathered_particles_ = engine_.gather_particles();
-  if (contacts) {
-    Bytes bytes;
-    append_records(bytes, engine_.contact_records());
-    gathered_records_ = read_records<ContactRecord<D>>(comm.gather(bytes));
-  }
-  return {time(), gathered_particles_, gathered_records_, counters_of_all_ranks()};
-}
-
-template <int D>
-ContactCounters Simulation<D>::counters_of_all_ranks() const {
-  const Communicator& comm = engine_.domain().comm();
-  ContactCounters c = engine_.counters();
-  if (!comm.parallel()) return c;
-  std::vector<std::uint64_t> sums{c.contacts, c.sliding, c.damping_limited};
-  comm.sum_in_place(sums);
-  return {sums[0], sums[1], sums[2], comm.max(c.largest_overlap), comm.max(c.largest_normal_force),
-          comm.max(c.largest_tangential_force2)};
-}
-
-template <int D>
-std::uint64_t Simulation<D>::damping_limited_of_all_ranks() const {
-  return engine_.domain().comm().sum(engine_.damping_limited_total());
+  if (contacts) gathered_records_ = engine_.gather_contact_records();
+  return {time(), gathered_particles_, gathered_records_, engine_.global_counters()};
 }
 
 template <int D>
@@ -201,11 +180,8 @@ std::size_t Simulation<D>::count_and_remove_discharged() {
   }
   if (any_removed) engine_.remove_flagged(removal_flags_);
   // The step's crossings of every rank, by id: the same list for any number of ranks.
-  const Communicator& comm = engine_.domain().comm();
-  if (comm.parallel()) {
-    crossed = all_gather_records(comm, crossed);
-    removed_discharged = comm.sum(removed_discharged);
-  }
+  crossed = engine_.gathered(crossed);
+  removed_discharged = engine_.global_sum(removed_discharged);
   std::sort(crossed.begin(), crossed.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
   for (const DischargeEvent& e : crossed) {
     ++discharged_not_removed_;
@@ -218,7 +194,7 @@ std::size_t Simulation<D>::count_and_remove_discharged() {
 
 template <int D>
 std::size_t Simulation<D>::count_particles() const {
-  return engine_.domain().comm().sum(static_cast<std::uint64_t>(engine_.owned()));
+  return engine_.global_count();
 }
 
 template <int D>
@@ -253,9 +229,7 @@ void Simulation<D>::advance_phase() {
       for (int k = 0; k < D; ++k) velocity[k] = settings_.gate_speed * settings_.gate_direction[k];
       engine_.slide_gate(velocity);
     }
-    double mass = 0.0;
-    for (std::size_t i = 0; i < engine_.owned(); ++i) mass += engine_.particles().mass[i];
-    inside_mass_at_open_ += engine_.domain().comm().sum(mass);
+    inside_mass_at_open_ += engine_.global_mass();
     flow_restarted_ = time();
     const double per_particle = engine_.particles().empty() ? 0.0 : translational_kinetic_energy() / engine_.particles().size();
     note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3",
@@ -295,11 +269,7 @@ void Simulation<D>::advance_phase() {
 // Highest centre among the particles that have come to rest on the bed.
 template <int D>
 double Simulation<D>::bed_top() const {
-  const double slow2 = settings_.fill.bed_speed * settings_.fill.bed_speed;
-  double top = 0.0;
-  for (std::size_t i = 0; i < engine_.owned(); ++i)
-    if (norm2(engine_.particles().velocity[i]) < slow2) top = std::max(top, engine_.particles().position[i][D - 1]);
-  return engine_.domain().comm().max(top);
+  return engine_.highest_centre(settings_.fill.bed_speed);
 }
 
 template <int D>
@@ -394,17 +364,8 @@ std::vector<typename Simulation<D>::Waiting> Simulation<D>::place_in_slab(const 
 
   // Everything the new particles could touch: the slab and one reach around it, of every
   // rank (each draws the same numbers and so places the same particles; the owner adds it).
-  struct Nearby {
-    Vec<D> position;
-    double diameter;
-  };
-  std::vector<Nearby> nearby;
-  const Particles<D>& p = engine_.particles();
-  for (std::size_t i = 0; i < engine_.owned(); ++i) {
-    const double h = p.position[i][D - 1];
-    if (h > low - engine_.cutoff_ratio() && h < high + engine_.cutoff_ratio()) nearby.push_back({p.position[i], p.diameter[i]});
-  }
-  nearby = all_gather_records(engine_.domain().comm(), nearby);
+  using Nearby = typename Engine<D>::Sphere;
+  const std::vector<Nearby> nearby = engine_.spheres_between(low - engine_.cutoff_ratio(), high + engine_.cutoff_ratio());
   struct Placed {
     Vec<D> position;
     Waiting particle;
@@ -437,7 +398,7 @@ std::vector<typename Simulation<D>::Waiting> Simulation<D>::place_in_slab(const 
     if (q.particle.id == kNextId) {
       add_particle(q.position, velocity, Spin<D>{}, size.diameter, kNextId, size.species);
     } else {  // an arch's particle back on the bed: the same particle, not one more inserted
-      if (engine_.domain().owns(q.position))
+      if (engine_.owns(q.position))
         engine_.add_particle(q.particle.id, q.position, velocity, Spin<D>{}, size.diameter, size.species,
                              q.particle.inserted);
       ++particles_inside_;
@@ -485,7 +446,7 @@ void Simulation<D>::check_for_clog() {
       removal_flags_[i] = 1;
       arch.push_back({p.id[i], p.diameter[i], p.species[i], p.inserted[i], p.position[i]});
     }
-  arch = all_gather_records(engine_.domain().comm(), arch);  // every rank decides and places them alike
+  arch = engine_.gathered(arch);  // every rank decides and places them alike
   if (std::none_of(arch.begin(), arch.end(), [&](const Moved& m) { return lateral2(m.position) < half_orifice * half_orifice; }))
     return;
   auto covered = [&](const Vec<D>& point) {

@@ -98,8 +98,6 @@ public:
   // --- for the outputs; collective over MPI ranks (every rank calls them at the same step) ---
   // The state with the particles and/or the contacts gathered (those not asked for: empty).
   OutputState<D> output_state(bool particles, bool contacts);
-  ContactCounters counters_of_all_ranks() const;
-  std::uint64_t damping_limited_of_all_ranks() const;
 
   // --- the engine's state, for the measurements and outputs ---
   const Particles<D>& particles() const { return engine_.particles(); }
