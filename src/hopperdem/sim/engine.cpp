@@ -6,7 +6,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 
 #include "hopperdem/contact/pair_kernel.hpp"
@@ -316,25 +315,7 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
     return;
   }
   // Which share touches each slot first, found again whenever the contact list changes.
-  const auto& contact_pairs = neighbors_.contact_pairs();
-  if (first_share_revision_ != neighbors_.contact_revision() || first_share_.size() != n) {
-    first_share_.assign(n, std::numeric_limits<std::uint16_t>::max());
-#pragma omp parallel num_threads(threads_)
-    {
-      const auto t = static_cast<std::uint16_t>(thread_index());
-      auto claim = [&](std::uint32_t slot) {  // the lowest share wins
-        std::atomic_ref<std::uint16_t> first(first_share_[slot]);
-        std::uint16_t seen = first.load(std::memory_order_relaxed);
-        while (t < seen && !first.compare_exchange_weak(seen, t, std::memory_order_relaxed)) {
-        }
-      };
-      for (std::size_t k = pairs * t / threads_; k < pairs * (t + 1) / threads_; ++k) {
-        claim(contact_pairs[k].i);
-        claim(contact_pairs[k].j);
-      }
-    }
-    first_share_revision_ = neighbors_.contact_revision();
-  }
+  first_share_.update(neighbors_.contact_pairs(), n, threads_, neighbors_.contact_revision());
 #pragma omp parallel num_threads(threads_)
   {
     const int t = thread_index();
@@ -346,13 +327,7 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
     thread_counters_[t].merge(counters);
 #pragma omp barrier
     // The deferred terms in share order, each thread adding those on its own range of slots.
-    const std::size_t low = n * t / threads_, high = n * (t + 1) / threads_;
-    for (int u = 1; u < threads_; ++u)
-      for (const auto& term : deferred_[u])
-        if (term.slot >= low && term.slot < high) {
-          p.force[term.slot] += term.force;
-          p.torque[term.slot] += term.torque;
-        }
+    add_deferred_in_share_order(deferred_, p.force.data(), p.torque.data(), n, t, threads_);
   }
 }
 

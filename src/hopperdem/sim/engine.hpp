@@ -15,6 +15,7 @@
 #include "hopperdem/geometry/patch_grid.hpp"
 #include "hopperdem/io/archive.hpp"
 #include "hopperdem/neighbor/neighbor_list.hpp"
+#include "hopperdem/parallel/share_order.hpp"
 #include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/particles/particles.hpp"
 #include "hopperdem/sim/domain.hpp"
@@ -205,11 +206,10 @@ private:
   std::vector<std::uint8_t> patch_material_;
   // thread t's particle–wall contacts of material m, for the vector kernel: [t * materials + m]
   std::vector<ContactBatch<D>> wall_batches_;
-  // With several threads: the first share of the contact list to touch each slot (as of
-  // contact-list revision first_share_revision_; the thread count is the engine's for life), and
-  // each share's terms on the slots of earlier shares (ForceSink).
-  std::vector<std::uint16_t> first_share_;
-  std::uint64_t first_share_revision_ = ~std::uint64_t{0};
+  // With several threads: the first share of the contact list to touch each slot (the thread
+  // count is the engine's for life), and each share's terms on the slots of earlier shares
+  // (ForceSink).
+  FirstShares first_share_;
   std::vector<std::vector<typename ForceSink<D>::Deferred>> deferred_;
   std::vector<ContactCounters> thread_counters_;
   std::vector<std::vector<ContactRecord<D>>> thread_records_;
