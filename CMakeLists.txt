@@ -55,6 +55,7 @@ add_library(hopperdem_core
   src/hopperdem/io/settings.cpp
   src/hopperdem/io/scenario.cpp
   src/hopperdem/parallel/communicator.cpp
+  src/hopperdem/geometry/container_geometry.cpp
   src/hopperdem/geometry/hopper.cpp
   src/hopperdem/geometry/mesh.cpp
   src/hopperdem/geometry/mesh_volume.cpp

@@ -6,7 +6,8 @@ before and after and comparing the folders byte for byte.
     scripts/golden.py compare REFERENCE CANDIDATE  # exit 1 and name each file that differs
 
 Every file is compared byte for byte except summary.json (compared as JSON without its wall-clock
-`performance` block) and run.json (without the wall-clock and host fields); walls.vtp may be new.
+`performance` block) and run.json (without the wall-clock and host fields, and without "container", which is new); walls.vtp
+may be new.
 The cases are short versions of the paper's 2D FF and 3D FF hoppers, a mesh pyramid, a mixture,
 a clogging run, a 2-rank MPI run and a Python run, with CSV snapshots so that every particle's
 position and velocity are among the bytes compared.
@@ -91,7 +92,7 @@ def comparable_json(path, name):
         data.pop("performance", None)
         data.pop("resumed_at", None)
     if name == "run.json":
-        for key in ("started", "finished", "host", "wall_seconds", "command", "output"):
+        for key in ("started", "finished", "host", "wall_seconds", "command", "output", "container"):
             data.pop(key, None)
     return json.dumps(data, indent=1, sort_keys=True)
 

@@ -1,39 +1,19 @@
 #pragma once
-// Containers: the hopper of SPEC §5 and a plain rectangular box. The builders here are the
-// only code that knows hopper trigonometry; the rest of the engine sees wall patches.
-// Coordinates: z up in 3D, y up in 2D ("vertical" below); the outlet plane is vertical = 0,
-// the hopper axis is the vertical axis through the origin.
-#include <cmath>
-#include <numbers>
+// Containers: the hopper of SPEC §5 and a plain rectangular box, as wall patches built from
+// their measures (container_geometry.hpp); the rest of the engine sees wall patches.
 #include <vector>
 
+#include "hopperdem/geometry/container_geometry.hpp"
 #include "hopperdem/geometry/section_profile.hpp"
 #include "hopperdem/geometry/walls.hpp"
 
 namespace hopperdem {
 
-struct HopperShape {
-  double diameter = 14.0;   // D
-  double orifice = 9.0;     // B
-  double half_angle = 90.0; // α in degrees from the vertical; 90 = flat bottom
-  double height = 50.0;     // top of the vertical walls above the outlet plane
-};
-
-struct BoxShape {
-  double width = 10.0;  // along x
-  double depth = 10.0;  // along y (3D only)
-  double height = 10.0;
-};
-
-// mesh: triangulated surfaces (geometry/mesh.hpp), 3D, their outlet plane at height 0; the
-// theory lines of the measurements know the analytic hopper only.
-enum class ContainerKind { hopper, box, mesh };
-
 template <int D>
 struct Container {
   ContainerKind kind = ContainerKind::hopper;
-  HopperShape hopper;
   BoxShape box;
+  ContainerGeometry geometry;  // its measures, of whichever kind
   std::vector<WallPatch<D>> patches;
   Vec<D> lower{}, upper{};  // bounding box of the walls
   // Mesh: contacts with one smooth region whose normals are closer than the feature angle
@@ -45,20 +25,14 @@ struct Container {
 
   // The outlet plane is height 0 (a mesh's surfaces leave it open where the orifice is).
   bool has_outlet() const { return kind != ContainerKind::box; }
-  double top() const {
-    return kind == ContainerKind::hopper ? hopper.height : kind == ContainerKind::box ? box.height : upper[D - 1];
-  }
-  // Height of the top of the converging section (0 for a flat bottom).
-  double transition_height() const {
-    if (kind != ContainerKind::hopper || hopper.half_angle >= 90.0) return 0.0;
-    return 0.5 * (hopper.diameter - hopper.orifice) / std::tan(hopper.half_angle * std::numbers::pi / 180.0);
-  }
-  // Inner half-width (hopper: radius or half-width; box: half-width along x) at height h ≥ 0.
+  double top() const { return kind == ContainerKind::mesh ? upper[D - 1] : geometry.height; }
+  // Height of the top of the analytic hopper's converging section (0 for a flat bottom, a box
+  // and a mesh, whose walls are its triangles).
+  double transition_height() const { return kind == ContainerKind::hopper ? geometry.transition_height : 0.0; }
+  // Inner half-width (hopper: radius or half-width; box: half-width along x; mesh: half its
+  // width D) at height h ≥ 0.
   double half_width_at(double h) const {
-    if (kind == ContainerKind::box) return 0.5 * box.width;
-    const double transition = transition_height();
-    if (h >= transition) return 0.5 * hopper.diameter;
-    return 0.5 * hopper.orifice + h * std::tan(hopper.half_angle * std::numbers::pi / 180.0);
+    return kind == ContainerKind::mesh ? 0.5 * geometry.diameter : geometry.half_width_at(h);
   }
   // False if the centre x lies outside the walls by more than `tolerance` (an escape).
   bool contains(const Vec<D>& x, double tolerance) const;

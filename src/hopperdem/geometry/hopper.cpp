@@ -1,5 +1,5 @@
 #include <algorithm>
-#include <numbers>
+#include <cmath>
 
 #include "hopperdem/geometry/container.hpp"
 
@@ -15,7 +15,7 @@ template <>
 Container<2> build_hopper<2>(const HopperShape& s) {
   Container<2> c;
   c.kind = ContainerKind::hopper;
-  c.hopper = s;
+  c.geometry = hopper_geometry(s, 2);
   const double half_d = 0.5 * s.diameter, half_b = 0.5 * s.orifice;
   const double transition = c.transition_height();
   auto add = [&](const char* name, Vec2 a, Vec2 b, bool gate = false) {
@@ -40,7 +40,7 @@ template <>
 Container<3> build_hopper<3>(const HopperShape& s) {
   Container<3> c;
   c.kind = ContainerKind::hopper;
-  c.hopper = s;
+  c.geometry = hopper_geometry(s, 3);
   const double radius = 0.5 * s.diameter, orifice_radius = 0.5 * s.orifice;
   const double transition = c.transition_height();
   auto add = [&](const char* name, RevolvedSegment r, bool gate = false) {
@@ -60,6 +60,7 @@ Container<2> build_box<2>(const BoxShape& s) {
   Container<2> c;
   c.kind = ContainerKind::box;
   c.box = s;
+  c.geometry = box_geometry(s, 2);
   const double half_w = 0.5 * s.width;
   c.patches.push_back({"floor", Segment{{{-half_w, 0}}, {{half_w, 0}}}, kHopperSurface, true, false});
   c.patches.push_back({"wall_left", Segment{{{-half_w, 0}}, {{-half_w, s.height}}}, kHopperSurface, true, false});
@@ -74,6 +75,7 @@ Container<3> build_box<3>(const BoxShape& s) {
   Container<3> c;
   c.kind = ContainerKind::box;
   c.box = s;
+  c.geometry = box_geometry(s, 3);
   const double hw = 0.5 * s.width, hd = 0.5 * s.depth, hh = 0.5 * s.height;
   const Vec3 ex{{1, 0, 0}}, ey{{0, 1, 0}}, ez{{0, 0, 1}};
   auto add = [&](const char* name, Rectangle r) { c.patches.push_back({name, r, kHopperSurface, true, false}); };
@@ -105,7 +107,7 @@ bool Container<D>::contains(const Vec<D>& x, double tolerance) const {
   if (h < 0.0) return true;  // below the outlet: discharged, falling to removal
   double lateral2 = 0.0;
   for (int k = 0; k < D - 1; ++k) lateral2 += x[k] * x[k];
-  const double limit = half_width_at(std::min(h, hopper.height)) + tolerance;
+  const double limit = half_width_at(std::min(h, geometry.height)) + tolerance;
   return lateral2 <= limit * limit;
 }
 

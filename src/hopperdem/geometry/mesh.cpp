@@ -134,14 +134,10 @@ class SurfaceBuilder {
 
 Vec3 at(double x, double y, double z) { return {{x, y, z}}; }
 
-double converging_height(const HopperShape& shape) {
-  return shape.half_angle >= 90.0 ? 0.0 : build_hopper<3>(shape).transition_height();
-}
-
 // A cylinder of radius D/2 from height `from` to the top, and the cone (or flat ring) below
 // it from the orifice circle about `centre` (eccentric: off the axis).
 MeshSurface revolved_walls(const HopperShape& shape, const Vec3& centre, int segments, double cell) {
-  const double radius = 0.5 * shape.diameter, transition = converging_height(shape);
+  const double radius = 0.5 * shape.diameter, transition = hopper_geometry(shape, 3).transition_height;
   SurfaceBuilder walls(cell);
   walls.band(centre, 0.5 * shape.orifice, at(0, 0, transition), radius, segments);
   walls.band(at(0, 0, transition), radius, at(0, 0, shape.height), radius, segments);
@@ -159,7 +155,8 @@ MeshSurface disc_gate(const Vec3& centre, double radius, int segments, double ce
 struct Profile {
   double orifice, width, transition, height;
   explicit Profile(const HopperShape& s)
-      : orifice(0.5 * s.orifice), width(0.5 * s.diameter), transition(converging_height(s)), height(s.height) {}
+      : orifice(0.5 * s.orifice), width(0.5 * s.diameter), transition(hopper_geometry(s, 3).transition_height),
+        height(s.height) {}
 };
 
 std::vector<MeshSurface> pyramid_mesh(const HopperShape& shape, double cell) {
@@ -218,7 +215,7 @@ std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape
     case BuiltinShape::insert: {
       std::vector<MeshSurface> surfaces = hopper_mesh(hopper, shape.segments, shape.cell);
       const double radius = 0.5 * (shape.insert_diameter > 0.0 ? shape.insert_diameter : 0.5 * hopper.diameter);
-      const double base = shape.insert_height > 0.0 ? shape.insert_height : converging_height(hopper);
+      const double base = shape.insert_height > 0.0 ? shape.insert_height : hopper_geometry(hopper, 3).transition_height;
       const double apex = base + radius / std::tan(shape.insert_angle * std::numbers::pi / 180.0);
       SurfaceBuilder insert(shape.cell);
       insert.band(at(0, 0, base), radius, at(0, 0, apex), 0.0, shape.segments);
@@ -235,6 +232,27 @@ std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape
     }
   }
   return {};
+}
+
+ContainerGeometry mesh_geometry(const HopperShape& hopper, const MeshShape& shape, const Vec3& lower, const Vec3& upper) {
+  ContainerGeometry g;
+  if (shape.kind == BuiltinShape::none) {  // STL files: the walls' bounding box, no orifice known
+    g.dimension = 3;
+    g.orifice_center = {0.5 * (lower[0] + upper[0]), 0.5 * (lower[1] + upper[1])};
+    g.height = upper[2];
+    g.diameter = upper[0] - lower[0];
+    g.outline = {{0.5 * g.diameter, std::max(lower[2], 0.0)}, {0.5 * g.diameter, upper[2]}};
+  } else if (shape.kind == BuiltinShape::eccentric) {  // a flat bottom, the orifice off the axis
+    HopperShape flat = hopper;
+    flat.half_angle = 90.0;
+    g = hopper_geometry(flat, 3);
+    g.orifice_center = {shape.eccentricity, 0.0};
+    g.outline.front()[0] = std::abs(shape.eccentricity) + 0.5 * hopper.orifice;
+  } else {  // the hopper's profile, revolved (cone, insert) or in the x–z plane (pyramid, wedge)
+    g = hopper_geometry(hopper, 3);
+  }
+  g.kind = ContainerKind::mesh;
+  return g;
 }
 
 SlabWalls::SlabWalls(const Container<3>& container, double low, double high, double margin) {
@@ -338,6 +356,7 @@ Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, doub
   }
   c.lower = all.lower;
   c.upper = all.upper;
+  c.geometry = mesh_geometry({}, {}, c.lower, c.upper);
   c.sections = granular_sections(c);
   return c;
 }

@@ -64,6 +64,10 @@ std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, dou
 // The measures must make a hopper (io/scenario.cpp checks them: an orifice inside the base, ...).
 std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape& shape);
 
+// A mesh container's measures: a built-in shape's from the hopper's, else (STL files) those of
+// the walls' bounding box, with no orifice known.
+ContainerGeometry mesh_geometry(const HopperShape& hopper, const MeshShape& shape, const Vec3& lower, const Vec3& upper);
+
 // A mesh container's walls near a horizontal slab, for placing new particles there: a point is
 // admitted when it lies inside the walls (a horizontal ray from it crosses them an odd number
 // of times: the container is open at the top and at the outlet, never across a slab) and at
@@ -97,7 +101,7 @@ std::string outlet_problem(const Container<3>& container);
 SectionProfile granular_sections(const Container<3>& container);
 
 // The container of these surfaces: one patch per triangle (degenerate triangles left out),
-// the bounding box of all of them, the cross-sections of the region inside them.
+// the bounding box of all of them (and its measures), the cross-sections of the region inside them.
 Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, double feature_angle_degrees);
 
 }  // namespace hopperdem

@@ -445,11 +445,11 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
     if (s.hopper.orifice >= s.hopper.diameter)
       fail(source, fmt::format("hopper.orifice = {} must be smaller than hopper.diameter = {} (B < D)",
                                s.hopper.orifice, s.hopper.diameter));
-    Container<3> probe = build_hopper<3>(s.hopper);
-    if (probe.transition_height() >= s.hopper.height)
+    const double transition = hopper_geometry(s.hopper, 3).transition_height;
+    if (transition >= s.hopper.height)
       fail(source, fmt::format("hopper.height = {} must exceed the converging section's height {:.4g} "
                                "((D - B)/2 / tan(alpha))",
-                               s.hopper.height, probe.transition_height()));
+                               s.hopper.height, transition));
   }
 
   s.mesh_shape = mesh_shape(v, source, s.hopper);

@@ -45,7 +45,7 @@ double container_measure_below(const Container<D>& c, double h) {
   if (c.kind == ContainerKind::box) return (D == 2 ? c.box.width : c.box.width * c.box.depth) * std::max(h, 0.0);
   const double transition = c.transition_height();
   const double low = std::clamp(h, 0.0, transition), high = std::max(h - transition, 0.0);
-  const double r0 = c.half_width_at(0.0), r1 = c.half_width_at(low), rd = 0.5 * c.hopper.diameter;
+  const double r0 = c.half_width_at(0.0), r1 = c.half_width_at(low), rd = 0.5 * c.geometry.diameter;
   if constexpr (D == 2) return low * (r0 + r1) + high * 2.0 * rd;
   else return std::numbers::pi * (low / 3.0 * (r0 * r0 + r0 * r1 + r1 * r1) + high * rd * rd);
 }

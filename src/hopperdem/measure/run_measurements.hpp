@@ -311,8 +311,9 @@ private:
     Lines lines;
     lines.hydrostatic = theory::hydrostatic_stress(bulk_density_, depth);
     if (std::isnan(k_active)) return lines;
+    const ContainerGeometry& g = container_.geometry;
     const double transition = container_.transition_height();
-    const double width = s.hopper.diameter;
+    const double width = g.diameter;
     if (e.height_high - e.height_low < 1e-12) {  // the flat base carries the vertical stress
       lines.active = theory::janssen_vertical_stress(D, bulk_density_, width, mu_w, k_active, depth);
       lines.passive = theory::janssen_vertical_stress(D, bulk_density_, width, mu_w, k_passive, depth);
@@ -320,8 +321,8 @@ private:
       lines.active = theory::janssen_wall_normal_stress(D, bulk_density_, width, mu_w, k_active, depth);
       lines.passive = theory::janssen_wall_normal_stress(D, bulk_density_, width, mu_w, k_passive, depth);
     } else if (mu > 0) {  // converging section: slice method from the transition down
-      const double alpha = s.hopper.half_angle * std::numbers::pi / 180.0;
-      const double apex = 0.5 * s.hopper.orifice / std::tan(alpha);  // virtual apex below the outlet
+      const double alpha = g.half_angle * std::numbers::pi / 180.0;
+      const double apex = -*g.virtual_apex;  // the virtual apex's depth below the outlet
       const double transition_depth = std::max(surface_ - transition, 0.0);
       auto slice = [&](bool active, double k) {
         const double top_stress = theory::janssen_vertical_stress(D, bulk_density_, width, mu_w, k, transition_depth);

@@ -33,7 +33,11 @@ double lattice_top_height(const Settings& s) {
 template <int D>
 Container<D> build_container(const Settings& s) {
   if (s.container == ContainerKind::mesh) {
-    if constexpr (D == 3) return build_mesh_container(s.mesh_surfaces, s.feature_angle);
+    if constexpr (D == 3) {
+      Container<3> c = build_mesh_container(s.mesh_surfaces, s.feature_angle);
+      c.geometry = mesh_geometry(s.hopper, s.mesh_shape, c.lower, c.upper);
+      return c;
+    }
     else throw InputError("container.kind = \"mesh\" is for spheres only (simulation.dimension = 3)");
   }
   return s.container == ContainerKind::hopper ? build_hopper<D>(s.hopper) : build_box<D>(s.box);

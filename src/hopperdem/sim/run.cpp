@@ -100,8 +100,25 @@ fs::path scenario_base_directory(const io::Scenario& scenario) {
   return fs::absolute(fs::path(scenario.source)).parent_path();
 }
 
-// run.json: what ran, with which settings, built how.
-void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
+// run.json's "container": its measures, for the plots (scripts/plot_run.py and others).
+json container_record(const ContainerGeometry& g) {
+  auto number_or_null = [](const std::optional<double>& x) { return x ? json(*x) : json(nullptr); };
+  json outline = json::array();
+  for (const auto& [r, z] : g.outline) outline.push_back({r, z});
+  return {{"kind", kContainerKindNames[static_cast<std::size_t>(g.kind)]},
+          {"dimension", g.dimension},
+          {"orifice_width", number_or_null(g.orifice_width)},
+          {"orifice_center", g.orifice_center},
+          {"transition_height", g.transition_height},
+          {"virtual_apex", number_or_null(g.virtual_apex)},
+          {"height", g.height},
+          {"diameter", g.diameter},
+          {"half_angle", g.half_angle},
+          {"outline", outline}};
+}
+
+// run.json: what ran, with which settings, built how, in which container.
+void write_run_record(const io::Scenario& scenario, const RunOptions& options, const ContainerGeometry& container) {
   json record;
   record["program"] = "hopperdem";
   record["version"] = HOPPERDEM_VERSION;
@@ -115,6 +132,7 @@ void write_run_record(const io::Scenario& scenario, const RunOptions& options) {
                        {"time_step_check", scenario.time_step_detail},
                        {"memory_estimate_bytes", scenario.memory.total()},
                        {"memory_estimate", scenario.memory.describe()}};
+  record["container"] = container_record(container);
   record["settings"] = json::parse(io::resolved_as_json(scenario));
   io::write_file_atomically(options.output_directory / "run.json", record.dump(2) + "\n");
 }
@@ -152,7 +170,7 @@ public:
       if (!state) {
         io::prepare_output_directory(directory_);
         fs::remove(directory_ / "summary.json");  // a stale summary must not pass for this run's
-        write_run_record(scenario, options);
+        write_run_record(scenario, options, sim_.container().geometry);
       }
       fs::create_directories(directory_ / "snapshots");
       for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
@@ -182,9 +200,7 @@ public:
   // index: the surface numbers of walls.vtp).
   nlohmann::json container_summary() const {
     const Settings& s = sim_.settings();
-    nlohmann::json c = {{"kind", s.container == ContainerKind::hopper ? "hopper"
-                                 : s.container == ContainerKind::box  ? "box"
-                                                                      : "mesh"}};
+    nlohmann::json c = {{"kind", kContainerKindNames[static_cast<std::size_t>(s.container)]}};
     if (s.container != ContainerKind::mesh) return c;
     c["shape"] = kBuiltinShapeNames[static_cast<std::size_t>(s.mesh_shape.kind)];
     c["gate"] = nullptr;

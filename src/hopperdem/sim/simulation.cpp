@@ -424,14 +424,14 @@ void Simulation<D>::check_for_clog() {
   // (seen from above), or a particle could pass there; a drained bed's dead zone leaning over
   // the edge leaves such a gap. The region, moved to restart the flow: within the margin of the
   // opening's edge and below B plus the margin (an arch rises about B/2 over the opening).
-  const double half_orifice = 0.5 * settings_.hopper.orifice;
+  const double orifice = *engine_.container().geometry.orifice_width, half_orifice = 0.5 * orifice;
   Particles<D>& p = engine_.particles();
   auto lateral2 = [](const Vec<D>& x) {
     double r2 = 0;
     for (int k = 0; k < D - 1; ++k) r2 += x[k] * x[k];
     return r2;
   };
-  const double edge = half_orifice + c.arch_margin, top = settings_.hopper.orifice + c.arch_margin;
+  const double edge = half_orifice + c.arch_margin, top = orifice + c.arch_margin;
   struct Moved {
     ParticleId id;
     double diameter;
