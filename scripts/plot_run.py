@@ -304,10 +304,16 @@ def full_section(run: Run, lateral: np.ndarray, *fields: np.ndarray, odd: tuple[
     return (np.concatenate([-lateral[::-1], lateral]), *mirrored)
 
 
+def mesh_section(run: Run) -> list[tuple[np.ndarray, int]]:
+    """A mesh container's walls cut by the plane y = 0; empty for the analytic containers, whose
+    walls.vtp is for ParaView (their outline is drawn from their measures)."""
+    return walls_section(run.dir) if run.get("container", "kind") == "mesh" else []
+
+
 @functools.lru_cache(maxsize=None)
-def mesh_section(directory: Path) -> list[tuple[np.ndarray, int]]:
-    """A mesh container's walls (walls.vtp) cut by the plane y = 0: one (2×2 array of (x, z)
-    ends, surface index) per triangle the plane crosses; empty without walls.vtp."""
+def walls_section(directory: Path) -> list[tuple[np.ndarray, int]]:
+    """The triangles of walls.vtp cut by the plane y = 0: one (2×2 array of (x, z) ends,
+    surface index) per triangle the plane crosses; empty without walls.vtp."""
     path = directory / "walls.vtp"
     if not path.is_file():
         return []
@@ -333,7 +339,7 @@ def mesh_section(directory: Path) -> list[tuple[np.ndarray, int]]:
 def draw_hopper(ax, run: Run, top: float | None = None) -> None:
     """The walls in the (lateral, height) plane: a mesh container's cut by y = 0 (its gate
     dotted), else the analytic hopper's outline."""
-    section = mesh_section(run.dir)
+    section = mesh_section(run)
     if section:
         gate = run.get("container", "gate")
         for ends, index in section:
@@ -380,7 +386,7 @@ def view_box(run: Run, lateral, height, radius, bed_only: bool = False):
     hopper's full height unless bed_only; with a small margin."""
     xs = [lateral - radius, lateral + radius]
     hs = [height - radius, height + radius]
-    walls = [ends for ends, _ in mesh_section(run.dir)] or hopper_outline(
+    walls = [ends for ends, _ in mesh_section(run)] or hopper_outline(
         run, float(np.max(height + radius)) if len(height) else None)
     for wall in walls:
         xs.append(wall[:, 0])

@@ -3,8 +3,10 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <array>
 #include <bit>
 #include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdint>
 #include <cstring>
@@ -18,13 +20,16 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 
 #include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/errors.hpp"
 #include "hopperdem/io/particle_csv.hpp"
+#include "hopperdem/io/scenario.hpp"
 #include "hopperdem/io/vtk.hpp"
+#include "hopperdem/sim/run.hpp"
 #include "test_files.hpp"
 
 namespace hopperdem::io {
@@ -501,6 +506,69 @@ TEST_F(IoTest, PvdListsSnapshotsInOrder) {
   EXPECT_LT(second, third);
   EXPECT_NE(xml.find("</Collection>\n</VTKFile>"), std::string::npos);
   EXPECT_EQ(names_in(dir_), std::vector<std::string>{"run.pvd"});
+}
+
+// ---- walls.vtp of the analytic containers ------------------------------------------------
+
+struct WrittenWalls {
+  std::size_t lines = 0, polys = 0;
+  std::array<double, 3> lower{}, upper{};
+};
+
+// Starts the scenario's run (its walls are written before the first step) and reads walls.vtp.
+WrittenWalls walls_of(const std::string& scenario_text, const fs::path& out) {
+  fs::remove_all(out);
+  RunOptions options;
+  options.output_directory = out;
+  options.progress = false;
+  RunSession session(parse_scenario(scenario_text, "walls-test.toml", {}), options);
+  const std::string xml = read_file(out / "walls.vtp");
+  auto count = [&](const std::string& attribute) {
+    const std::size_t at = xml.find(attribute + "=\"") + attribute.size() + 2;
+    return static_cast<std::size_t>(std::stoull(xml.substr(at, xml.find('"', at) - at)));
+  };
+  WrittenWalls walls{count("NumberOfLines"), count("NumberOfPolys")};
+  walls.lower.fill(INFINITY);
+  walls.upper.fill(-INFINITY);
+  const std::vector<double> points = data_array_doubles(xml, "Points");
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    walls.lower[k % 3] = std::min(walls.lower[k % 3], points[k]);
+    walls.upper[k % 3] = std::max(walls.upper[k % 3], points[k]);
+  }
+  return walls;
+}
+
+TEST_F(IoTest, AnalyticContainersWriteTheirWalls) {
+  // 2D: the gate, the wedge's two sides and the two vertical walls, as lines at z = 0.
+  const WrittenWalls plane = walls_of(
+      "[simulation]\ndimension = 2\n[hopper]\ndiameter = 10\norifice = 5\nhalf_angle = 30\nheight = 24\n", dir_ / "2d");
+  EXPECT_EQ(plane.lines, 5u);
+  EXPECT_EQ(plane.polys, 0u);
+  EXPECT_EQ(plane.lower, (std::array<double, 3>{-5.0, 0.0, 0.0}));
+  EXPECT_EQ(plane.upper, (std::array<double, 3>{5.0, 24.0, 0.0}));
+  // 3D: the cone `hopperdem shape` writes (walls and gate), to the cylinder's top.
+  const WrittenWalls cone = walls_of(
+      "[simulation]\ndimension = 3\n[hopper]\ndiameter = 7\norifice = 4\nhalf_angle = 30\nheight = 14\n", dir_ / "3d");
+  std::size_t triangles = 0;
+  for (const MeshSurface& surface : hopper_mesh({7, 4, 30, 14}, 64)) triangles += surface.mesh.triangles.size();
+  EXPECT_EQ(cone.polys, triangles);
+  EXPECT_EQ(cone.lines, 0u);
+  EXPECT_NEAR(cone.lower[0], -3.5, 1e-12);
+  EXPECT_NEAR(cone.upper[0], 3.5, 1e-12);
+  EXPECT_EQ(cone.lower[2], 0.0);
+  EXPECT_EQ(cone.upper[2], 14.0);
+  const auto record = nlohmann::json::parse(read_file(dir_ / "3d" / "run.json"))["container"];
+  EXPECT_EQ(record["kind"], "hopper");
+  EXPECT_EQ(record["orifice_width"], 4.0);
+  EXPECT_NEAR(record["transition_height"].get<double>(), 1.5 * std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(record["virtual_apex"].get<double>(), -2.0 * std::sqrt(3.0), 1e-12);
+  EXPECT_EQ(record["outline"].back(), nlohmann::json::parse("[3.5, 14.0]"));
+  // A 3D box: its floor and four walls.
+  const WrittenWalls box = walls_of(
+      "[simulation]\ndimension = 3\n[container]\nkind = \"box\"\n[box]\nwidth = 6\ndepth = 4\nheight = 5\n", dir_ / "box");
+  EXPECT_GE(box.polys, 10u);
+  EXPECT_EQ(box.lower, (std::array<double, 3>{-3.0, -2.0, 0.0}));
+  EXPECT_EQ(box.upper, (std::array<double, 3>{3.0, 2.0, 5.0}));
 }
 
 }  // namespace

@@ -206,6 +206,17 @@ std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, dou
   return {revolved_walls(shape, at(0, 0, 0), segments, cell), disc_gate(at(0, 0, 0), 0.5 * shape.orifice, segments, cell)};
 }
 
+std::vector<MeshSurface> box_mesh(const BoxShape& shape, double cell) {
+  const double x = 0.5 * shape.width, y = 0.5 * shape.depth, z = shape.height;
+  SurfaceBuilder walls(cell);
+  walls.quad(at(-x, -y, 0), at(x, -y, 0), at(x, y, 0), at(-x, y, 0));  // the floor
+  walls.quad(at(-x, -y, 0), at(x, -y, 0), at(x, -y, z), at(-x, -y, z));
+  walls.quad(at(x, -y, 0), at(x, y, 0), at(x, y, z), at(x, -y, z));
+  walls.quad(at(x, y, 0), at(-x, y, 0), at(-x, y, z), at(x, y, z));
+  walls.quad(at(-x, y, 0), at(-x, -y, 0), at(-x, -y, z), at(-x, y, z));
+  return {{"walls", std::move(walls.mesh), false}};
+}
+
 std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape& shape) {
   switch (shape.kind) {
     case BuiltinShape::none: return {};

@@ -54,6 +54,9 @@ struct MeshShape {
 // base, sharing their corners where they meet) and "gate" (the disc over the orifice).
 std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, double cell = 2.0);
 
+// The 3D box's floor and four walls as triangles, one surface "walls" (for walls.vtp).
+std::vector<MeshSurface> box_mesh(const BoxShape& shape, double cell = 2.0);
+
 // The shape's surfaces, each circle of `segments` corners:
 // - cone: hopper_mesh;
 // - pyramid: a square bin of side D over a square orifice of side B, walls at α;

@@ -87,14 +87,34 @@ std::string xml_escape(std::string_view text) {
 }
 
 // The opening of a PolyData file, up to its piece's first child.
-std::string polydata_opening(std::size_t points, std::size_t verts, std::size_t polys) {
+std::string polydata_opening(std::size_t points, std::size_t verts, std::size_t lines, std::size_t polys) {
   return fmt::format(
       "<?xml version=\"1.0\"?>\n"
       "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
       "  <PolyData>\n"
-      "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
+      "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"{}\" NumberOfStrips=\"0\" "
       "NumberOfPolys=\"{}\">\n",
-      points, verts, polys);
+      points, verts, lines, polys);
+}
+
+// Cells of `per_cell` corners each (Lines: 2, Polys: 3) with each cell's surface number.
+void write_cells_vtp(const std::filesystem::path& path, std::span<const double> points,
+                     std::span<const std::uint64_t> corners, std::span<const std::uint64_t> surface,
+                     std::size_t per_cell) {
+  const std::size_t cells = surface.size();
+  const bool lines = per_cell == 2;
+  Words offsets(cells);
+  for (std::size_t t = 0; t < cells; ++t) offsets[t] = per_cell * (t + 1);
+  std::string xml = polydata_opening(points.size() / 3, 0, lines ? cells : 0, lines ? 0 : cells) + "      <CellData>\n";
+  append_data_array(xml, "UInt64", "surface", 1, Words(surface.begin(), surface.end()));
+  xml += "      </CellData>\n      <Points>\n";
+  append_data_array(xml, "Float64", "Points", 3, doubles(points, 1.0));
+  xml += lines ? "      </Points>\n      <Lines>\n" : "      </Points>\n      <Polys>\n";
+  append_data_array(xml, "Int64", "connectivity", 1, Words(corners.begin(), corners.end()));
+  append_data_array(xml, "Int64", "offsets", 1, offsets);
+  xml += lines ? "      </Lines>\n" : "      </Polys>\n";
+  xml += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  write_file_atomically(path, xml);
 }
 
 }  // namespace
@@ -122,7 +142,7 @@ void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) 
     offsets[particle] = particle + 1;
   }
 
-  std::string xml = polydata_opening(count, count, 0) + "      <PointData>\n";
+  std::string xml = polydata_opening(count, count, 0, 0) + "      <PointData>\n";
   append_data_array(xml, "UInt64", "id", 1, Words(snapshot.id.begin(), snapshot.id.end()));
   append_data_array(xml, "Int64", "species", 1, Words(snapshot.species.begin(), snapshot.species.end()));
   append_data_array(xml, "Float64", "diameter", 1, doubles(snapshot.diameter, 1.0));
@@ -141,18 +161,12 @@ void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) 
 
 void write_triangles_vtp(const std::filesystem::path& path, std::span<const double> points,
                          std::span<const std::uint64_t> corners, std::span<const std::uint64_t> surface) {
-  const std::size_t triangles = surface.size();
-  Words offsets(triangles);
-  for (std::size_t t = 0; t < triangles; ++t) offsets[t] = 3 * (t + 1);
-  std::string xml = polydata_opening(points.size() / 3, 0, triangles) + "      <CellData>\n";
-  append_data_array(xml, "UInt64", "surface", 1, Words(surface.begin(), surface.end()));
-  xml += "      </CellData>\n      <Points>\n";
-  append_data_array(xml, "Float64", "Points", 3, doubles(points, 1.0));
-  xml += "      </Points>\n      <Polys>\n";
-  append_data_array(xml, "Int64", "connectivity", 1, Words(corners.begin(), corners.end()));
-  append_data_array(xml, "Int64", "offsets", 1, offsets);
-  xml += "      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
-  write_file_atomically(path, xml);
+  write_cells_vtp(path, points, corners, surface, 3);
+}
+
+void write_lines_vtp(const std::filesystem::path& path, std::span<const double> points,
+                     std::span<const std::uint64_t> corners, std::span<const std::uint64_t> surface) {
+  write_cells_vtp(path, points, corners, surface, 2);
 }
 
 void write_vti(const std::filesystem::path& path, const std::array<int, 3>& points,

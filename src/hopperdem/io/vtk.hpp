@@ -33,6 +33,9 @@ void write_snapshot_csv(const std::filesystem::path& path, const SnapshotView& s
 // triangle; `surface` each triangle's surface number (cell data, to colour them by).
 void write_triangles_vtp(const std::filesystem::path& path, std::span<const double> points,
                          std::span<const std::uint64_t> corners, std::span<const std::uint64_t> surface);
+// Wall segments (2D walls, in the x–y plane) as PolyData lines: `corners` two per segment.
+void write_lines_vtp(const std::filesystem::path& path, std::span<const double> points,
+                     std::span<const std::uint64_t> corners, std::span<const std::uint64_t> surface);
 
 // A map of fields as VTK ImageData (.vti, point data): points[0] × points[1] × points[2] points
 // at origin + index × spacing, x fastest; each array `components` values per point.

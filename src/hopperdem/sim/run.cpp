@@ -174,8 +174,7 @@ public:
       }
       fs::create_directories(directory_ / "snapshots");
       for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
-      if constexpr (D == 3)  // as built, the gate shut (a resumed run's may have slid: the file is there)
-        if (sim_.container().kind == ContainerKind::mesh && !state) write_walls();
+      if (!state) write_walls();  // as built, the gate shut (a resumed run's may have slid: the file is there)
     }
     show_progress_ = writer_ && options.progress && isatty(fileno(stderr));
     next_row_ = s.timeseries_interval;
@@ -213,20 +212,43 @@ public:
     return c;
   }
 
-  // A mesh container's triangles (walls.vtp, beside particles.pvd in ParaView), coloured by
-  // surface.
-  void write_walls() const requires(D == 3) {
+  // The container's walls (walls.vtp, beside particles.pvd in ParaView), coloured by surface:
+  // in 2D its segments as lines in the x–y plane; in 3D a mesh's triangles, a hopper as the
+  // cone of mesh.segments corners (`hopperdem shape`'s) and a box as its faces' triangles.
+  void write_walls() const {
     std::vector<double> points;
     std::vector<std::uint64_t> corners, surface;
-    for (const auto& patch : sim_.container().patches)
-      if (const auto* triangle = std::get_if<Triangle>(&patch.shape)) {
-        for (const Vec3& x : {triangle->a, triangle->b, triangle->c}) {
-          corners.push_back(points.size() / 3);
-          points.insert(points.end(), x.c.begin(), x.c.end());
-        }
-        surface.push_back(static_cast<std::uint64_t>(patch.surface));
+    auto add = [&](std::initializer_list<Vec<D>> cell, int of) {
+      for (const Vec<D>& x : cell) {
+        corners.push_back(points.size() / 3);
+        points.insert(points.end(), {x[0], x[1], D == 3 ? x[D - 1] : 0.0});
       }
-    io::write_triangles_vtp(directory_ / "walls.vtp", points, corners, surface);
+      surface.push_back(static_cast<std::uint64_t>(of));
+    };
+    const Container<D>& container = sim_.container();
+    if constexpr (D == 2) {
+      for (const auto& patch : container.patches) {
+        const Segment& segment = std::get<Segment>(patch.shape);
+        add({segment.a, segment.b}, patch.surface);
+      }
+      io::write_lines_vtp(directory_ / "walls.vtp", points, corners, surface);
+    } else {
+      if (container.kind == ContainerKind::mesh) {
+        for (const auto& patch : container.patches)
+          if (const auto* triangle = std::get_if<Triangle>(&patch.shape)) add({triangle->a, triangle->b, triangle->c}, patch.surface);
+      } else {
+        const Settings& s = sim_.settings();
+        const std::vector<MeshSurface> surfaces = container.kind == ContainerKind::hopper
+                                                      ? hopper_mesh(s.hopper, s.mesh_shape.segments, s.mesh_shape.cell)
+                                                      : box_mesh(s.box, s.mesh_shape.cell);
+        for (std::size_t k = 0; k < surfaces.size(); ++k) {
+          const TriangleMesh& mesh = surfaces[k].mesh;
+          for (const auto& t : mesh.triangles)
+            add({mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]}, static_cast<int>(k));
+        }
+      }
+      io::write_triangles_vtp(directory_ / "walls.vtp", points, corners, surface);
+    }
   }
 
   // Streamed into the file as it is made, by rank 0; over MPI ranks every rank takes part (the
