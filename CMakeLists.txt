@@ -55,12 +55,15 @@ add_library(hopperdem_core
   src/hopperdem/session/settings.cpp
   src/hopperdem/session/scenario.cpp
   src/hopperdem/parallel/communicator.cpp
+  src/hopperdem/geometry/container_geometry.cpp
   src/hopperdem/geometry/hopper.cpp
   src/hopperdem/geometry/mesh.cpp
   src/hopperdem/geometry/mesh_volume.cpp
   src/hopperdem/measure/coarse_grain.cpp
   src/hopperdem/measure/field_map.cpp
   src/hopperdem/sim/engine.cpp
+  src/hopperdem/sim/engine_state.cpp
+  src/hopperdem/sim/engine_walls.cpp
   src/hopperdem/sim/simulation.cpp
   src/hopperdem/session/memory.cpp
   src/hopperdem/session/run.cpp

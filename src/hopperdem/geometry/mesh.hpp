@@ -54,6 +54,9 @@ struct MeshShape {
 // base, sharing their corners where they meet) and "gate" (the disc over the orifice).
 std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, double cell = 2.0);
 
+// The 3D box's floor and four walls as triangles, one surface "walls" (for walls.vtp).
+std::vector<MeshSurface> box_mesh(const BoxShape& shape, double cell = 2.0);
+
 // The shape's surfaces, each circle of `segments` corners:
 // - cone: hopper_mesh;
 // - pyramid: a square bin of side D over a square orifice of side B, walls at α;
@@ -63,6 +66,10 @@ std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, dou
 // - eccentric: a flat-bottomed cylinder with its orifice off the axis by `eccentricity`.
 // The measures must make a hopper (session/scenario.cpp checks them: an orifice inside the base, ...).
 std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape& shape);
+
+// A mesh container's measures: a built-in shape's from the hopper's, else (STL files) those of
+// the walls' bounding box, with no orifice known.
+ContainerGeometry mesh_geometry(const HopperShape& hopper, const MeshShape& shape, const Vec3& lower, const Vec3& upper);
 
 // A mesh container's walls near a horizontal slab, for placing new particles there: a point is
 // admitted when it lies inside the walls (a horizontal ray from it crosses them an odd number
@@ -97,7 +104,7 @@ std::string outlet_problem(const Container<3>& container);
 SectionProfile granular_sections(const Container<3>& container);
 
 // The container of these surfaces: one patch per triangle (degenerate triangles left out),
-// the bounding box of all of them, the cross-sections of the region inside them.
+// the bounding box of all of them (and its measures), the cross-sections of the region inside them.
 Container<3> build_mesh_container(const std::vector<MeshSurface>& surfaces, double feature_angle_degrees);
 
 }  // namespace hopperdem
