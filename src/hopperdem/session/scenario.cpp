@@ -423,23 +423,17 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                         const std::vector<SurfaceMaterialSpec>& materials) {
   auto real = [&](const char* key) { return get<double>(v, key); };
   auto text = [&](const char* key) { return get<std::string>(v, key); };
+  // Every plain setting goes where its registry row says (SettingSpec::assign); what follows
+  // composes the others (the size distribution, the meshes, the normal law) and cross-checks.
   Settings s;
-  s.dimension = static_cast<int>(get<std::int64_t>(v, "simulation.dimension"));
-  s.seed = static_cast<std::uint64_t>(get<std::int64_t>(v, "simulation.seed"));
-  s.threads = static_cast<int>(get<std::int64_t>(v, "simulation.threads"));
-  s.gravity = get<std::vector<double>>(v, "simulation.gravity");
+  for (const SettingSpec& spec : setting_registry())
+    if (spec.assign) spec.assign(s, v.at(spec.key));
   if (!s.gravity.empty() && static_cast<int>(s.gravity.size()) != s.dimension)
     fail(source, fmt::format("setting 'simulation.gravity' has {} components; a {}D run needs {}", s.gravity.size(),
                              s.dimension, s.dimension));
-  s.max_speed = real("simulation.max_speed");
-  s.vector_pass = get<bool>(v, "simulation.vector_pass");
-  s.count = static_cast<int>(get<std::int64_t>(v, "particles.count"));
   s.sizes = size_distribution(v, source, s.dimension);
 
   const std::string kind = text("container.kind");
-  s.container = kind == "box" ? ContainerKind::box : kind == "mesh" ? ContainerKind::mesh : ContainerKind::hopper;
-  s.hopper = {real("hopper.diameter"), real("hopper.orifice"), real("hopper.half_angle"), real("hopper.height")};
-  s.box = {real("box.width"), real("box.depth"), real("box.height")};
   const std::string shape = text("mesh.shape");
   if (s.container == ContainerKind::hopper || shape != "none") {
     if (s.hopper.orifice >= s.hopper.diameter)
@@ -464,8 +458,6 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
       fail(source, shape == "none" ? "only one of the [[mesh.surfaces]] may be the gate"
                                    : fmt::format("mesh.shape = \"{}\" has its gate: no [[mesh.surfaces]] may be one",
                                                  shape));
-    s.feature_angle = real("mesh.feature_angle");
-    s.gate_speed = real("mesh.gate_speed");
     const std::vector<double> direction = get<std::vector<double>>(v, "mesh.gate_direction");
     const double length = direction.size() == 3 ? std::hypot(direction[0], direction[1], direction[2]) : 0.0;
     if (!(length > 0.0) || !std::isfinite(length))
@@ -499,56 +491,17 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
                              : real("contact.ci.cutoff_separation");
     s.law = ContinuousLaw{n, ratio};
   }
-  if (text("contact.tangential") == "linear") s.tangential = LinearTangential{};
-  s.particle_pair = {real("contact.friction"), real("contact.displacement_ratio"), real("contact.normal_damping"),
-                     real("contact.tangential_damping"), real("contact.tangential_stiffness")};
-  s.wall_pair = {real("contact.wall_friction"), real("contact.wall_displacement_ratio"),
-                 real("contact.wall_normal_damping"), real("contact.wall_tangential_damping"),
-                 real("contact.wall_tangential_stiffness")};
   if (s.container == ContainerKind::mesh) s.surface_pairs = surface_pairs(s, materials, source);
 
-  ContactConventions& c = s.conventions;
-  const std::string damping = text("contact.damping_model");
-  c.damping = damping == "absolute"            ? DampingModel::absolute
-              : damping == "mass_proportional" ? DampingModel::mass_proportional
-                                               : DampingModel::critical_fraction;
-  c.tangential_slope =
-      text("contact.tangential_damping_slope") == "current" ? DampingSlope::current : DampingSlope::initial;
-  c.coulomb_cap = text("contact.coulomb_cap") == "elastic" ? CoulombCap::elastic : CoulombCap::total;
-  c.lever_arm = text("contact.lever_arm") == "radius" ? LeverArm::radius : LeverArm::diameter_ratio;
-  c.wall = text("contact.wall_model") == "plane" ? WallModel::plane : WallModel::mirror;
-  c.no_attraction = get<bool>(v, "contact.no_attraction");
-  c.limit_damping = get<bool>(v, "contact.damping_limit");
-
-  s.step = real("time.step");
-  s.open = real("time.open");
-  s.stop = real("time.stop");
   if (s.stop <= s.open)
     fail(source, fmt::format("time.stop = {} must be later than time.open = {}", s.stop, s.open));
-  s.stability_factor = real("time.stability_factor");
-  s.design_load = real("time.design_load");
 
-  const std::string method = text("fill.method");
-  s.fill.method = method == "lattice" ? FillMethod::lattice : method == "file" ? FillMethod::file : FillMethod::gradual;
-  s.fill.slab = text("fill.slab") == "top" ? SlabPlacement::top : SlabPlacement::surface;
-  s.fill.rate = real("fill.rate");
-  s.fill.interval = real("fill.interval");
-  s.fill.gap = real("fill.gap");
-  s.fill.thickness = real("fill.thickness");
-  s.fill.random_speed = real("fill.random_speed");
-  s.fill.initial_speed = real("fill.initial_speed");
-  s.fill.max_tries = static_cast<int>(get<std::int64_t>(v, "fill.max_tries"));
-  s.fill.bed_speed = real("fill.bed_speed");
-  s.fill.feed = get<bool>(v, "fill.feed");
   if (s.fill.feed && s.fill.method != FillMethod::gradual)
     fail(source, "fill.feed = true needs fill.method = \"gradual\" (the feed is the gradual inserter going on)");
-  s.fill.feed_width = real("fill.feed_width");
   if (s.fill.feed_width > 0.0 && s.fill.feed_width < 2.0 * cutoff_ratio(s.law))
     fail(source, fmt::format("fill.feed_width = {} is too narrow: a particle and the walls' reach need at least {:.4g} "
                              "sigma (0 = the whole cross-section)",
                              s.fill.feed_width, 2.0 * cutoff_ratio(s.law)));
-  s.fill.lattice_spacing = real("fill.lattice_spacing");
-  s.fill.lattice_bottom = real("fill.lattice_bottom");
   const double reach = cutoff_ratio(s.law);
   if (s.fill.method == FillMethod::lattice && s.fill.lattice_spacing < reach)
     fail(source, fmt::format("fill.lattice_spacing = {} must be at least the contact cut-off {:.4g} sigma",
@@ -562,62 +515,22 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
     fail(source, fmt::format("particles.file = \"{}\" is only read with fill.method = \"file\"", file));
   }
 
-  s.removal_depth = real("discharge.removal_depth");
-  s.rate_skip = real("discharge.rate_skip");
-  s.rate_end_fraction = real("discharge.rate_end_fraction");
-  s.skin = real("neighbor.skin");
-  s.sort_interval = static_cast<int>(get<std::int64_t>(v, "neighbor.sort_interval"));
-  s.rebalance_threshold = real("parallel.rebalance_threshold");
-  s.timeseries_interval = real("output.timeseries_interval");
-  s.snapshot_times = get<std::vector<double>>(v, "output.snapshot_times");
-  s.snapshot_interval = real("output.snapshot_interval");
-  s.snapshot_csv = get<bool>(v, "output.snapshot_csv");
-  s.progress_interval = real("output.progress_interval");
-  s.contact_csv = get<bool>(v, "output.contact_csv");
-  s.wall_element = real("measure.wall_element");
-  auto window = [&](const char* key) {
-    const auto& w = get<std::vector<double>>(v, key);
+  for (const auto& [key, w] : {std::pair{"measure.static_window", s.static_window},
+                               std::pair{"measure.dynamic_window", s.dynamic_window}})
     if (w.size() != 2 || w[1] <= w[0])
       fail(source, fmt::format("setting '{}' = [{}] must be [start, end] with end > start", key, fmt::join(w, ", ")));
-    return w;
-  };
-  s.static_window = window("measure.static_window");
-  s.dynamic_window = window("measure.dynamic_window");
-  s.slice_thickness = real("measure.slice_thickness");
-  s.region_lateral = real("measure.region_lateral");
-  s.region_bottom = real("measure.region_bottom");
-  s.region_top = real("measure.region_top");
   if (s.region_top <= s.region_bottom)
     fail(source, fmt::format("measure.region_top = {} must exceed measure.region_bottom = {}", s.region_top,
                              s.region_bottom));
-  s.fields.enabled = get<bool>(v, "fields.enabled");
-  s.fields.width = real("fields.width");
-  s.fields.cutoff = real("fields.cutoff");
-  s.fields.spacing = real("fields.spacing");
-  s.fields.interval = real("fields.interval");
   const std::string grid = text("fields.grid");
-  s.fields.grid = grid == "axisymmetric" ? FieldGrid::axisymmetric
-                  : grid == "plane"      ? FieldGrid::plane
-                  : grid == "slice"      ? FieldGrid::slice
-                                         : FieldGrid::automatic;
   if ((s.dimension == 2) != (s.fields.grid == FieldGrid::plane) && s.fields.grid != FieldGrid::automatic)
     fail(source, fmt::format("fields.grid = \"{}\" does not fit a {}D run: 2D maps are \"plane\", 3D maps "
                              "\"axisymmetric\" or \"slice\" (or \"automatic\")",
                              grid, s.dimension));
-  s.fields.stagnant_fraction = real("fields.stagnant_fraction");
-  s.fields.internal_friction_angle = real("fields.internal_friction_angle");
-  s.clogging.enabled = get<bool>(v, "clogging.enabled");
-  s.clogging.quiet_time = real("clogging.quiet_time");
-  s.clogging.kinetic_energy = real("clogging.kinetic_energy");
-  s.clogging.arch_margin = real("clogging.arch_margin");
-  s.clogging.clogs = static_cast<int>(get<std::int64_t>(v, "clogging.clogs"));
   if (s.clogging.enabled && s.container != ContainerKind::hopper)
     fail(source, fmt::format("clogging.enabled = true needs container.kind = \"hopper\" (here \"{}\"): the arch is "
                              "found about the analytic hopper's outlet",
                              kind));
-  s.beverloo_coefficient = real("theory.beverloo_coefficient");
-  s.beverloo_k = real("theory.beverloo_k");
-  s.rose_tanaka_beta = real("theory.rose_tanaka_beta");
   return s;
 }
 

@@ -1,9 +1,11 @@
 #pragma once
 // Scenario files (TOML): every setting has one entry in a registry holding its key path,
-// type, unit, meaning, default (the paper's Table 1, per dimension where they differ) and
-// allowed values. Loading checks the file against it and produces plain Settings.
+// type, unit, meaning, default (the paper's Table 1, per dimension where they differ), allowed
+// values and the Settings field it sets. Loading checks the file against it and produces plain
+// Settings.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -27,6 +29,9 @@ struct SettingSpec {
   double minimum = -1e300, maximum = 1e300;
   bool minimum_inclusive = true, maximum_inclusive = true;
   std::vector<std::string> choices;
+  // Where the value goes in Settings (the registry's `into` and `into_choice`); empty for the
+  // settings the loader composes together (the normal law, the size distribution, the meshes).
+  std::function<void(Settings&, const SettingValue&)> assign;
   std::string allowed() const;  // "> 0", "in (0, 90]", "one of: a, b"
 };
 

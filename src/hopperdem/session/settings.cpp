@@ -1,7 +1,12 @@
-// The registry of every scenario setting: key path, type, unit, meaning, default and the
-// allowed values. Defaults are the paper's Table 1 (Langston, Tüzün & Heyes 1995) and the
+// The registry of every scenario setting: key path, type, unit, meaning, default, the
+// allowed values and where the value goes in Settings (`into`; a setting composed with others
+// has none and is built in scenario.cpp's build_settings). Defaults are the paper's Table 1 (Langston, Tüzün & Heyes 1995) and the
 // conventions of SPEC.md; where 2D and 3D differ, both are given.
 #include <fmt/format.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <type_traits>
 
 #include "hopperdem/session/scenario.hpp"
 
@@ -14,13 +19,13 @@ using List = std::vector<double>;
 
 SettingSpec integer(std::string key, std::int64_t d2, std::int64_t d3, double lo, double hi,
                     std::string unit, std::string meaning) {
-  return {std::move(key), ValueKind::integer, std::move(unit), std::move(meaning), d2, d3, lo, hi, true, true, {}};
+  return {std::move(key), ValueKind::integer, std::move(unit), std::move(meaning), d2, d3, lo, hi, true, true, {}, {}};
 }
 SettingSpec real(std::string key, double d2, double d3, double lo, bool lo_in, double hi,
                  bool hi_in, std::string unit, std::string meaning) {
   return {
       std::move(key), ValueKind::real, std::move(unit), std::move(meaning), d2, d3, lo, hi, lo_in,
-      hi_in, {}};
+      hi_in, {}, {}};
 }
 SettingSpec positive(std::string key, double d2, double d3, std::string unit, std::string meaning) {
   return real(std::move(key), d2, d3, 0.0, false, kInf, true, std::move(unit), std::move(meaning));
@@ -31,36 +36,65 @@ SettingSpec non_negative(std::string key, double d2, double d3, std::string unit
 }
 SettingSpec choice(std::string key, std::string d, std::vector<std::string> choices,
                    std::string meaning) {
-  return {std::move(key), ValueKind::text, "", std::move(meaning), d, d, -kInf, kInf, true, true, std::move(choices)};
+  return {std::move(key), ValueKind::text, "", std::move(meaning), d, d, -kInf, kInf, true, true, std::move(choices), {}};
 }
 SettingSpec text(std::string key, std::string d, std::string meaning) {
-  return {std::move(key), ValueKind::text, "", std::move(meaning), d, d, -kInf, kInf, true, true, {}};
+  return {std::move(key), ValueKind::text, "", std::move(meaning), d, d, -kInf, kInf, true, true, {}, {}};
 }
 SettingSpec boolean(std::string key, bool d, std::string meaning) {
-  return {std::move(key), ValueKind::boolean, "", std::move(meaning), d, d, -kInf, kInf, true, true, {}};
+  return {std::move(key), ValueKind::boolean, "", std::move(meaning), d, d, -kInf, kInf, true, true, {}, {}};
 }
 SettingSpec list(std::string key, List d2, List d3, std::string unit, std::string meaning) {
   return {std::move(key),     ValueKind::real_list, std::move(unit),
-          std::move(meaning), std::move(d2),        std::move(d3), -kInf, kInf, true, true, {}};
+          std::move(meaning), std::move(d2),        std::move(d3), -kInf, kInf, true, true, {}, {}};
+}
+
+// A value into its field, converted to the field's type.
+template <class Field>
+void assign_value(Field& field, const SettingValue& value) {
+  if constexpr (std::is_same_v<Field, bool> || std::is_same_v<Field, std::string> ||
+                std::is_same_v<Field, std::vector<double>>)
+    field = std::get<Field>(value);
+  else if constexpr (std::is_integral_v<Field>)
+    field = static_cast<Field>(std::get<std::int64_t>(value));
+  else
+    field = std::get<double>(value);
+}
+// The setting's value goes to the field at `path`, a chain of members from Settings
+// (&Settings::fill, &FillSettings::rate).
+template <class... Path>
+SettingSpec into(SettingSpec spec, Path... path) {
+  spec.assign = [path...](Settings& s, const SettingValue& value) { assign_value((s.*....*path), value); };
+  return spec;
+}
+// A choice's k-th allowed word sets the field at `path` to values[k].
+template <class Value, class... Path>
+SettingSpec into_choice(SettingSpec spec, std::vector<Value> values, Path... path) {
+  if (values.size() != spec.choices.size()) throw std::logic_error("registry: " + spec.key + " maps its choices wrong");
+  spec.assign = [choices = spec.choices, values, path...](Settings& s, const SettingValue& value) {
+    const auto chosen = std::find(choices.begin(), choices.end(), std::get<std::string>(value));
+    (s.*....*path) = values.at(static_cast<std::size_t>(chosen - choices.begin()));
+  };
+  return spec;
 }
 
 std::vector<SettingSpec> make_registry() {
   return {
-      integer("simulation.dimension", 3, 3, 2, 3, "", "2 for discs, 3 for spheres"),
-      integer("simulation.seed", 1, 1, 0, 9.2e18, "",
-              "seed of the random generator (insertion, velocities, sizes)"),
-      list("simulation.gravity", {}, {}, "g",
-           "gravity vector (2 or 3 components); empty: g = 1 along -y (2D) or -z (3D)"),
-      integer("simulation.threads", 0, 0, 0, 1024, "",
-              "OpenMP threads; 0 = every core. Results are the same bytes on any count"),
-      boolean("simulation.vector_pass", true,
+      into(integer("simulation.dimension", 3, 3, 2, 3, "", "2 for discs, 3 for spheres"), &Settings::dimension),
+      into(integer("simulation.seed", 1, 1, 0, 9.2e18, "",
+              "seed of the random generator (insertion, velocities, sizes)"), &Settings::seed),
+      into(list("simulation.gravity", {}, {}, "g",
+           "gravity vector (2 or 3 components); empty: g = 1 along -y (2D) or -z (3D)"), &Settings::gravity),
+      into(integer("simulation.threads", 0, 0, 0, 1024, "",
+              "OpenMP threads; 0 = every core. Results are the same bytes on any count"), &Settings::threads),
+      into(boolean("simulation.vector_pass", true,
               "particle-particle forces a SIMD vector of contacts at a time (AVX-512, AVX2, ... chosen at run time); "
-              "the results are the same to the last bit as with false, one contact at a time (the reference)"),
-      positive("simulation.max_speed", 100, 100, "sqrt(g sigma)",
-               "a particle faster than this stops the run with a diagnosis (blow-up guard)"),
+              "the results are the same to the last bit as with false, one contact at a time (the reference)"), &Settings::vector_pass),
+      into(positive("simulation.max_speed", 100, 100, "sqrt(g sigma)",
+               "a particle faster than this stops the run with a diagnosis (blow-up guard)"), &Settings::max_speed),
 
-      integer("particles.count", 2000, 8000, 1, 2e9, "",
-              "N, particles to insert (fill.method = file: taken from the file)"),
+      into(integer("particles.count", 2000, 8000, 1, 2e9, "",
+              "N, particles to insert (fill.method = file: taken from the file)"), &Settings::count),
       choice("particles.distribution", "uniform", {"uniform", "discrete", "lognormal"},
              "diameters: uniform in [(1 - delta) sigma, sigma] (SPEC), a discrete mixture of species "
              "(particles.sizes, particles.fractions), or a lognormal (particles.median, particles.spread, "
@@ -80,9 +114,9 @@ std::vector<SettingSpec> make_registry() {
            "(id,x,y[,z],vx,vy[,vz],omega|wx,wy,wz,diameter); "
            "relative to the scenario file"),
 
-      choice("container.kind", "hopper", {"hopper", "box", "mesh"},
+      into_choice<ContainerKind>(choice("container.kind", "hopper", {"hopper", "box", "mesh"},
              "a hopper (SPEC section 5), a plain rectangular box, or triangulated surfaces (3D): a built-in "
-             "mesh.shape and/or STL files ([[mesh.surfaces]])"),
+             "mesh.shape and/or STL files ([[mesh.surfaces]])"), {ContainerKind::hopper, ContainerKind::box, ContainerKind::mesh}, &Settings::container),
       choice("mesh.shape", "none", {"none", "cone", "pyramid", "wedge", "insert", "eccentric"},
              "built-in mesh walls from hopper.diameter, orifice, half_angle and height: cone (the paper's "
              "hopper), pyramid (square bin and orifice), wedge (plane flow, flat end walls \"ends\", "
@@ -98,70 +132,70 @@ std::vector<SettingSpec> make_registry() {
            "mesh.shape = insert: half-angle of its cone from the vertical"),
       real("mesh.eccentricity", 0, 0, -kInf, true, kInf, true, "sigma",
            "mesh.shape = eccentric: offset of the orifice centre from the axis, along x"),
-      non_negative("mesh.gate_speed", 0, 0, "sqrt(g sigma)",
+      into(non_negative("mesh.gate_speed", 0, 0, "sqrt(g sigma)",
                    "a mesh's gate slides out at time.open at this speed along mesh.gate_direction, and is gone "
-                   "once it has moved its own width; 0: removed at once"),
+                   "once it has moved its own width; 0: removed at once"), &Settings::gate_speed),
       list("mesh.gate_direction", {1, 0, 0}, {1, 0, 0}, "", "the direction the gate slides (normalised)"),
-      real("mesh.feature_angle", 15, 15, 0.0, true, 90.0, false, "degrees",
+      into(real("mesh.feature_angle", 15, 15, 0.0, true, 90.0, false, "degrees",
            "mesh edges folded by less than this are smooth: a sphere touching both faces there (with normals "
-           "closer than this) touches once"),
-      positive("hopper.diameter", 17, 14, "sigma",
-               "D, width (2D) or diameter (3D) of the vertical section"),
-      positive("hopper.orifice", 10, 9, "sigma",
-               "B, orifice slot width (2D) or diameter (3D), at height 0"),
-      real("hopper.half_angle", 90, 90, 0.0, false, 90.0, true, "degree",
+           "closer than this) touches once"), &Settings::feature_angle),
+      into(positive("hopper.diameter", 17, 14, "sigma",
+               "D, width (2D) or diameter (3D) of the vertical section"), &Settings::hopper, &HopperShape::diameter),
+      into(positive("hopper.orifice", 10, 9, "sigma",
+               "B, orifice slot width (2D) or diameter (3D), at height 0"), &Settings::hopper, &HopperShape::orifice),
+      into(real("hopper.half_angle", 90, 90, 0.0, false, 90.0, true, "degree",
            "alpha, half-angle of the converging section from the vertical; 90 = flat bottom "
-           "(funnel flow)"),
-      positive("hopper.height", 115, 50, "sigma",
-               "height of the top of the vertical walls above the outlet"),
-      positive("box.width", 10, 10, "sigma", "box extent along x (centred on x = 0)"),
-      positive("box.depth", 10, 10, "sigma", "box extent along y, 3D only (centred on y = 0)"),
-      positive("box.height", 10, 10, "sigma", "box wall height above the floor at height 0"),
+           "(funnel flow)"), &Settings::hopper, &HopperShape::half_angle),
+      into(positive("hopper.height", 115, 50, "sigma",
+               "height of the top of the vertical walls above the outlet"), &Settings::hopper, &HopperShape::height),
+      into(positive("box.width", 10, 10, "sigma", "box extent along x (centred on x = 0)"), &Settings::box, &BoxShape::width),
+      into(positive("box.depth", 10, 10, "sigma", "box extent along y, 3D only (centred on y = 0)"), &Settings::box, &BoxShape::depth),
+      into(positive("box.height", 10, 10, "sigma", "box wall height above the floor at height 0"), &Settings::box, &BoxShape::height),
 
       choice(
           "contact.law", "ci", {"hertz", "ci", "hooke"},
           "elastic normal force: Hertz (eq. 1), continuous inverse power (eq. 2), Hooke (eq. 3)"),
-      choice("contact.tangential", "mindlin", {"mindlin", "linear"},
+      into_choice<TangentialModel>(choice("contact.tangential", "mindlin", {"mindlin", "linear"},
              "tangential force: the Mindlin-type curve with memory (SPEC section 3.3, eq. 10), or a linear spring "
              "F_t = -k_t delta_t - gamma_t v_t capped at mu F_n, delta_t reset on sliding (Cundall-Strack; LAMMPS "
-             "gran/hooke/history, LIGGGHTS tangential history)"),
-      non_negative("contact.tangential_stiffness", 0, 0, "mg/sigma",
+             "gran/hooke/history, LIGGGHTS tangential history)"), {MindlinTangential{}, LinearTangential{}}, &Settings::tangential),
+      into(non_negative("contact.tangential_stiffness", 0, 0, "mg/sigma",
                    "k_t of contact.tangential = linear, particle-particle; 0: 2/7 of the contact's normal stiffness "
-                   "k_N (LAMMPS's NULL; for Hooke 2/7 k)"),
-      non_negative("contact.wall_tangential_stiffness", 0, 0, "mg/sigma",
-                   "k_t of contact.tangential = linear, particle-wall; 0: 2/7 of the contact's k_N"),
-      non_negative("contact.friction", 0.6, 0.6, "",
-                   "mu, particle-particle coefficient of friction"),
-      non_negative("contact.wall_friction", 0.3, 0.3, "",
-                   "mu_w, particle-wall coefficient of friction"),
-      positive("contact.displacement_ratio", 0.73, 0.73, "",
-               "delta_R particle-particle: gross sliding at |delta_t| = delta_R delta_n (eq. 13)"),
-      positive("contact.wall_displacement_ratio", 0.37, 0.37, "", "delta_R particle-wall"),
-      non_negative("contact.normal_damping", 0.5, 0.5, "",
-                   "c_n, normal damping as a fraction of critical (eq. 9)"),
-      non_negative("contact.tangential_damping", 0.5, 0.5, "",
-                   "c_t, tangential damping fraction (eq. 11)"),
-      non_negative("contact.wall_normal_damping", 0.5, 0.5, "", "c_n for particle-wall contacts"),
-      non_negative("contact.wall_tangential_damping", 0.5, 0.5, "",
-                   "c_t for particle-wall contacts"),
-      choice("contact.damping_model", "critical_fraction", {"critical_fraction", "absolute", "mass_proportional"},
+                   "k_N (LAMMPS's NULL; for Hooke 2/7 k)"), &Settings::particle_pair, &MaterialPair::tangential_stiffness),
+      into(non_negative("contact.wall_tangential_stiffness", 0, 0, "mg/sigma",
+                   "k_t of contact.tangential = linear, particle-wall; 0: 2/7 of the contact's k_N"), &Settings::wall_pair, &MaterialPair::tangential_stiffness),
+      into(non_negative("contact.friction", 0.6, 0.6, "",
+                   "mu, particle-particle coefficient of friction"), &Settings::particle_pair, &MaterialPair::friction),
+      into(non_negative("contact.wall_friction", 0.3, 0.3, "",
+                   "mu_w, particle-wall coefficient of friction"), &Settings::wall_pair, &MaterialPair::friction),
+      into(positive("contact.displacement_ratio", 0.73, 0.73, "",
+               "delta_R particle-particle: gross sliding at |delta_t| = delta_R delta_n (eq. 13)"), &Settings::particle_pair, &MaterialPair::displacement_ratio),
+      into(positive("contact.wall_displacement_ratio", 0.37, 0.37, "", "delta_R particle-wall"), &Settings::wall_pair, &MaterialPair::displacement_ratio),
+      into(non_negative("contact.normal_damping", 0.5, 0.5, "",
+                   "c_n, normal damping as a fraction of critical (eq. 9)"), &Settings::particle_pair, &MaterialPair::normal_damping),
+      into(non_negative("contact.tangential_damping", 0.5, 0.5, "",
+                   "c_t, tangential damping fraction (eq. 11)"), &Settings::particle_pair, &MaterialPair::tangential_damping),
+      into(non_negative("contact.wall_normal_damping", 0.5, 0.5, "", "c_n for particle-wall contacts"), &Settings::wall_pair, &MaterialPair::normal_damping),
+      into(non_negative("contact.wall_tangential_damping", 0.5, 0.5, "",
+                   "c_t for particle-wall contacts"), &Settings::wall_pair, &MaterialPair::tangential_damping),
+      into_choice<DampingModel>(choice("contact.damping_model", "critical_fraction", {"critical_fraction", "absolute", "mass_proportional"},
              "convention: damping coefficients are fractions of critical damping, gamma = 2c sqrt(m_eff k) (SPEC), "
-             "absolute, gamma = c, or per unit mass, gamma = c m_eff (LAMMPS's and LIGGGHTS's gamma_n, gamma_t)"),
-      choice("contact.tangential_damping_slope", "initial", {"initial", "current"},
+             "absolute, gamma = c, or per unit mass, gamma = c m_eff (LAMMPS's and LIGGGHTS's gamma_n, gamma_t)"), {DampingModel::critical_fraction, DampingModel::absolute, DampingModel::mass_proportional}, &Settings::conventions, &ContactConventions::damping),
+      into_choice<DampingSlope>(choice("contact.tangential_damping_slope", "initial", {"initial", "current"},
              "convention: the tangential dashpot uses the Mindlin curve's initial slope k_T0 = 3 mu F_N/(2 "
-             "delta_max) (SPEC) or its current slope"),
-      choice("contact.coulomb_cap", "total", {"total", "elastic"},
-             "convention: |F_t| <= mu F_n with the damped normal force (SPEC) or <= mu F_N, the elastic part"),
-      choice("contact.lever_arm", "diameter_ratio", {"diameter_ratio", "radius"},
+             "delta_max) (SPEC) or its current slope"), {DampingSlope::initial, DampingSlope::current}, &Settings::conventions, &ContactConventions::tangential_slope),
+      into_choice<CoulombCap>(choice("contact.coulomb_cap", "total", {"total", "elastic"},
+             "convention: |F_t| <= mu F_n with the damped normal force (SPEC) or <= mu F_N, the elastic part"), {CoulombCap::total, CoulombCap::elastic}, &Settings::conventions, &ContactConventions::coulomb_cap),
+      into_choice<LeverArm>(choice("contact.lever_arm", "diameter_ratio", {"diameter_ratio", "radius"},
              "convention: the contact point divides the centre line in the ratio of the diameters (wall: at h) "
-             "(SPEC), or lies at the particle radius"),
-      choice("contact.wall_model", "mirror", {"mirror", "plane"},
+             "(SPEC), or lies at the particle radius"), {LeverArm::diameter_ratio, LeverArm::radius}, &Settings::conventions, &ContactConventions::lever_arm),
+      into_choice<WallModel>(choice("contact.wall_model", "mirror", {"mirror", "plane"},
              "convention: a wall acts as a mirror-image particle, r = 2h, sigma_ij = d (SPEC), or as a true "
-             "sphere/disc-plane contact, r = h, sigma_ij = d/2"),
-      boolean("contact.no_attraction", true, "convention: the total normal force is never attractive (SPEC)"),
-      boolean("contact.damping_limit", true,
+             "sphere/disc-plane contact, r = h, sigma_ij = d/2"), {WallModel::mirror, WallModel::plane}, &Settings::conventions, &ContactConventions::wall),
+      into(boolean("contact.no_attraction", true, "convention: the total normal force is never attractive (SPEC)"), &Settings::conventions, &ContactConventions::no_attraction),
+      into(boolean("contact.damping_limit", true,
               "convention: dashpots are limited to m_eff/time.step, the stable explicit limit (SPEC); the count "
-              "is in summary.json"),
+              "is in summary.json"), &Settings::conventions, &ContactConventions::limit_damping),
       positive("contact.hertz.modulus", 50000, 50000, "mg/sigma^2",
                "E*, Hertz reduced modulus (eq. 1)"),
       positive("contact.ci.exponent", 36, 36, "",
@@ -175,116 +209,116 @@ std::vector<SettingSpec> make_registry() {
            "F_N at the cut-off for contact.ci.cutoff = force"),
       positive("contact.hooke.stiffness", 500, 500, "mg/sigma", "k, Hooke spring constant (eq. 3)"),
 
-      positive("time.step", 0.001, 0.001, "sqrt(sigma/g)", "Delta t, the integration time step"),
-      non_negative("time.open", 150, 50, "sqrt(sigma/g)",
-                   "t_open, when the gate is removed (from the start of filling)"),
-      positive("time.stop", 200, 75, "sqrt(sigma/g)", "t_stop, end of the run"),
-      real("time.stability_factor", 0.3, 0.3, 0.0, false, 2.0, true, "",
+      into(positive("time.step", 0.001, 0.001, "sqrt(sigma/g)", "Delta t, the integration time step"), &Settings::step),
+      into(non_negative("time.open", 150, 50, "sqrt(sigma/g)",
+                   "t_open, when the gate is removed (from the start of filling)"), &Settings::open),
+      into(positive("time.stop", 200, 75, "sqrt(sigma/g)", "t_stop, end of the run"), &Settings::stop),
+      into(real("time.stability_factor", 0.3, 0.3, 0.0, false, 2.0, true, "",
            "time.step must not exceed this times sqrt(m_eff/k_max) for the stiffest contact the "
-           "run can reach"),
-      positive("time.design_load", 200, 200, "mg",
+           "run can reach"), &Settings::stability_factor),
+      into(positive("time.design_load", 200, 200, "mg",
                "largest static contact load the time-step check allows for (the paper's loads "
-               "reach ~200 mg)"),
+               "reach ~200 mg)"), &Settings::design_load),
 
-      choice("fill.method", "gradual", {"gradual", "lattice", "file"},
-             "gradual filling (the paper's method), en-masse lattice release, or particles.file"),
-      choice("fill.slab", "surface", {"surface", "top"},
-             "convention: the insertion slab follows the free surface (SPEC) or stays at the hopper top"),
-      positive("fill.rate", 20, 200, "particles per sqrt(sigma/g)",
-               "insertion rate of gradual filling"),
-      positive("fill.interval", 0.5, 0.25, "sqrt(sigma/g)", "time between insertion bursts"),
-      non_negative("fill.gap", 1, 1, "sigma",
-                   "insertion slab bottom above the bed top (the slab follows the surface)"),
-      positive("fill.thickness", 3, 4, "sigma", "insertion slab thickness"),
-      non_negative("fill.random_speed", 0.3, 0.3, "sqrt(g sigma)",
-                   "granular temperature: each velocity component uniform in [-s, s] at insertion"),
-      non_negative("fill.initial_speed", 2, 4, "sqrt(g sigma)",
+      into_choice<FillMethod>(choice("fill.method", "gradual", {"gradual", "lattice", "file"},
+             "gradual filling (the paper's method), en-masse lattice release, or particles.file"), {FillMethod::gradual, FillMethod::lattice, FillMethod::file}, &Settings::fill, &FillSettings::method),
+      into_choice<SlabPlacement>(choice("fill.slab", "surface", {"surface", "top"},
+             "convention: the insertion slab follows the free surface (SPEC) or stays at the hopper top"), {SlabPlacement::surface, SlabPlacement::top}, &Settings::fill, &FillSettings::slab),
+      into(positive("fill.rate", 20, 200, "particles per sqrt(sigma/g)",
+               "insertion rate of gradual filling"), &Settings::fill, &FillSettings::rate),
+      into(positive("fill.interval", 0.5, 0.25, "sqrt(sigma/g)", "time between insertion bursts"), &Settings::fill, &FillSettings::interval),
+      into(non_negative("fill.gap", 1, 1, "sigma",
+                   "insertion slab bottom above the bed top (the slab follows the surface)"), &Settings::fill, &FillSettings::gap),
+      into(positive("fill.thickness", 3, 4, "sigma", "insertion slab thickness"), &Settings::fill, &FillSettings::thickness),
+      into(non_negative("fill.random_speed", 0.3, 0.3, "sqrt(g sigma)",
+                   "granular temperature: each velocity component uniform in [-s, s] at insertion"), &Settings::fill, &FillSettings::random_speed),
+      into(non_negative("fill.initial_speed", 2, 4, "sqrt(g sigma)",
                    "downward speed given at insertion (a feed stream); the flux a slab can take is about its "
-                   "density times the fall speed, so high fill rates need it"),
-      integer("fill.max_tries", 50, 50, 1, 1e6, "",
-              "placement attempts per particle before it is put off"),
-      boolean("fill.feed", false,
+                   "density times the fall speed, so high fill rates need it"), &Settings::fill, &FillSettings::initial_speed),
+      into(integer("fill.max_tries", 50, 50, 1, 1e6, "",
+              "placement attempts per particle before it is put off"), &Settings::fill, &FillSettings::max_tries),
+      into(boolean("fill.feed", false,
               "keep filling after time.open: bursts go on at fill.rate, topping the hopper up to particles.count "
-              "inside (a continuously fed hopper at a constant level)"),
-      non_negative("fill.feed_width", 0, 0, "sigma",
+              "inside (a continuously fed hopper at a constant level)"), &Settings::fill, &FillSettings::feed),
+      into(non_negative("fill.feed_width", 0, 0, "sigma",
                    "a central feed: particles are inserted within this width about the axis (a disc of this "
-                   "diameter in 3D), pouring a heap; 0 = across the whole cross-section (SPEC)"),
-      positive("fill.bed_speed", 0.5, 0.5, "sqrt(g sigma)",
-               "particles slower than this form the bed whose top the slab follows"),
-      positive("fill.lattice_spacing", 1.25, 1.25, "sigma",
-               "lattice constant of the en-masse release"),
-      non_negative("fill.lattice_bottom", 20, 10, "sigma", "height of the lowest lattice layer"),
+                   "diameter in 3D), pouring a heap; 0 = across the whole cross-section (SPEC)"), &Settings::fill, &FillSettings::feed_width),
+      into(positive("fill.bed_speed", 0.5, 0.5, "sqrt(g sigma)",
+               "particles slower than this form the bed whose top the slab follows"), &Settings::fill, &FillSettings::bed_speed),
+      into(positive("fill.lattice_spacing", 1.25, 1.25, "sigma",
+               "lattice constant of the en-masse release"), &Settings::fill, &FillSettings::lattice_spacing),
+      into(non_negative("fill.lattice_bottom", 20, 10, "sigma", "height of the lowest lattice layer"), &Settings::fill, &FillSettings::lattice_bottom),
 
-      positive("discharge.removal_depth", 3, 3, "sigma",
-               "particles are removed this far below the outlet plane"),
-      non_negative(
+      into(positive("discharge.removal_depth", 3, 3, "sigma",
+               "particles are removed this far below the outlet plane"), &Settings::removal_depth),
+      into(non_negative(
           "discharge.rate_skip", 2, 2, "sqrt(sigma/g)",
-          "the mean-rate window starts this long after t_open (skips the opening transient)"),
-      real("discharge.rate_end_fraction", 0.85, 0.85, 0.0, false, 1.0, true, "",
+          "the mean-rate window starts this long after t_open (skips the opening transient)"), &Settings::rate_skip),
+      into(real("discharge.rate_end_fraction", 0.85, 0.85, 0.0, false, 1.0, true, "",
            "the mean-rate window ends when this fraction of the mass inside at t_open has left (or "
-           "at t_stop)"),
+           "at t_stop)"), &Settings::rate_end_fraction),
 
-      positive("measure.wall_element", 2, 2, "sigma", "length of a wall element along the wall (SPEC section 6)"),
-      list("measure.static_window", {-2, 0}, {-2, 0}, "sqrt(sigma/g)",
-           "[start, end] of the static wall-stress window, relative to time.open"),
-      list("measure.dynamic_window", {1, 3}, {1, 3}, "sqrt(sigma/g)",
-           "[start, end] of the dynamic (discharging) wall-stress window, relative to time.open"),
-      positive("measure.slice_thickness", 2, 2, "sigma", "thickness of the horizontal slices (load per slice, Fig. 11)"),
-      positive("measure.region_lateral", 5, 4, "sigma",
-               "packing and delta_t histogram region: lateral distance from the axis up to this"),
-      non_negative("measure.region_bottom", 2, 2, "sigma", "packing region: lowest height"),
-      positive("measure.region_top", 10, 9, "sigma", "packing region: highest height"),
-      boolean("fields.enabled", true,
+      into(positive("measure.wall_element", 2, 2, "sigma", "length of a wall element along the wall (SPEC section 6)"), &Settings::wall_element),
+      into(list("measure.static_window", {-2, 0}, {-2, 0}, "sqrt(sigma/g)",
+           "[start, end] of the static wall-stress window, relative to time.open"), &Settings::static_window),
+      into(list("measure.dynamic_window", {1, 3}, {1, 3}, "sqrt(sigma/g)",
+           "[start, end] of the dynamic (discharging) wall-stress window, relative to time.open"), &Settings::dynamic_window),
+      into(positive("measure.slice_thickness", 2, 2, "sigma", "thickness of the horizontal slices (load per slice, Fig. 11)"), &Settings::slice_thickness),
+      into(positive("measure.region_lateral", 5, 4, "sigma",
+               "packing and delta_t histogram region: lateral distance from the axis up to this"), &Settings::region_lateral),
+      into(non_negative("measure.region_bottom", 2, 2, "sigma", "packing region: lowest height"), &Settings::region_bottom),
+      into(positive("measure.region_top", 10, 9, "sigma", "packing region: highest height"), &Settings::region_top),
+      into(boolean("fields.enabled", true,
               "coarse-grained fields (density, velocity, stresses) over the static and dynamic windows: "
-              "fields_static.vti, fields_dynamic.vti and the flow pattern in summary.json"),
-      positive("fields.width", 0.5, 0.5, "sigma", "the Gaussian kernel's standard deviation w"),
-      real("fields.cutoff", 3, 3, 1.0, true, 10.0, true, "widths", "the kernel is cut off this many widths out"),
-      positive("fields.spacing", 0.5, 0.5, "sigma", "pixel size of the field maps"),
-      positive("fields.interval", 0.25, 0.25, "sqrt(sigma/g)", "time between the snapshots a window averages"),
-      choice("fields.grid", "automatic", {"automatic", "axisymmetric", "plane", "slice"},
+              "fields_static.vti, fields_dynamic.vti and the flow pattern in summary.json"), &Settings::fields, &FieldSettings::enabled),
+      into(positive("fields.width", 0.5, 0.5, "sigma", "the Gaussian kernel's standard deviation w"), &Settings::fields, &FieldSettings::width),
+      into(real("fields.cutoff", 3, 3, 1.0, true, 10.0, true, "widths", "the kernel is cut off this many widths out"), &Settings::fields, &FieldSettings::cutoff),
+      into(positive("fields.spacing", 0.5, 0.5, "sigma", "pixel size of the field maps"), &Settings::fields, &FieldSettings::spacing),
+      into(positive("fields.interval", 0.25, 0.25, "sqrt(sigma/g)", "time between the snapshots a window averages"), &Settings::fields, &FieldSettings::interval),
+      into_choice<FieldGrid>(choice("fields.grid", "automatic", {"automatic", "axisymmetric", "plane", "slice"},
              "the map: r-z averaged about the axis (3D hopper, cone, insert), the x-y plane (2D), or the x-z "
-             "slice through the middle (other 3D shapes); automatic picks by container"),
-      real("fields.stagnant_fraction", 0.05, 0.05, 0.0, false, 1.0, false, "",
-           "the dynamic window's stagnant zone: mean speed below this fraction of the outlet's"),
-      real("fields.internal_friction_angle", 0, 0, 0.0, true, 90.0, false, "degree",
+             "slice through the middle (other 3D shapes); automatic picks by container"), {FieldGrid::automatic, FieldGrid::axisymmetric, FieldGrid::plane, FieldGrid::slice}, &Settings::fields, &FieldSettings::grid),
+      into(real("fields.stagnant_fraction", 0.05, 0.05, 0.0, false, 1.0, false, "",
+           "the dynamic window's stagnant zone: mean speed below this fraction of the outlet's"), &Settings::fields, &FieldSettings::stagnant_fraction),
+      into(real("fields.internal_friction_angle", 0, 0, 0.0, true, 90.0, false, "degree",
            "delta for Jenike's mass-flow boundary; 0 = measured: the 90th percentile of the flowing bed's mobilised "
-           "friction (s1 - s3)/(s1 + s3) = sin delta, away from walls and outlet"),
-      boolean("clogging.enabled", false,
+           "friction (s1 - s3)/(s1 + s3) = sin delta, away from walls and outlet"), &Settings::fields, &FieldSettings::internal_friction_angle),
+      into(boolean("clogging.enabled", false,
               "detect clogs in discharge, move each arch's particles to the top of the bed and go on; the avalanche "
-              "sizes (particles between clogs) go to clogs.csv and summary.json (analytic hoppers)"),
-      positive("clogging.quiet_time", 1, 1, "sqrt(sigma/g)", "a clog: no particle discharged for this long ..."),
-      positive("clogging.kinetic_energy", 0.01, 0.01, "mg sigma",
-               "... the bed's mean kinetic energy per particle below this ..."),
-      non_negative("clogging.arch_margin", 1, 1, "sigma",
+              "sizes (particles between clogs) go to clogs.csv and summary.json (analytic hoppers)"), &Settings::clogging, &ClogSettings::enabled),
+      into(positive("clogging.quiet_time", 1, 1, "sqrt(sigma/g)", "a clog: no particle discharged for this long ..."), &Settings::clogging, &ClogSettings::quiet_time),
+      into(positive("clogging.kinetic_energy", 0.01, 0.01, "mg sigma",
+               "... the bed's mean kinetic energy per particle below this ..."), &Settings::clogging, &ClogSettings::kinetic_energy),
+      into(non_negative("clogging.arch_margin", 1, 1, "sigma",
                    "... and particles over the opening that span it (no gap of a diameter sigma seen from above); "
                    "the arch's region, moved to the top of the bed to restart the flow: within this of the opening's "
-                   "edge and below hopper.orifice plus this"),
-      integer("clogging.clogs", 0, 0, 0, 1e9, "", "end the run after this many clogs; 0 = at time.stop"),
-      positive("theory.beverloo_coefficient", 1.03, 0.58, "",
+                   "edge and below hopper.orifice plus this"), &Settings::clogging, &ClogSettings::arch_margin),
+      into(integer("clogging.clogs", 0, 0, 0, 1e9, "", "end the run after this many clogs; 0 = at time.stop"), &Settings::clogging, &ClogSettings::clogs),
+      into(positive("theory.beverloo_coefficient", 1.03, 0.58, "",
                "C of Beverloo's law; 3D 0.58 (PHYSICS section 1); 2D 1.03, the value behind the paper's own "
-               "2D prediction (W = 28 at solid fraction 0.83, k = 1.4)"),
-      non_negative("theory.beverloo_k", 1.4, 1.4, "", "k of Beverloo's law (B - k d)"),
-      real("theory.rose_tanaka_beta", 45, 45, 0.0, false, 90.0, false, "degree",
-           "beta, the stagnant-zone angle of the Rose & Tanaka correction"),
+               "2D prediction (W = 28 at solid fraction 0.83, k = 1.4)"), &Settings::beverloo_coefficient),
+      into(non_negative("theory.beverloo_k", 1.4, 1.4, "", "k of Beverloo's law (B - k d)"), &Settings::beverloo_k),
+      into(real("theory.rose_tanaka_beta", 45, 45, 0.0, false, 90.0, false, "degree",
+           "beta, the stagnant-zone angle of the Rose & Tanaka correction"), &Settings::rose_tanaka_beta),
 
-      integer("neighbor.sort_interval", 20, 20, 0, 1e9, "",
-              "re-order the particles along the cell grid every this many list rebuilds (cache locality); 0 = never"),
-      positive("neighbor.skin", 0.3, 0.3, "sigma",
-               "Verlet-list skin; lists are rebuilt when a particle moves skin/2"),
-      real("parallel.rebalance_threshold", 1.1, 1.1, 1.0, true, 1e9, true, "",
+      into(integer("neighbor.sort_interval", 20, 20, 0, 1e9, "",
+              "re-order the particles along the cell grid every this many list rebuilds (cache locality); 0 = never"), &Settings::sort_interval),
+      into(positive("neighbor.skin", 0.3, 0.3, "sigma",
+               "Verlet-list skin; lists are rebuilt when a particle moves skin/2"), &Settings::skin),
+      into(real("parallel.rebalance_threshold", 1.1, 1.1, 1.0, true, 1e9, true, "",
            "under mpirun: the ranks' slabs are re-cut at a list rebuild once the largest work of a rank (its "
-           "particles and their contact-list entries) exceeds the mean by this factor"),
+           "particles and their contact-list entries) exceeds the mean by this factor"), &Settings::rebalance_threshold),
 
-      positive("output.timeseries_interval", 0.1, 0.1, "sqrt(sigma/g)",
-               "time between rows of timeseries.csv"),
-      list("output.snapshot_times", {}, {}, "sqrt(sigma/g)", "extra snapshot times"),
-      non_negative("output.snapshot_interval", 10, 5, "sqrt(sigma/g)",
-                   "time between snapshots; 0 = only the listed times"),
-      boolean("output.snapshot_csv", true, "also write each snapshot as CSV (readable by fill.method = file)"),
-      boolean("output.contact_csv", true,
-              "with each CSV snapshot, its contacts: point, F_N, |F_t|, delta_t and delta_t/delta_max"),
-      positive("output.progress_interval", 0.5, 0.5, "s (wall clock)",
-               "time between progress-line updates on a terminal"),
+      into(positive("output.timeseries_interval", 0.1, 0.1, "sqrt(sigma/g)",
+               "time between rows of timeseries.csv"), &Settings::timeseries_interval),
+      into(list("output.snapshot_times", {}, {}, "sqrt(sigma/g)", "extra snapshot times"), &Settings::snapshot_times),
+      into(non_negative("output.snapshot_interval", 10, 5, "sqrt(sigma/g)",
+                   "time between snapshots; 0 = only the listed times"), &Settings::snapshot_interval),
+      into(boolean("output.snapshot_csv", true, "also write each snapshot as CSV (readable by fill.method = file)"), &Settings::snapshot_csv),
+      into(boolean("output.contact_csv", true,
+              "with each CSV snapshot, its contacts: point, F_N, |F_t|, delta_t and delta_t/delta_max"), &Settings::contact_csv),
+      into(positive("output.progress_interval", 0.5, 0.5, "s (wall clock)",
+               "time between progress-line updates on a terminal"), &Settings::progress_interval),
   };
 }
 
