@@ -67,6 +67,8 @@ add_library(hopperdem_core
   src/hopperdem/sim/simulation.cpp
   src/hopperdem/session/memory.cpp
   src/hopperdem/session/run.cpp
+  src/hopperdem/session/run_files.cpp
+  src/hopperdem/session/run_summary.cpp
 )
 target_include_directories(hopperdem_core PUBLIC src)
 # The Python module links it into a shared object.

@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <fstream>
 #include <optional>
 #include <nlohmann/json.hpp>
@@ -17,9 +16,10 @@
 #include "hopperdem/io/checkpoint.hpp"
 #include "hopperdem/errors.hpp"
 #include "hopperdem/io/vtk.hpp"
-#include "hopperdem/measure/clogging.hpp"
-#include "hopperdem/measure/residence.hpp"
 #include "hopperdem/measure/run_measurements.hpp"
+#include "hopperdem/session/checkpoint_schedule.hpp"
+#include "hopperdem/session/run_files.hpp"
+#include "hopperdem/session/run_summary.hpp"
 #include "hopperdem/sim/simulation.hpp"
 
 namespace hopperdem {
@@ -27,115 +27,9 @@ namespace hopperdem {
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
 
-DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::vector<double>& masses, double open,
-                                  double skip, double end_fraction, double mass_at_open) {
-  DischargeRate result;
-  result.window_start = open + skip;
-  double cumulative = 0, sum_t = 0, sum_m = 0, sum_tt = 0, sum_tm = 0;
-  std::size_t n = 0;
-  for (std::size_t k = 0; k < times.size(); ++k) {
-    cumulative += masses[k];
-    if (times[k] < result.window_start) continue;
-    ++n;
-    sum_t += times[k];
-    sum_m += cumulative;
-    sum_tt += times[k] * times[k];
-    sum_tm += times[k] * cumulative;
-    result.window_end = times[k];
-    if (cumulative >= end_fraction * mass_at_open) break;
-  }
-  result.events = n;
-  const double denominator = n * sum_tt - sum_t * sum_t;
-  if (n >= 10 && denominator > 0) {
-    result.valid = true;
-    result.rate = (n * sum_tm - sum_t * sum_m) / denominator;
-  }
-  return result;
-}
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string format_duration(double seconds) {
-  if (!std::isfinite(seconds) || seconds < 0) return "?";
-  const long s = static_cast<long>(seconds + 0.5);
-  if (s >= 3600) return fmt::format("{}h{:02}m", s / 3600, (s % 3600) / 60);
-  if (s >= 60) return fmt::format("{}m{:02}s", s / 60, s % 60);
-  return fmt::format("{}s", s);
-}
-
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  char buffer[32];
-  std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  return buffer;
-}
-
-// A CSV output kept in memory and written whole, atomically: at each snapshot, checkpoint,
-// interruption and at the end. The file on disk is always complete up to one of those moments,
-// and the checkpoint holds the same rows, so a resumed run goes on with exactly them.
-class CsvTable {
-public:
-  CsvTable(fs::path path, const std::string& header) : path_(std::move(path)), text_(header + '\n') {}
-  void row(const std::string& line) {
-    text_ += line;
-    text_ += '\n';
-  }
-  void write() const { io::write_file_atomically(path_, text_); }
-  const std::string& text() const { return text_; }
-  template <class Archive>
-  void transfer(Archive& archive) {
-    archive(text_);
-  }
-private:
-  fs::path path_;
-  std::string text_;
-};
-
-constexpr const char* kCheckpointFile = "checkpoint.bin";
-
-// The folder a scenario's relative paths (particles.file) are taken from.
-fs::path scenario_base_directory(const io::Scenario& scenario) {
-  return fs::absolute(fs::path(scenario.source)).parent_path();
-}
-
-// run.json's "container": its measures, for the plots (scripts/plot_run.py and others).
-json container_record(const ContainerGeometry& g) {
-  auto number_or_null = [](const std::optional<double>& x) { return x ? json(*x) : json(nullptr); };
-  json outline = json::array();
-  for (const auto& [r, z] : g.outline) outline.push_back({r, z});
-  return {{"kind", kContainerKindNames[static_cast<std::size_t>(g.kind)]},
-          {"dimension", g.dimension},
-          {"orifice_width", number_or_null(g.orifice_width)},
-          {"orifice_center", g.orifice_center},
-          {"transition_height", g.transition_height},
-          {"virtual_apex", number_or_null(g.virtual_apex)},
-          {"height", g.height},
-          {"diameter", g.diameter},
-          {"half_angle", g.half_angle},
-          {"outline", outline}};
-}
-
-// run.json: what ran, with which settings, built how, in which container.
-void write_run_record(const io::Scenario& scenario, const RunOptions& options, const ContainerGeometry& container) {
-  json record;
-  record["program"] = "hopperdem";
-  record["version"] = HOPPERDEM_VERSION;
-  record["build_type"] = HOPPERDEM_BUILD_TYPE;
-  record["scenario"] = scenario.source;
-  record["overrides"] = options.overrides;
-  record["seed"] = scenario.settings.seed;
-  record["started"] = utc_now();
-  record["derived"] = {{"cutoff_ratio", cutoff_ratio(scenario.settings.law)},
-                       {"time_step_limit", scenario.time_step_limit},
-                       {"time_step_check", scenario.time_step_detail},
-                       {"memory_estimate_bytes", scenario.memory.total()},
-                       {"memory_estimate", scenario.memory.describe()}};
-  record["container"] = container_record(container);
-  record["settings"] = json::parse(io::resolved_as_json(scenario));
-  io::write_file_atomically(options.output_directory / "run.json", record.dump(2) + "\n");
-}
 
 template <int D>
 class Runner {
@@ -174,7 +68,7 @@ public:
       }
       fs::create_directories(directory_ / "snapshots");
       for (const char* folder : {"", "snapshots", "plots"}) io::remove_stale_temporaries(directory_ / folder);
-      if (!state) write_walls();  // as built, the gate shut (a resumed run's may have slid: the file is there)
+      if (!state) write_walls(directory_, sim_.container(), sim_.settings());  // as built, the gate shut (a resumed run's may have slid: the file is there)
     }
     show_progress_ = writer_ && options.progress && isatty(fileno(stderr));
     next_row_ = s.timeseries_interval;
@@ -184,9 +78,7 @@ public:
       if (!state->at_end()) state->fail("data after the end of the run's state");
       resumed_at_.push_back(sim_.time());
     }
-    const double interval = options.checkpoint.simulated_interval;
-    next_checkpoint_time_ = interval > 0 ? (std::floor(sim_.time() / interval + 1e-9) + 1) * interval : INFINITY;
-    start_ = last_checkpoint_ = last_progress_ = Clock::now();
+    start_ = last_progress_ = Clock::now();
     if (!state) {
       write_timeseries_row();
       snapshot();  // the initial state (empty for gradual filling)
@@ -194,64 +86,7 @@ public:
   }
 
   // The checkpoint's payload: the scenario it runs, then the simulation's, the measurements'
-  // and the outputs' state.
-  // What the walls are: the kind; a mesh's built-in shape and surfaces (triangles, the gate's
-  // index: the surface numbers of walls.vtp).
-  nlohmann::json container_summary() const {
-    const Settings& s = sim_.settings();
-    nlohmann::json c = {{"kind", kContainerKindNames[static_cast<std::size_t>(s.container)]}};
-    if (s.container != ContainerKind::mesh) return c;
-    c["shape"] = kBuiltinShapeNames[static_cast<std::size_t>(s.mesh_shape.kind)];
-    c["gate"] = nullptr;
-    for (std::size_t k = 0; k < s.mesh_surfaces.size(); ++k) {
-      c["surfaces"].push_back({{"name", s.mesh_surfaces[k].name},
-                               {"triangles", s.mesh_surfaces[k].mesh.triangles.size()},
-                               {"gate", s.mesh_surfaces[k].gate}});
-      if (s.mesh_surfaces[k].gate) c["gate"] = k;
-    }
-    return c;
-  }
-
-  // The container's walls (walls.vtp, beside particles.pvd in ParaView), coloured by surface:
-  // in 2D its segments as lines in the x–y plane; in 3D a mesh's triangles, a hopper as the
-  // cone of mesh.segments corners (`hopperdem shape`'s) and a box as its faces' triangles.
-  void write_walls() const {
-    std::vector<double> points;
-    std::vector<std::uint64_t> corners, surface;
-    auto add = [&](std::initializer_list<Vec<D>> cell, int of) {
-      for (const Vec<D>& x : cell) {
-        corners.push_back(points.size() / 3);
-        points.insert(points.end(), {x[0], x[1], D == 3 ? x[D - 1] : 0.0});
-      }
-      surface.push_back(static_cast<std::uint64_t>(of));
-    };
-    const Container<D>& container = sim_.container();
-    if constexpr (D == 2) {
-      for (const auto& patch : container.patches) {
-        const Segment& segment = std::get<Segment>(patch.shape);
-        add({segment.a, segment.b}, patch.surface);
-      }
-      io::write_lines_vtp(directory_ / "walls.vtp", points, corners, surface);
-    } else {
-      if (container.kind == ContainerKind::mesh) {
-        for (const auto& patch : container.patches)
-          if (const auto* triangle = std::get_if<Triangle>(&patch.shape)) add({triangle->a, triangle->b, triangle->c}, patch.surface);
-      } else {
-        const Settings& s = sim_.settings();
-        const std::vector<MeshSurface> surfaces = container.kind == ContainerKind::hopper
-                                                      ? hopper_mesh(s.hopper, s.mesh_shape.segments, s.mesh_shape.cell)
-                                                      : box_mesh(s.box, s.mesh_shape.cell);
-        for (std::size_t k = 0; k < surfaces.size(); ++k) {
-          const TriangleMesh& mesh = surfaces[k].mesh;
-          for (const auto& t : mesh.triangles)
-            add({mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]}, static_cast<int>(k));
-        }
-      }
-      io::write_triangles_vtp(directory_ / "walls.vtp", points, corners, surface);
-    }
-  }
-
-  // Streamed into the file as it is made, by rank 0; over MPI ranks every rank takes part (the
+  // and the outputs' state. Streamed into the file as it is made, by rank 0; over MPI ranks every rank takes part (the
   // engine's state comes rank by rank) and the others' bytes go nowhere.
   void write_checkpoint() { write_checkpoint(directory_ / kCheckpointFile); }
   void write_checkpoint(const fs::path& path) {
@@ -274,7 +109,7 @@ public:
     archive.flush();
     if (file) file->finish();
     write_outputs();
-    last_checkpoint_ = Clock::now();
+    checkpoints_.written();
   }
 
   // The command line's run: step to the end, or until interrupted.
@@ -345,7 +180,7 @@ public:
   }
 
   // The summary as summary.json would have it now, without writing it ("running" until the end).
-  json summary() const { return make_summary(sim_.phase() == Phase::done ? "finished" : "running"); }
+  json summary() const { return summary_as(sim_.phase() == Phase::done ? "finished" : "running"); }
 
   const std::string& timeseries_csv() const { return timeseries_.text(); }
   const Simulation<D>& simulation() const { return sim_; }
@@ -383,13 +218,7 @@ private:
   }
 
   bool checkpoint_due(double t) {
-    if (!options_.write_files) return false;  // no folder to write it to
-    if (t >= next_checkpoint_time_) {
-      while (next_checkpoint_time_ <= t) next_checkpoint_time_ += options_.checkpoint.simulated_interval;
-      return true;
-    }
-    return options_.checkpoint.wall_seconds > 0 &&
-           std::chrono::duration<double>(Clock::now() - last_checkpoint_).count() >= options_.checkpoint.wall_seconds;
+    return options_.write_files && checkpoints_.due(t);  // without files: no folder to write it to
   }
 
   // Every output so far, each file whole and atomically replaced.
@@ -398,36 +227,6 @@ private:
     for (const CsvTable* table : {&timeseries_, &discharge_, &snapshot_index_csv_, &slices_}) table->write();
     io::write_file_atomically(directory_ / "wall_stress.csv", measurements_.wall_stress_csv());
     for (const auto& [window, image] : measurements_.field_images()) write_fields(directory_ / ("fields_" + window + ".vti"), image);
-  }
-
-  // A window's fields as VTK image data: an r–z map in the x–z plane (y = 0), a slice at its
-  // y, a 2D plane in x–y; vectors padded to three components and tensors to nine, as VTK wants.
-  static void write_fields(const fs::path& path, const FieldImage& image) {
-    const FieldGridGeometry& g = image.grid;
-    const bool plane = image.dimension == 2;
-    const std::array<int, 3> points = plane ? std::array<int, 3>{g.columns, g.rows, 1} : std::array<int, 3>{g.columns, 1, g.rows};
-    const std::array<double, 3> origin = plane ? std::array<double, 3>{g.first_lateral, g.first_height, 0.0}
-                                               : std::array<double, 3>{g.first_lateral, g.slice_y, g.first_height};
-    const int d = image.dimension;
-    std::vector<std::vector<double>> padded;
-    padded.reserve(image.arrays.size());  // the spans below point into it
-    std::vector<io::ImageArray> arrays;
-    for (const FieldArray& a : image.arrays) {
-      if (a.components == 1 || d == 3) {
-        arrays.push_back({a.name, a.components, a.values});
-        continue;
-      }
-      const bool tensor = a.components == d * d;
-      std::vector<double>& out = padded.emplace_back();
-      for (std::size_t px = 0; px < g.pixels(); ++px)
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < (tensor ? 3 : 1); ++j) {
-            const bool inside = i < d && (!tensor || j < d);
-            out.push_back(inside ? a.values[px * a.components + (tensor ? i * d + j : i)] : 0.0);
-          }
-      arrays.push_back({a.name, tensor ? 9 : 3, out});
-    }
-    io::write_vti(path, points, origin, {g.spacing, g.spacing, g.spacing}, arrays);
   }
 
   void write_timeseries_row() {
@@ -480,38 +279,10 @@ private:
     write_outputs();
   }
 
-  // The first `count` particles as a snapshot writer sees them.
-  static io::SnapshotView view_of(const Particles<D>& p, std::size_t count) {
-    const double* spin = nullptr;
-    if constexpr (D == 2) spin = p.angular_velocity.data();
-    else spin = p.angular_velocity.data()->c.data();
-    return {D,
-            count,
-            {p.id.data(), count},
-            {p.position.empty() ? nullptr : p.position.data()->c.data(), count * D},
-            {p.velocity.empty() ? nullptr : p.velocity.data()->c.data(), count * D},
-            {p.empty() ? nullptr : spin, count * (D == 2 ? 1 : 3)},
-            {p.diameter.data(), count},
-            {p.species.data(), count}};
-  }
-
   std::string label_at(double t) const {
     for (const auto& [time, label] : labels_)
       if (std::abs(t - time) < 0.5 * scenario_.settings.step) return label;
     return "";
-  }
-
-  // The contacts of the last force pass: point, F_N, |F_t|, δ_t and δ_t/δ_max (Figs 10, 15).
-  std::string contacts_csv(const std::vector<ContactRecord<D>>& records) const {
-    std::string out = D == 2 ? "kind,a,b,x,y,normal_force,tangential_force,dt_x,dt_y,dt_ratio\n"
-                             : "kind,a,b,x,y,z,normal_force,tangential_force,dt_x,dt_y,dt_z,dt_ratio\n";
-    for (const auto& r : records) {
-      const double ratio = r.displacement_limit > 0 ? norm(r.displacement) / r.displacement_limit : 0.0;
-      out += fmt::format("{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g}\n", r.wall ? "wall" : "pair", r.a, r.b,
-                         fmt::join(r.point.c, ","), r.elastic_normal, norm(r.tangential),
-                         fmt::join(r.displacement.c, ","), ratio);
-    }
-    return out;
   }
 
   double elapsed() const { return elapsed_before_ + std::chrono::duration<double>(Clock::now() - start_).count(); }
@@ -527,7 +298,7 @@ private:
   }
 
   json write_summary(const std::string& status) const {
-    const json summary = make_summary(status);
+    const json summary = summary_as(status);
     if (!writer_) return summary;
     if (scenario_.settings.clogging.enabled) {
       std::string csv = "flow_stopped,detected,avalanche,moved\n";
@@ -539,114 +310,8 @@ private:
     return summary;
   }
 
-  json make_summary(const std::string& status) const {
-    const Settings& s = scenario_.settings;
-    std::vector<double> times, masses;
-    for (const auto& e : sim_.discharge_events()) {
-      times.push_back(e.time);
-      masses.push_back(e.mass);
-    }
-    const DischargeRate rate =
-        mean_discharge_rate(times, masses, s.open, s.rate_skip, s.rate_end_fraction, sim_.inside_mass_at_open());
-    const double wall = elapsed();
-    const StageTimes& st = sim_.stage_times();
-    json summary;
-    summary["status"] = status;
-    if (status == "interrupted")
-      summary["checkpoint"] = {{"file", kCheckpointFile},
-                               {"time", sim_.time()},
-                               {"resume", fmt::format("hopperdem resume {}", directory_.string())}};
-    if (!resumed_at_.empty()) summary["resumed_at"] = resumed_at_;
-    summary["discharge"] = {
-        {"mean_rate", rate.valid ? json(rate.rate) : json(nullptr)},
-        {"rate_unit", "m per sqrt(sigma/g)"},
-        {"window", {{"start", rate.window_start}, {"end", rate.window_end}, {"events", rate.events},
-                    {"rule", fmt::format("least-squares slope of discharged mass from t_open + {} until {} of the "
-                                         "mass inside at t_open has left",
-                                         s.rate_skip, s.rate_end_fraction)}}},
-        {"discharged_mass", sim_.discharged_mass()},
-        {"mass_inside_at_open", sim_.inside_mass_at_open()}};
-    summary["particles"] = {{"inserted", sim_.inserted()},
-                            {"discharged", sim_.discharge_events().size()},
-                            {"remaining", sim_.particles_inside()},
-                            {"insertion_shortfall", sim_.insertion_shortfall()}};
-    {  // each species' count in and out, and its share of the mass discharged
-      const auto& inserted = sim_.inserted_by_species();
-      std::vector<std::uint64_t> out(inserted.size(), 0);
-      std::vector<double> mass(inserted.size(), 0.0);
-      for (const auto& e : sim_.discharge_events()) {
-        if (static_cast<std::size_t>(e.species) >= out.size()) continue;
-        ++out[e.species];
-        mass[e.species] += e.mass;
-      }
-      json species = json::array();
-      for (std::size_t k = 0; k < inserted.size(); ++k)
-        species.push_back({{"species", k},
-                           {"diameter", s.sizes.kind == SizeKind::discrete && k < s.sizes.sizes.size()
-                                            ? json(s.sizes.sizes[k])
-                                            : json(nullptr)},
-                           {"inserted", inserted[k]},
-                           {"discharged", out[k]},
-                           {"discharged_mass", mass[k]}});
-      summary["particles"]["species"] = species;
-    }
-    summary["residence"] = residence_summary(sim_.discharge_events(), s.open);
-    summary["phases"] = {{"fill_end", sim_.fill_end_time()},
-                         {"open", s.open},
-                         {"stop", s.stop},
-                         {"end", sim_.time()}};
-    summary["contacts"] = {{"damping_limited", sim_.engine().global_damping_limited_total()}};
-    summary["dimension"] = D;
-    summary["container"] = container_summary();
-    summary["hopper"] = {{"diameter", s.hopper.diameter},
-                         {"orifice", s.hopper.orifice},
-                         {"half_angle", s.hopper.half_angle},
-                         {"height", s.hopper.height},
-                         {"transition_height", sim_.container().transition_height()}};
-    measurements_.add_to_summary(summary, rate.valid ? rate.rate : 0.0);
-    if (is_mixture(s.sizes))
-      summary["segregation"]["discharge"] =
-          discharge_segregation<D>(sim_.discharge_events(), s.sizes, sim_.inserted_by_species());
-    if (s.clogging.enabled) {
-      summary["clogging"] =
-          clogging_summary(sim_.clogs(), s.hopper.orifice, s.sizes.mean_diameter(), s.clogging.clogs);
-    }
-    summary["performance"] = {{"particle_steps_per_second", sim_.particle_steps() / std::max(wall, 1e-9)},
-                              {"wall_seconds", wall},
-                              {"steps", sim_.step_count()},
-                              {"particle_steps", sim_.particle_steps()},
-                              {"neighbor_rebuilds", sim_.neighbors().rebuilds()},
-                              {"contact_list_refreshes", sim_.neighbors().contact_refreshes()},
-                              {"stage_seconds",
-                               {{"neighbors", st.neighbors},
-                                {"pair_forces", st.pair_forces},
-                                {"wall_forces", st.wall_forces},
-                                {"integration", st.integration},
-                                {"bookkeeping", st.bookkeeping}}}};
-    const Engine<D>& engine = sim_.engine();
-    const DomainBalance balance = engine.global_balance();
-    // Each rank's time in the engine's stages (the neighbours' include the ghost exchange).
-    const StageTimes& own = engine.stage_times();
-    const std::vector<double> busy =
-        engine.gathered(std::vector<double>{own.neighbors + own.pair_forces + own.wall_forces + own.integration});
-    const double held = std::max(1.0, static_cast<double>(engine.global_count()));
-    summary["parallel"] = {{"ranks", engine.ranks()},
-                           {"threads_per_rank", sim_.threads()},
-                           {"imbalance", balance.imbalance},
-                           {"recuts", balance.recuts},
-                           {"migrated", balance.migrated},
-                           {"ghost_fraction", balance.ghosts / held},
-                           {"bytes_sent_per_step", static_cast<double>(balance.bytes_sent) /
-                                                       std::max<std::uint64_t>(1, sim_.step_count())},
-                           {"note", "stage_seconds are rank 0's; imbalance: the largest work of a rank (particles and contact-list entries) over "
-                                    "the mean, at the last list rebuild; ghost_fraction: ghosts over particles held, "
-                                    "at the end; bytes_sent_per_step: all ranks, ghosts and migration"}};
-    // wall-clock times belong with the performance (a resumed run's differ)
-    summary["performance"]["busy_seconds_per_rank"] = busy;
-    summary["performance"]["busy_note"] =
-        "each rank's seconds in the engine's stages: neighbours (with the ghost exchange), forces, integration";
-    summary["log"] = sim_.log();
-    return summary;
+  json summary_as(const std::string& status) const {
+    return run_summary(scenario_.settings, sim_, measurements_, {status, directory_, resumed_at_, elapsed()});
   }
 
   const io::Scenario& scenario_;
@@ -667,9 +332,9 @@ private:
   double last_snapshot_time_ = -1.0;
   double elapsed_before_ = 0;        // wall-clock seconds of the sessions before this one
   std::vector<double> resumed_at_;   // simulated times this run was resumed at
-  double next_checkpoint_time_ = INFINITY;
   bool show_progress_ = false;
-  Clock::time_point start_, last_checkpoint_, last_progress_;
+  CheckpointSchedule checkpoints_{options_.checkpoint, sim_.time()};  // sim_ (above) is restored by then
+  Clock::time_point start_, last_progress_;
 };
 
 }  // namespace

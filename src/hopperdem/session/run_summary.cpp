@@ -1,0 +1,178 @@
+#include "hopperdem/session/run_summary.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "hopperdem/measure/clogging.hpp"
+#include "hopperdem/measure/residence.hpp"
+#include "hopperdem/measure/segregation.hpp"
+#include "hopperdem/session/run.hpp"
+#include "hopperdem/session/run_files.hpp"
+
+namespace hopperdem {
+
+using json = nlohmann::ordered_json;
+
+DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::vector<double>& masses, double open,
+                                  double skip, double end_fraction, double mass_at_open) {
+  DischargeRate result;
+  result.window_start = open + skip;
+  double cumulative = 0, sum_t = 0, sum_m = 0, sum_tt = 0, sum_tm = 0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    cumulative += masses[k];
+    if (times[k] < result.window_start) continue;
+    ++n;
+    sum_t += times[k];
+    sum_m += cumulative;
+    sum_tt += times[k] * times[k];
+    sum_tm += times[k] * cumulative;
+    result.window_end = times[k];
+    if (cumulative >= end_fraction * mass_at_open) break;
+  }
+  result.events = n;
+  const double denominator = n * sum_tt - sum_t * sum_t;
+  if (n >= 10 && denominator > 0) {
+    result.valid = true;
+    result.rate = (n * sum_tm - sum_t * sum_m) / denominator;
+  }
+  return result;
+}
+
+namespace {
+
+// What the walls are: the kind; a mesh's built-in shape and surfaces (triangles, the gate's
+// index: the surface numbers of walls.vtp).
+json container_summary(const Settings& s) {
+  nlohmann::json c = {{"kind", kContainerKindNames[static_cast<std::size_t>(s.container)]}};
+  if (s.container != ContainerKind::mesh) return c;
+  c["shape"] = kBuiltinShapeNames[static_cast<std::size_t>(s.mesh_shape.kind)];
+  c["gate"] = nullptr;
+  for (std::size_t k = 0; k < s.mesh_surfaces.size(); ++k) {
+    c["surfaces"].push_back({{"name", s.mesh_surfaces[k].name},
+                             {"triangles", s.mesh_surfaces[k].mesh.triangles.size()},
+                             {"gate", s.mesh_surfaces[k].gate}});
+    if (s.mesh_surfaces[k].gate) c["gate"] = k;
+  }
+  return c;
+}
+
+}  // namespace
+
+template <int D>
+json run_summary(const Settings& s, const Simulation<D>& sim, const RunMeasurements<D>& measurements,
+                 const SummaryContext& context) {
+  const std::string& status = context.status;
+  std::vector<double> times, masses;
+  for (const auto& e : sim.discharge_events()) {
+    times.push_back(e.time);
+    masses.push_back(e.mass);
+  }
+  const DischargeRate rate =
+      mean_discharge_rate(times, masses, s.open, s.rate_skip, s.rate_end_fraction, sim.inside_mass_at_open());
+  const double wall = context.wall_seconds;
+  const StageTimes& st = sim.stage_times();
+  json summary;
+  summary["status"] = status;
+  if (status == "interrupted")
+    summary["checkpoint"] = {{"file", kCheckpointFile},
+                             {"time", sim.time()},
+                             {"resume", fmt::format("hopperdem resume {}", context.directory.string())}};
+  if (!context.resumed_at.empty()) summary["resumed_at"] = context.resumed_at;
+  summary["discharge"] = {
+      {"mean_rate", rate.valid ? json(rate.rate) : json(nullptr)},
+      {"rate_unit", "m per sqrt(sigma/g)"},
+      {"window", {{"start", rate.window_start}, {"end", rate.window_end}, {"events", rate.events},
+                  {"rule", fmt::format("least-squares slope of discharged mass from t_open + {} until {} of the "
+                                       "mass inside at t_open has left",
+                                       s.rate_skip, s.rate_end_fraction)}}},
+      {"discharged_mass", sim.discharged_mass()},
+      {"mass_inside_at_open", sim.inside_mass_at_open()}};
+  summary["particles"] = {{"inserted", sim.inserted()},
+                          {"discharged", sim.discharge_events().size()},
+                          {"remaining", sim.particles_inside()},
+                          {"insertion_shortfall", sim.insertion_shortfall()}};
+  {  // each species' count in and out, and its share of the mass discharged
+    const auto& inserted = sim.inserted_by_species();
+    std::vector<std::uint64_t> out(inserted.size(), 0);
+    std::vector<double> mass(inserted.size(), 0.0);
+    for (const auto& e : sim.discharge_events()) {
+      if (static_cast<std::size_t>(e.species) >= out.size()) continue;
+      ++out[e.species];
+      mass[e.species] += e.mass;
+    }
+    json species = json::array();
+    for (std::size_t k = 0; k < inserted.size(); ++k)
+      species.push_back({{"species", k},
+                         {"diameter", s.sizes.kind == SizeKind::discrete && k < s.sizes.sizes.size()
+                                          ? json(s.sizes.sizes[k])
+                                          : json(nullptr)},
+                         {"inserted", inserted[k]},
+                         {"discharged", out[k]},
+                         {"discharged_mass", mass[k]}});
+    summary["particles"]["species"] = species;
+  }
+  summary["residence"] = residence_summary(sim.discharge_events(), s.open);
+  summary["phases"] = {{"fill_end", sim.fill_end_time()},
+                       {"open", s.open},
+                       {"stop", s.stop},
+                       {"end", sim.time()}};
+  summary["contacts"] = {{"damping_limited", sim.engine().global_damping_limited_total()}};
+  summary["dimension"] = D;
+  summary["container"] = container_summary(s);
+  summary["hopper"] = {{"diameter", s.hopper.diameter},
+                       {"orifice", s.hopper.orifice},
+                       {"half_angle", s.hopper.half_angle},
+                       {"height", s.hopper.height},
+                       {"transition_height", sim.container().transition_height()}};
+  measurements.add_to_summary(summary, rate.valid ? rate.rate : 0.0);
+  if (is_mixture(s.sizes))
+    summary["segregation"]["discharge"] =
+        discharge_segregation<D>(sim.discharge_events(), s.sizes, sim.inserted_by_species());
+  if (s.clogging.enabled) {
+    summary["clogging"] =
+        clogging_summary(sim.clogs(), s.hopper.orifice, s.sizes.mean_diameter(), s.clogging.clogs);
+  }
+  summary["performance"] = {{"particle_steps_per_second", sim.particle_steps() / std::max(wall, 1e-9)},
+                            {"wall_seconds", wall},
+                            {"steps", sim.step_count()},
+                            {"particle_steps", sim.particle_steps()},
+                            {"neighbor_rebuilds", sim.neighbors().rebuilds()},
+                            {"contact_list_refreshes", sim.neighbors().contact_refreshes()},
+                            {"stage_seconds",
+                             {{"neighbors", st.neighbors},
+                              {"pair_forces", st.pair_forces},
+                              {"wall_forces", st.wall_forces},
+                              {"integration", st.integration},
+                              {"bookkeeping", st.bookkeeping}}}};
+  const Engine<D>& engine = sim.engine();
+  const DomainBalance balance = engine.global_balance();
+  // Each rank's time in the engine's stages (the neighbours' include the ghost exchange).
+  const StageTimes& own = engine.stage_times();
+  const std::vector<double> busy =
+      engine.gathered(std::vector<double>{own.neighbors + own.pair_forces + own.wall_forces + own.integration});
+  const double held = std::max(1.0, static_cast<double>(engine.global_count()));
+  summary["parallel"] = {{"ranks", engine.ranks()},
+                         {"threads_per_rank", sim.threads()},
+                         {"imbalance", balance.imbalance},
+                         {"recuts", balance.recuts},
+                         {"migrated", balance.migrated},
+                         {"ghost_fraction", balance.ghosts / held},
+                         {"bytes_sent_per_step", static_cast<double>(balance.bytes_sent) /
+                                                     std::max<std::uint64_t>(1, sim.step_count())},
+                         {"note", "stage_seconds are rank 0's; imbalance: the largest work of a rank (particles and contact-list entries) over "
+                                  "the mean, at the last list rebuild; ghost_fraction: ghosts over particles held, "
+                                  "at the end; bytes_sent_per_step: all ranks, ghosts and migration"}};
+  // wall-clock times belong with the performance (a resumed run's differ)
+  summary["performance"]["busy_seconds_per_rank"] = busy;
+  summary["performance"]["busy_note"] =
+      "each rank's seconds in the engine's stages: neighbours (with the ghost exchange), forces, integration";
+  summary["log"] = sim.log();
+  return summary;
+}
+
+template json run_summary(const Settings&, const Simulation<2>&, const RunMeasurements<2>&, const SummaryContext&);
+template json run_summary(const Settings&, const Simulation<3>&, const RunMeasurements<3>&, const SummaryContext&);
+
+}  // namespace hopperdem
