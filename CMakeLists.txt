@@ -54,6 +54,7 @@ add_library(hopperdem_core
   src/hopperdem/io/vtk.cpp
   src/hopperdem/session/settings.cpp
   src/hopperdem/session/scenario.cpp
+  src/hopperdem/session/build_settings.cpp
   src/hopperdem/parallel/communicator.cpp
   src/hopperdem/geometry/container_geometry.cpp
   src/hopperdem/geometry/hopper.cpp

@@ -1,6 +1,7 @@
 // Loading a scenario: TOML → checked against the registry → resolved values → Settings.
 #include "hopperdem/session/scenario.hpp"
 #include "hopperdem/session/scenario_table.hpp"
+#include "hopperdem/session/scenario_values.hpp"
 
 #include <fmt/format.h>
 
@@ -193,15 +194,6 @@ std::string apply_override(toml::table& root, const std::string& assignment, con
   return key;
 }
 
-template <class T>
-const T& get(const std::map<std::string, SettingValue>& values, const std::string& key) {
-  return std::get<T>(values.at(key));
-}
-
-void fail(const std::string& source, const std::string& message) {
-  throw InputError(fmt::format("{}: {}", source, message));
-}
-
 // [[mesh.surfaces]]: each entry's keys checked as the registry's are.
 std::vector<MeshSurfaceSpec> mesh_surfaces(const toml::node* node, const std::string& source,
                                            const std::filesystem::path& base_directory) {
@@ -300,240 +292,6 @@ std::vector<SurfaceMaterialSpec> mesh_materials(const toml::node* node, const st
   return materials;
 }
 
-// Each mesh surface's wall material: contact.wall_*, with its [mesh.materials.NAME] keys.
-std::vector<MaterialPair> surface_pairs(const Settings& s, const std::vector<SurfaceMaterialSpec>& materials,
-                                        const std::string& source) {
-  std::vector<MaterialPair> pairs(s.mesh_surfaces.size(), s.wall_pair);
-  std::vector<std::string> names;
-  for (const MeshSurface& surface : s.mesh_surfaces) names.push_back(surface.name);
-  for (const SurfaceMaterialSpec& material : materials) {
-    const auto found = std::find(names.begin(), names.end(), material.surface);
-    if (found == names.end())
-      fail(source, fmt::format("[mesh.materials.{}] names no surface (the surfaces: {})", material.surface,
-                               fmt::join(names, ", ")));
-    MaterialPair& pair = pairs[found - names.begin()];
-    for (const auto& [key, value] : material.values) {
-      double* field = key == "friction"             ? &pair.friction
-                      : key == "displacement_ratio" ? &pair.displacement_ratio
-                      : key == "normal_damping"     ? &pair.normal_damping
-                      : key == "tangential_damping" ? &pair.tangential_damping
-                                                    : &pair.tangential_stiffness;
-      *field = value;
-    }
-  }
-  return pairs;
-}
-
-// A surface's STL file, placed: scaled, rotated about x, then y, then z, then offset.
-MeshSurface placed_surface(const MeshSurfaceSpec& spec) {
-  MeshSurface surface{spec.name, read_stl(spec.file), spec.gate};
-  const double degree = std::numbers::pi / 180.0;
-  for (Vec3& x : surface.mesh.vertices) {
-    x = spec.scale * x;
-    for (int axis = 0; axis < 3; ++axis) {
-      const double c = std::cos(spec.rotation[axis] * degree), s = std::sin(spec.rotation[axis] * degree);
-      const int a = (axis + 1) % 3, b = (axis + 2) % 3;
-      const double xa = x[a], xb = x[b];
-      x[a] = c * xa - s * xb;
-      x[b] = s * xa + c * xb;
-    }
-    for (int k = 0; k < 3; ++k) x[k] += spec.offset[k];
-  }
-  return surface;
-}
-
-// mesh.shape's measures, checked against the hopper's (hopper.* already is).
-MeshShape mesh_shape(const std::map<std::string, SettingValue>& v, const std::string& source, const HopperShape& hopper) {
-  const std::string kind = get<std::string>(v, "mesh.shape");
-  MeshShape m;
-  m.kind = static_cast<BuiltinShape>(std::find(kBuiltinShapeNames.begin(), kBuiltinShapeNames.end(), kind) -
-                                     kBuiltinShapeNames.begin());  // the registry allows only these
-  m.segments = static_cast<int>(get<std::int64_t>(v, "mesh.segments"));
-  m.cell = get<double>(v, "mesh.cell");
-  m.depth = get<double>(v, "mesh.depth");
-  m.insert_diameter = get<double>(v, "mesh.insert_diameter");
-  m.insert_height = get<double>(v, "mesh.insert_height");
-  m.insert_angle = get<double>(v, "mesh.insert_angle");
-  m.eccentricity = get<double>(v, "mesh.eccentricity");
-  const double radius = 0.5 * hopper.diameter;
-  if (m.kind == BuiltinShape::eccentric && std::abs(m.eccentricity) + 0.5 * hopper.orifice >= radius)
-    fail(source, fmt::format("mesh.eccentricity = {} puts the orifice (diameter {}) outside the base: |e| + B/2 must "
-                             "be below D/2 = {}",
-                             m.eccentricity, hopper.orifice, radius));
-  if (m.kind == BuiltinShape::insert) {
-    if (m.insert_diameter >= hopper.diameter)
-      fail(source, fmt::format("mesh.insert_diameter = {} must be smaller than hopper.diameter = {}", m.insert_diameter,
-                               hopper.diameter));
-    if (m.insert_height >= hopper.height)
-      fail(source, fmt::format("mesh.insert_height = {} must be below hopper.height = {}", m.insert_height,
-                               hopper.height));
-  }
-  return m;
-}
-
-// particles.distribution and its keys: SPEC's uniform δ, a discrete mixture (each size in (0, 1],
-// the largest particle being σ; fractions by number or mass, normalised), or a lognormal kept
-// within [particles.size_min, 1].
-SizeDistribution size_distribution(const std::map<std::string, SettingValue>& v, const std::string& source, int dimension) {
-  SizeDistribution d;
-  d.polydispersity = get<double>(v, "particles.polydispersity");
-  const std::string kind = get<std::string>(v, "particles.distribution");
-  const auto& sizes = get<std::vector<double>>(v, "particles.sizes");
-  const auto& fractions = get<std::vector<double>>(v, "particles.fractions");
-  if (kind != "discrete" && (!sizes.empty() || !fractions.empty()))
-    fail(source, fmt::format("particles.sizes and particles.fractions are for particles.distribution = \"discrete\" "
-                             "(it is \"{}\")",
-                             kind));
-  if (kind == "discrete") {
-    d.kind = SizeKind::discrete;
-    if (sizes.empty() || sizes.size() != fractions.size())
-      fail(source, fmt::format("particles.distribution = \"discrete\" needs particles.sizes and particles.fractions "
-                               "of the same length, one per species (got {} sizes and {} fractions)",
-                               sizes.size(), fractions.size()));
-    double total = 0;
-    for (std::size_t k = 0; k < sizes.size(); ++k) {
-      if (!(sizes[k] > 0 && sizes[k] <= 1))
-        fail(source, fmt::format("particles.sizes[{}] = {} must be in (0, 1]: sigma is the largest diameter", k, sizes[k]));
-      for (std::size_t j = 0; j < k; ++j)
-        if (sizes[j] == sizes[k]) fail(source, fmt::format("particles.sizes lists {} twice", sizes[k]));
-      if (!(fractions[k] >= 0)) fail(source, fmt::format("particles.fractions[{}] = {} must be >= 0", k, fractions[k]));
-      total += fractions[k];
-    }
-    if (!(total > 0)) fail(source, "particles.fractions must not all be 0");
-    d.sizes = sizes;
-    if (get<std::string>(v, "particles.fractions_by") == "mass") {
-      d.number_fractions = number_fractions_from_mass(sizes, fractions, dimension);
-    } else {
-      for (const double f : fractions) d.number_fractions.push_back(f / total);
-    }
-  } else if (kind == "lognormal") {
-    d.kind = SizeKind::lognormal;
-    d.median = get<double>(v, "particles.median");
-    d.spread = get<double>(v, "particles.spread");
-    d.smallest_size = get<double>(v, "particles.size_min");
-    if (d.smallest_size >= 1.0 || d.median < d.smallest_size)
-      fail(source, fmt::format("particles.size_min = {} must be below 1 and at most particles.median = {}",
-                               d.smallest_size, d.median));
-  }
-  return d;
-}
-
-Settings build_settings(const std::map<std::string, SettingValue>& v, const std::string& source,
-                        const std::filesystem::path& base_directory, const std::vector<MeshSurfaceSpec>& meshes,
-                        const std::vector<SurfaceMaterialSpec>& materials) {
-  auto real = [&](const char* key) { return get<double>(v, key); };
-  auto text = [&](const char* key) { return get<std::string>(v, key); };
-  // Every plain setting goes where its registry row says (SettingSpec::assign); what follows
-  // composes the others (the size distribution, the meshes, the normal law) and cross-checks.
-  Settings s;
-  for (const SettingSpec& spec : setting_registry())
-    if (spec.assign) spec.assign(s, v.at(spec.key));
-  if (!s.gravity.empty() && static_cast<int>(s.gravity.size()) != s.dimension)
-    fail(source, fmt::format("setting 'simulation.gravity' has {} components; a {}D run needs {}", s.gravity.size(),
-                             s.dimension, s.dimension));
-  s.sizes = size_distribution(v, source, s.dimension);
-
-  const std::string kind = text("container.kind");
-  const std::string shape = text("mesh.shape");
-  if (s.container == ContainerKind::hopper || shape != "none") {
-    if (s.hopper.orifice >= s.hopper.diameter)
-      fail(source, fmt::format("hopper.orifice = {} must be smaller than hopper.diameter = {} (B < D)",
-                               s.hopper.orifice, s.hopper.diameter));
-    const double transition = hopper_geometry(s.hopper, 3).transition_height;
-    if (transition >= s.hopper.height)
-      fail(source, fmt::format("hopper.height = {} must exceed the converging section's height {:.4g} "
-                               "((D - B)/2 / tan(alpha))",
-                               s.hopper.height, transition));
-  }
-
-  s.mesh_shape = mesh_shape(v, source, s.hopper);
-  if (s.container == ContainerKind::mesh) {
-    if (s.dimension != 3) fail(source, "container.kind = \"mesh\" is for spheres: it needs simulation.dimension = 3");
-    if (meshes.empty() && shape == "none")
-      fail(source, "container.kind = \"mesh\" needs its surfaces: a built-in mesh.shape or one [[mesh.surfaces]] "
-                   "entry per STL file");
-    s.mesh_surfaces = builtin_mesh(s.hopper, s.mesh_shape);
-    for (const MeshSurfaceSpec& spec : meshes) s.mesh_surfaces.push_back(placed_surface(spec));
-    if (std::count_if(s.mesh_surfaces.begin(), s.mesh_surfaces.end(), [](const MeshSurface& m) { return m.gate; }) > 1)
-      fail(source, shape == "none" ? "only one of the [[mesh.surfaces]] may be the gate"
-                                   : fmt::format("mesh.shape = \"{}\" has its gate: no [[mesh.surfaces]] may be one",
-                                                 shape));
-    const std::vector<double> direction = get<std::vector<double>>(v, "mesh.gate_direction");
-    const double length = direction.size() == 3 ? std::hypot(direction[0], direction[1], direction[2]) : 0.0;
-    if (!(length > 0.0) || !std::isfinite(length))
-      fail(source, fmt::format("mesh.gate_direction = [{}] must be three numbers, not all zero",
-                               fmt::join(direction, ", ")));
-    s.gate_direction = {direction[0] / length, direction[1] / length, direction[2] / length};
-    if (s.gate_speed > 0.0 && std::none_of(s.mesh_surfaces.begin(), s.mesh_surfaces.end(),
-                                           [](const MeshSurface& m) { return m.gate; }))
-      fail(source, fmt::format("mesh.gate_speed = {} needs a gate: a mesh.shape, or a [[mesh.surfaces]] entry "
-                               "with gate = true",
-                               s.gate_speed));
-    if (const std::string problem = outlet_problem(build_mesh_container(s.mesh_surfaces, s.feature_angle));
-        !problem.empty())
-      fail(source, "container.kind = \"mesh\": " + problem);
-  } else if (real("mesh.gate_speed") > 0.0) {
-    fail(source, fmt::format("mesh.gate_speed = {} slides a mesh's gate: it needs container.kind = \"mesh\" (the "
-                             "analytic hoppers' gate is removed at time.open)",
-                             real("mesh.gate_speed")));
-  } else if (!meshes.empty() || shape != "none" || !materials.empty()) {
-    fail(source, fmt::format("{} only read with container.kind = \"mesh\" (here \"{}\")",
-                             !meshes.empty() ? "[[mesh.surfaces]] are" : shape != "none" ? "mesh.shape is" : "[mesh.materials] are",
-                             kind));
-  }
-  const std::string law = text("contact.law");
-  if (law == "hertz") s.law = HertzLaw{real("contact.hertz.modulus")};
-  else if (law == "hooke") s.law = HookeLaw{real("contact.hooke.stiffness")};
-  else {
-    const double n = real("contact.ci.exponent");
-    const double ratio = text("contact.ci.cutoff") == "force"
-                             ? ContinuousLaw::ratio_for_cutoff_force(n, real("contact.ci.cutoff_force"))
-                             : real("contact.ci.cutoff_separation");
-    s.law = ContinuousLaw{n, ratio};
-  }
-  if (s.container == ContainerKind::mesh) s.surface_pairs = surface_pairs(s, materials, source);
-
-  if (s.stop <= s.open)
-    fail(source, fmt::format("time.stop = {} must be later than time.open = {}", s.stop, s.open));
-
-  if (s.fill.feed && s.fill.method != FillMethod::gradual)
-    fail(source, "fill.feed = true needs fill.method = \"gradual\" (the feed is the gradual inserter going on)");
-  if (s.fill.feed_width > 0.0 && s.fill.feed_width < 2.0 * cutoff_ratio(s.law))
-    fail(source, fmt::format("fill.feed_width = {} is too narrow: a particle and the walls' reach need at least {:.4g} "
-                             "sigma (0 = the whole cross-section)",
-                             s.fill.feed_width, 2.0 * cutoff_ratio(s.law)));
-  const double reach = cutoff_ratio(s.law);
-  if (s.fill.method == FillMethod::lattice && s.fill.lattice_spacing < reach)
-    fail(source, fmt::format("fill.lattice_spacing = {} must be at least the contact cut-off {:.4g} sigma",
-                             s.fill.lattice_spacing, reach));
-  const std::string file = text("particles.file");
-  if (s.fill.method == FillMethod::file) {
-    if (file.empty()) fail(source, "fill.method = \"file\" needs particles.file");
-    const std::filesystem::path path = std::filesystem::path(file).is_absolute() ? std::filesystem::path(file) : base_directory / file;
-    s.fill.file = path.string();
-  } else if (!file.empty()) {
-    fail(source, fmt::format("particles.file = \"{}\" is only read with fill.method = \"file\"", file));
-  }
-
-  for (const auto& [key, w] : {std::pair{"measure.static_window", s.static_window},
-                               std::pair{"measure.dynamic_window", s.dynamic_window}})
-    if (w.size() != 2 || w[1] <= w[0])
-      fail(source, fmt::format("setting '{}' = [{}] must be [start, end] with end > start", key, fmt::join(w, ", ")));
-  if (s.region_top <= s.region_bottom)
-    fail(source, fmt::format("measure.region_top = {} must exceed measure.region_bottom = {}", s.region_top,
-                             s.region_bottom));
-  const std::string grid = text("fields.grid");
-  if ((s.dimension == 2) != (s.fields.grid == FieldGrid::plane) && s.fields.grid != FieldGrid::automatic)
-    fail(source, fmt::format("fields.grid = \"{}\" does not fit a {}D run: 2D maps are \"plane\", 3D maps "
-                             "\"axisymmetric\" or \"slice\" (or \"automatic\")",
-                             grid, s.dimension));
-  if (s.clogging.enabled && s.container != ContainerKind::hopper)
-    fail(source, fmt::format("clogging.enabled = true needs container.kind = \"hopper\" (here \"{}\"): the arch is "
-                             "found about the analytic hopper's outlet",
-                             kind));
-  return s;
-}
-
 toml::table as_toml(const Scenario& scenario) {
   toml::table root;
   for (const auto& [key, value] : scenario.resolved) {
@@ -583,6 +341,10 @@ toml::table as_toml(const Scenario& scenario) {
 }
 
 }  // namespace
+
+void fail(const std::string& source, const std::string& message) {
+  throw InputError(fmt::format("{}: {}", source, message));
+}
 
 Scenario parse_scenario(std::string_view text, const std::string& source, const std::vector<std::string>& overrides,
                         const std::filesystem::path& base_directory, const std::vector<std::string>& override_names) {
