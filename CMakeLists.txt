@@ -80,7 +80,7 @@ if(MPI_CXX_FOUND)
   target_compile_definitions(hopperdem_core PUBLIC HOPPERDEM_HAVE_MPI)
 endif()
 
-add_executable(hopperdem app/main.cpp app/child_runs.cpp app/reproduce.cpp app/sweep.cpp app/clogging_study.cpp)
+add_executable(hopperdem app/main.cpp app/child_runs.cpp app/paper_figures.cpp app/reproduce.cpp app/sweep.cpp app/clogging_study.cpp)
 target_link_libraries(hopperdem PRIVATE hopperdem_core CLI11::CLI11)
 # Where examples/ and scripts/ live when the binary is not inside the source tree.
 target_compile_definitions(hopperdem PRIVATE HOPPERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

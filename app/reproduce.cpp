@@ -1,26 +1,23 @@
 #include "reproduce.hpp"
 
 #include "child_runs.hpp"
+#include "paper_figures.hpp"
 #include "sweep.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstring>
 #include <cmath>
 #include <fstream>
-#include <functional>
 #include <iostream>
-#include <map>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 
 #include "hopperdem/io/atomic_file.hpp"
 #include "hopperdem/io/base64.hpp"
-#include "hopperdem/measure/theory.hpp"
-#include "hopperdem/parallel/threads.hpp"
 #include "hopperdem/sim/run.hpp"
 
 namespace hopperdem::app {
@@ -52,268 +49,7 @@ bool plot_run(const fs::path& project, const fs::path& run_directory, std::strin
 
 namespace {
 
-// ------------------------------------------------------------------ the runs
-struct Check {
-  std::string quantity;
-  std::optional<double> paper, ours;
-  std::string tolerance;    // in words
-  std::optional<bool> pass; // none: reported only
-};
-
-Check relative(const std::string& quantity, std::optional<double> paper, std::optional<double> ours, double tolerance) {
-  Check c{quantity, paper, ours, fmt::format("±{:.0f} %", 100 * tolerance), std::nullopt};
-  if (paper && ours && *paper != 0) c.pass = std::abs(*ours - *paper) <= tolerance * std::abs(*paper);
-  return c;
-}
-Check at_least(const std::string& quantity, std::optional<double> ours, double minimum, const std::string& paper_words) {
-  Check c{quantity, std::nullopt, ours, fmt::format("≥ {} ({})", minimum, paper_words), std::nullopt};
-  if (ours) c.pass = *ours >= minimum;
-  return c;
-}
-Check reported(const std::string& quantity, std::optional<double> paper, std::optional<double> ours) {
-  return {quantity, paper, ours, "reported", std::nullopt};
-}
-std::optional<double> ratio(std::optional<double> a, std::optional<double> b) {
-  if (a && b && *b != 0) return *a / *b;
-  return std::nullopt;
-}
-
-struct Figure {
-  std::string id, title;
-  std::vector<RunSpec> runs;
-  std::vector<std::pair<std::string, std::string>> pictures;  // (run, png)
-  std::function<std::vector<Check>(const Summaries&)> checks;
-};
-
 const char* kRate = "discharge.mean_rate";
-
-// Fig. 16: B swept at both hopper angles, in 2D and in 3D, as `hopperdem sweep` would.
-const std::vector<Variation>& sweep_variations(int dimension) {
-  static const std::vector<Variation> two{{"hopper.half_angle", {"90", "19"}}, {"hopper.orifice", {"4", "6", "8", "10", "12"}}};
-  static const std::vector<Variation> three{{"hopper.half_angle", {"90", "19"}}, {"hopper.orifice", {"5", "7", "9", "11"}}};
-  return dimension == 2 ? two : three;
-}
-
-std::vector<RunSpec> sweep_runs() {
-  std::vector<RunSpec> runs;
-  for (int dimension : {2, 3})
-    for (RunSpec& run : grid_runs(fmt::format("fig16-{}d/", dimension), fmt::format("fig16-{}d-sweep.toml", dimension),
-                                  sweep_variations(dimension)))
-      runs.push_back(std::move(run));
-  return runs;
-}
-
-std::vector<Job> sweep_jobs(const fs::path& out) {
-  std::vector<Job> jobs;
-  for (const RunSpec& run : sweep_runs()) jobs.push_back({run, out / "runs" / run.name});
-  return jobs;
-}
-
-std::vector<Check> sweep_checks(const Summaries& s) {
-  std::vector<Check> checks;
-  auto series_name = [](int dimension, const std::string& angle) {
-    return fmt::format("{}D {}", dimension, angle == "90" ? "FF" : "MF");
-  };
-  for (const RunSpec& run : sweep_runs()) {
-    const std::string angle = run.overrides[0].substr(run.overrides[0].find('=') + 1);
-    const std::string b = run.overrides[1].substr(run.overrides[1].find('=') + 1);
-    const int dimension = run.name.rfind("fig16-2d", 0) == 0 ? 2 : 3;
-    checks.push_back(relative(fmt::format("{} B = {}: W against Beverloo{} (overlap-corrected density)",
-                                          series_name(dimension, angle), b, angle == "90" ? "" : " × Rose & Tanaka"),
-                              beverloo(s, run.name), number(s, run.name, kRate), 0.2));
-  }
-  for (int dimension : {2, 3}) {
-    std::vector<Job> jobs;
-    for (const RunSpec& run : sweep_runs())
-      if (run.name.rfind(fmt::format("fig16-{}d", dimension), 0) == 0) jobs.push_back({run, {}});
-    for (const auto& fit : beverloo_fits(jobs, sweep_variations(dimension), s)) {
-      const std::string series = series_name(dimension, fit["settings"]["hopper.half_angle"].get<std::string>());
-      checks.push_back(reported(series + ": fitted Beverloo C", dimension == 3 ? 0.58 : 1.03, fit["coefficient"].get<double>()));
-      checks.push_back(reported(series + ": fitted Beverloo k", 1.4, fit["k"].get<double>()));
-      checks.push_back(at_least(series + fmt::format(": R² of W^(1/{}) against B", dimension == 3 ? 2.5 : 1.5),
-                                fit["r2"].get<double>(), 0.98, "Beverloo's exponent"));
-    }
-  }
-  return checks;
-}
-
-std::vector<Figure> figures() {
-  auto runs = [](std::initializer_list<const char*> names) {
-    std::vector<RunSpec> out;
-    for (const char* n : names) out.push_back({n, std::string(n) + ".toml", {}});
-    return out;
-  };
-  return {
-      {"3", "Packing in the lower part of a 2D hopper: monosized and polydisperse",
-       runs({"fig03-2d-mono", "fig03-2d-poly"}),
-       {{"fig03-2d-mono", "cross_sections.png"}, {"fig03-2d-poly", "cross_sections.png"}},
-       [](const Summaries& s) {
-         return std::vector<Check>{reported("solid fraction, monosized (nominal)", std::nullopt,
-                                            number(s, "fig03-2d-mono", "measurement.packing.nominal")),
-                                   reported("solid fraction, polydisperse (nominal)", std::nullopt,
-                                            number(s, "fig03-2d-poly", "measurement.packing.nominal"))};
-       }},
-      {"4", "Filling en masse against gradual filling (monosized discs)",
-       runs({"fig04-2d-en-masse", "fig03-2d-mono"}),
-       {{"fig04-2d-en-masse", "cross_sections.png"}, {"fig03-2d-mono", "cross_sections.png"}},
-       [](const Summaries& s) {
-         const char* share = "wall_stress.static.between_active_and_passive_fraction";
-         const char* hydrostatic = "wall_stress.static.hydrostatic_ratio";
-         const auto gradual = number(s, "fig03-2d-mono", share), en_masse = number(s, "fig04-2d-en-masse", share);
-         Check developed{"static wall stress between A and P: gradual share ≥ en masse share", std::nullopt,
-                         gradual, "gradual filling gives more fully developed (Janssen-like) wall stresses",
-                         std::nullopt};
-         if (gradual && en_masse) developed.pass = *gradual >= *en_masse;
-         return std::vector<Check>{developed, reported("share between A and P, en masse", std::nullopt, en_masse),
-                                   reported("static wall stress / hydrostatic, gradual", std::nullopt,
-                                            number(s, "fig03-2d-mono", hydrostatic)),
-                                   reported("static wall stress / hydrostatic, en masse", std::nullopt,
-                                            number(s, "fig04-2d-en-masse", hydrostatic))};
-       }},
-      {"5", "The static bed near the base for n = 36, 72, 144 (monosized)",
-       runs({"fig03-2d-mono", "fig05-2d-n72", "fig05-2d-n144"}),
-       {{"fig03-2d-mono", "cross_sections.png"}, {"fig05-2d-n72", "cross_sections.png"},
-        {"fig05-2d-n144", "cross_sections.png"}},
-       [](const Summaries& s) {
-         const auto h36 = number(s, "fig03-2d-mono", "measurement.free_surface_height");
-         const auto h72 = number(s, "fig05-2d-n72", "measurement.free_surface_height");
-         const auto h144 = number(s, "fig05-2d-n144", "measurement.free_surface_height");
-         Check grows{"bed height grows with n (36 < 72 < 144)", std::nullopt, h144 && h36 ? *h144 - *h36 : NAN,
-                     "monotone (paper: less overlap, taller bed)", std::nullopt};
-         if (h36 && h72 && h144) grows.pass = *h36 < *h72 && *h72 < *h144;
-         return std::vector<Check>{reported("bed height, n = 36", std::nullopt, h36),
-                                   reported("bed height, n = 72", std::nullopt, h72),
-                                   reported("bed height, n = 144", std::nullopt, h144), grows};
-       }},
-      {"6", "2D funnel-flow hopper, CI n = 36 (and delta_R = 0.073)", runs({"fig06-2d-ff", "fig06-2d-low-delta-r"}),
-       {{"fig06-2d-ff", "wall_stress_static.png"}, {"fig06-2d-ff", "wall_stress_dynamic.png"},
-        {"fig06-2d-ff", "discharge.png"}, {"fig06-2d-ff", "cross_sections.png"}},
-       [](const Summaries& s) {
-         const auto w = number(s, "fig06-2d-ff", kRate);
-         return std::vector<Check>{
-             relative("discharge rate W", 28, w, 0.15),
-             relative("W against Beverloo (overlap-corrected measured density, C = 1.03)", beverloo(s, "fig06-2d-ff"), w,
-                      0.15),
-             at_least("static wall stress between A and P (share of the vertical wall)",
-                      number(s, "fig06-2d-ff", "wall_stress.static.between_active_and_passive_fraction"), 0.5,
-                      "most of the vertical section"),
-             at_least("static wall friction acting downward (share)",
-                      number(s, "fig06-2d-ff", "wall_stress.static.friction_downward_fraction"), 0.8,
-                      "all along the wall"),
-             reported("F_NM static", 123, number(s, "fig06-2d-ff", "wall_stress.static.max_normal_contact_force")),
-             reported("F_NM dynamic", 213, number(s, "fig06-2d-ff", "wall_stress.dynamic.max_normal_contact_force")),
-             relative("bulk solid fraction, overlap-corrected (region)", 0.83,
-                      number(s, "fig06-2d-ff", "measurement.packing.overlap_corrected"), 0.05),
-             relative("W with delta_R = 0.073 / W with 0.73", 1.0,
-                      ratio(number(s, "fig06-2d-low-delta-r", kRate), w), 0.05)};
-       }},
-      {"7", "2D mass-flow hopper, alpha = 19°", runs({"fig07-2d-mf", "fig06-2d-ff"}),
-       {{"fig07-2d-mf", "wall_stress_static.png"}, {"fig07-2d-mf", "wall_stress_dynamic.png"},
-        {"fig07-2d-mf", "discharge.png"}},
-       [](const Summaries& s) {
-         return std::vector<Check>{
-             relative("discharge rate W", 40, number(s, "fig07-2d-mf", kRate), 0.15),
-             relative("W(MF) / W(FF) against Rose & Tanaka", number(s, "fig07-2d-mf", "theory.rose_tanaka_factor"),
-                      ratio(number(s, "fig07-2d-mf", kRate), number(s, "fig06-2d-ff", kRate)), 0.15)};
-       }},
-      {"9", "2D funnel-flow hopper with n = 144", runs({"fig09-2d-n144", "fig06-2d-ff"}),
-       {{"fig09-2d-n144", "wall_stress_static.png"}, {"fig09-2d-n144", "discharge.png"}},
-       [](const Summaries& s) {
-         return std::vector<Check>{relative("W(n = 144) / W(n = 36)", 1.0,
-                                            ratio(number(s, "fig09-2d-n144", kRate), number(s, "fig06-2d-ff", kRate)),
-                                            0.05)};
-       }},
-      {"10", "Tall 2D bin: rupture zones and wall-stress peaks (CI 1.2σ, CI force cut-off, Hertz)",
-       runs({"fig10-2d-tall-ci", "fig10-2d-tall-ci-force-cutoff", "fig10-2d-tall-hertz"}),
-       {{"fig10-2d-tall-ci", "displacement_vectors.png"}, {"fig10-2d-tall-ci", "wall_stress_dynamic.png"},
-        {"fig10-2d-tall-ci-force-cutoff", "displacement_vectors.png"},
-        {"fig10-2d-tall-ci-force-cutoff", "wall_stress_dynamic.png"},
-        {"fig10-2d-tall-hertz", "displacement_vectors.png"}, {"fig10-2d-tall-hertz", "wall_stress_dynamic.png"}},
-       [](const Summaries& s) {
-         const auto ci = number(s, "fig10-2d-tall-ci", "wall_stress.dynamic.roughness");
-         const auto cut = number(s, "fig10-2d-tall-ci-force-cutoff", "wall_stress.dynamic.roughness");
-         const auto hertz = number(s, "fig10-2d-tall-hertz", "wall_stress.dynamic.roughness");
-         Check peaks{"CI 1.2σ roughest (peaks), force cut-off and Hertz smoother", std::nullopt, ci,
-                     "roughness(CI) > both others", std::nullopt};
-         if (ci && cut && hertz) peaks.pass = *ci > *cut && *ci > *hertz;
-         return std::vector<Check>{reported("wall-stress roughness, CI σ_c = 1.2σ", std::nullopt, ci),
-                                   reported("wall-stress roughness, CI force cut-off", std::nullopt, cut),
-                                   reported("wall-stress roughness, Hertz", std::nullopt, hertz), peaks};
-       }},
-      {"11", "Internal normal contact forces per slice (2D FF, CI n = 36)", runs({"fig06-2d-ff"}),
-       {{"fig06-2d-ff", "slice_load.png"}},
-       [](const Summaries& s) {
-         return std::vector<Check>{
-             reported("F_NM static", 123, number(s, "fig06-2d-ff", "wall_stress.static.max_normal_contact_force")),
-             reported("mean normal load in the region", std::nullopt,
-                      number(s, "fig06-2d-ff", "measurement.packing.mean_normal_load"))};
-       }},
-      {"12", "Zero friction: hydrostatic wall stress (3D and 2D)",
-       runs({"fig12-3d-frictionless", "fig12-2d-frictionless"}),
-       {{"fig12-3d-frictionless", "wall_stress_static.png"}, {"fig12-3d-frictionless", "wall_stress_dynamic.png"},
-        {"fig12-2d-frictionless", "wall_stress_static.png"}},
-       [](const Summaries& s) {
-         return std::vector<Check>{
-             relative("3D static wall stress / hydrostatic (vertical section)", 1.0,
-                      number(s, "fig12-3d-frictionless", "wall_stress.static.hydrostatic_ratio"), 0.10),
-             relative("2D static wall stress / hydrostatic (vertical section)", 1.0,
-                      number(s, "fig12-2d-frictionless", "wall_stress.static.hydrostatic_ratio"), 0.10),
-             relative("3D discharge rate W (hydrostatic prediction 400)", 210,
-                      number(s, "fig12-3d-frictionless", kRate), 0.15),
-             relative("2D discharge rate W (hydrostatic prediction 100)", 60,
-                      number(s, "fig12-2d-frictionless", kRate), 0.15)};
-       }},
-      {"13", "3D funnel-flow hopper, CI n = 36", runs({"fig13-3d-ff"}),
-       {{"fig13-3d-ff", "wall_stress_static.png"}, {"fig13-3d-ff", "wall_stress_dynamic.png"},
-        {"fig13-3d-ff", "discharge.png"}, {"fig13-3d-ff", "cross_sections.png"}},
-       [](const Summaries& s) {
-         const auto w = number(s, "fig13-3d-ff", kRate);
-         return std::vector<Check>{
-             relative("discharge rate W", 90, w, 0.10),
-             relative("W against Beverloo with the measured (overlap-corrected) density", beverloo(s, "fig13-3d-ff"), w,
-                      0.10),
-             reported("Beverloo with the paper's solid fraction 0.53", 94,
-                      theory::beverloo_rate(3, 0.58, 0.53 * theory::particle_density(3), 9, 1.4, 0.95)),
-             at_least("static wall stress between A and P (share of the vertical wall)",
-                      number(s, "fig13-3d-ff", "wall_stress.static.between_active_and_passive_fraction"), 0.5,
-                      "most of the vertical section"),
-             at_least("static wall friction acting downward (share)",
-                      number(s, "fig13-3d-ff", "wall_stress.static.friction_downward_fraction"), 0.8,
-                      "all along the wall"),
-             reported("solid fraction near the base (nominal)", 0.53,
-                      number(s, "fig13-3d-ff", "measurement.packing.nominal")),
-             reported("solid fraction (overlap-corrected)", 0.53,
-                      number(s, "fig13-3d-ff", "measurement.packing.overlap_corrected"))};
-       }},
-      {"14", "3D mass-flow hopper, alpha = 19°", runs({"fig14-3d-mf", "fig13-3d-ff"}),
-       {{"fig14-3d-mf", "wall_stress_static.png"}, {"fig14-3d-mf", "wall_stress_dynamic.png"},
-        {"fig14-3d-mf", "discharge.png"}},
-       [](const Summaries& s) {
-         return std::vector<Check>{
-             relative("discharge rate W", 137, number(s, "fig14-3d-mf", kRate), 0.15),
-             relative("W(MF) / W(FF) against Rose & Tanaka", number(s, "fig14-3d-mf", "theory.rose_tanaka_factor"),
-                      ratio(number(s, "fig14-3d-mf", kRate), number(s, "fig13-3d-ff", kRate)), 0.15)};
-       }},
-      {"15", "Tangential engagement δ_t/δ_max, static and discharging (3D, CI and Hertz)",
-       runs({"fig13-3d-ff", "fig15-3d-hertz"}),
-       {{"fig13-3d-ff", "dt_histogram.png"}, {"fig15-3d-hertz", "dt_histogram.png"}},
-       [](const Summaries& s) {
-         std::vector<Check> checks;
-         for (const char* run : {"fig13-3d-ff", "fig15-3d-hertz"}) {
-           const std::string law = std::string(run) == "fig13-3d-ff" ? "CI" : "Hertz";
-           const auto flowing = number(s, run, "measurement.tangential_engagement.discharge.sliding_fraction");
-           checks.push_back(reported(law + ": share at gross sliding, static", std::nullopt,
-                                     number(s, run, "measurement.tangential_engagement.static.sliding_fraction")));
-           Check c{law + ": share at gross sliding, discharging", std::nullopt, flowing,
-                   "< 0.5 (only a proportion slide)", std::nullopt};
-           if (flowing) c.pass = *flowing < 0.5;
-           checks.push_back(c);
-         }
-         return checks;
-       }},
-      {"16", "Discharge rate against orifice size, 2D and 3D, FF and MF", sweep_runs(), {}, sweep_checks},
-  };
-}
 
 // ------------------------------------------------------------------ the conventions study
 struct Variant {
@@ -420,12 +156,17 @@ std::string provenance(const fs::path& project) {
 }
 
 int reproduce_figures(const ReproduceOptions& options, const fs::path& self, const fs::path& project) {
+  const fs::path scenarios = project / "examples" / "paper";
+  const std::vector<Figure> figures = load_figures(scenarios / "figures.toml");
   std::vector<Figure> chosen;
-  for (auto& f : figures())
-    if (options.figures.empty() || std::find(options.figures.begin(), options.figures.end(), f.id) != options.figures.end())
-      chosen.push_back(std::move(f));
+  const auto& asked = options.figures;
+  std::copy_if(figures.begin(), figures.end(), std::back_inserter(chosen), [&](const Figure& f) {
+    return asked.empty() || std::find(asked.begin(), asked.end(), f.id) != asked.end();
+  });
   if (chosen.empty()) {
-    std::cerr << "error: no such figure; choose from 3 4 5 6 7 9 10 11 12 13 14 15 16\n";
+    std::string ids;
+    for (const auto& f : figures) ids += " " + f.id;
+    std::cerr << "error: no such figure; choose from" << ids << "\n";
     return 1;
   }
   std::vector<Job> jobs;
@@ -435,15 +176,18 @@ int reproduce_figures(const ReproduceOptions& options, const fs::path& self, con
         jobs.push_back({r, options.output_directory / "runs" / r.name});
   std::cout << fmt::format("reproduce: {} figures, {} runs, {} at a time (the 3D runs take several minutes each)\n",
                            chosen.size(), jobs.size(), options.jobs);
-  run_all(jobs, options.children(), self, project / "examples" / "paper");
+  run_all(jobs, options.children(), self, scenarios);
   const Summaries summaries = load_summaries(jobs);
-  if (std::any_of(chosen.begin(), chosen.end(), [](const Figure& f) { return f.id == "16"; }))
-    write_sweep(options.output_directory, project, sweep_jobs(options.output_directory),
-                {sweep_variations(2)[0], {"hopper.orifice", {"4", "5", "6", "7", "8", "9", "10", "11", "12"}}}, summaries);
+  for (const auto& f : chosen)
+    if (f.sweep) {
+      std::vector<Job> sweep_jobs;
+      for (const RunSpec& run : f.runs) sweep_jobs.push_back({run, options.output_directory / "runs" / run.name});
+      write_sweep(options.output_directory, project, sweep_jobs, f.sweep->vary, summaries);
+    }
   std::vector<Section> sections;
   for (const auto& f : chosen) {
-    Section section{f.id, f.title, {}, f.checks(summaries)};
-    if (f.id == "16") section.pictures.push_back({"sweep_orifice.png", "discharge rate against orifice size"});
+    Section section{f.id, f.title, {}, figure_checks(f, summaries)};
+    if (f.sweep) section.pictures.push_back({"sweep_orifice.png", "discharge rate against orifice size"});
     for (const auto& [run, png] : f.pictures)
       section.pictures.push_back({"runs/" + run + "/plots/" + png, run + ": " + png});
     sections.push_back(std::move(section));
