@@ -80,7 +80,28 @@ if(MPI_CXX_FOUND)
   target_compile_definitions(hopperdem_core PUBLIC HOPPERDEM_HAVE_MPI)
 endif()
 
-add_executable(hopperdem app/main.cpp app/child_runs.cpp app/paper_figures.cpp app/reproduce.cpp app/sweep.cpp app/clogging_study.cpp)
+# The command line: main.cpp, one file per subcommand in app/commands/, and what the commands
+# that run several scenarios share.
+add_executable(hopperdem
+  app/main.cpp
+  app/commands/registry.cpp
+  app/commands/run.cpp
+  app/commands/resume.cpp
+  app/commands/run_and_resume.cpp
+  app/commands/check.cpp
+  app/commands/shape.cpp
+  app/commands/settings.cpp
+  app/commands/plot.cpp
+  app/commands/reproduce.cpp
+  app/commands/sweep.cpp
+  app/commands/study.cpp
+  app/commands/child_run_options.cpp
+  app/child_runs.cpp
+  app/paper_figures.cpp
+  app/reproduce.cpp
+  app/sweep.cpp
+  app/clogging_study.cpp
+)
 target_link_libraries(hopperdem PRIVATE hopperdem_core CLI11::CLI11)
 # Where examples/ and scripts/ live when the binary is not inside the source tree.
 target_compile_definitions(hopperdem PRIVATE HOPPERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
