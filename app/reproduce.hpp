@@ -14,7 +14,6 @@ namespace hopperdem::app {
 struct ReproduceOptions {
   std::vector<std::string> figures;  // empty: all
   std::filesystem::path output_directory = "results/reproduce";
-  std::filesystem::path examples_directory;  // holds paper/*.toml
   int jobs = 1;
   bool reuse = false;   // keep finished runs found in the output folder
   bool plots = true;
