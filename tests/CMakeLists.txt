@@ -60,6 +60,10 @@ endif()
 add_test(NAME Architecture.LowerFolderNeverIncludesAHigherOne
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check_layers.py ${CMAKE_SOURCE_DIR})
 
+# docs/settings.md is `hopperdem settings`' output: regenerated with each registry change.
+add_test(NAME Docs.SettingsReferenceIsCurrent
+         COMMAND bash -c "$<TARGET_FILE:hopperdem> settings | diff -u ${CMAKE_SOURCE_DIR}/docs/settings.md -")
+
 # The plotting script (Debian's /usr/bin/python3 with python3-matplotlib).
 add_test(NAME PlotScript.AllFiguresFromSyntheticRuns COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.sh)
 
