@@ -31,7 +31,7 @@ template <int D>
 MemoryEstimate estimate(const Settings& s) {
   NeighborList<D> grid;
   const Container<D> container = build_container<D>(s);
-  configure_neighbor_grid(grid, s, container);
+  configure_neighbor_grid(grid, engine_settings(s), container);
   const double n = std::max(s.count, 0);
   const double threads = resolve_threads(s.threads);
   const double cutoff = cutoff_ratio(s.law);

@@ -16,7 +16,7 @@
 
 #include "hopperdem/errors.hpp"
 #include "hopperdem/io/stl.hpp"
-#include "hopperdem/sim/engine.hpp"
+#include "hopperdem/sim/time_step.hpp"
 
 namespace hopperdem::io {
 

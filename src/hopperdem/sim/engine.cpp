@@ -21,17 +21,10 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-// Height of the top layer of the en-masse lattice (fill.method = "lattice"), roughly.
-double lattice_top_height(const Settings& s) {
-  const double width = s.container == ContainerKind::hopper ? s.hopper.diameter : s.box.width;
-  const double per_layer = std::pow(std::max(1.0, std::floor(width / s.fill.lattice_spacing)), s.dimension - 1);
-  return s.fill.lattice_bottom + s.fill.lattice_spacing * (s.count / per_layer + 2);
-}
-
 }  // namespace
 
 template <int D>
-Container<D> build_container(const Settings& s) {
+Container<D> build_container(const EngineSettings& s) {
   if (s.container == ContainerKind::mesh) {
     if constexpr (D == 3) {
       Container<3> c = build_mesh_container(s.mesh_surfaces, s.feature_angle);
@@ -42,28 +35,27 @@ Container<D> build_container(const Settings& s) {
   }
   return s.container == ContainerKind::hopper ? build_hopper<D>(s.hopper) : build_box<D>(s.box);
 }
-template Container<2> build_container(const Settings&);
-template Container<3> build_container(const Settings&);
+template Container<2> build_container(const EngineSettings&);
+template Container<3> build_container(const EngineSettings&);
 
 template <int D>
-void configure_neighbor_grid(NeighborList<D>& list, const Settings& settings, const Container<D>& container) {
-  // The grid covers the container, the fall to the removal depth and room above the top
-  // (lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
+void configure_neighbor_grid(NeighborList<D>& list, const EngineSettings& settings, const Container<D>& container) {
+  // The grid covers the container, the fall below the outlet (grid_bottom) and room above the
+  // top (a lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
   Vec<D> lower = container.lower, upper = container.upper;
   for (int k = 0; k < D - 1; ++k) {
     lower[k] -= 1.0;
     upper[k] += 1.0;
   }
-  lower[D - 1] = -settings.removal_depth - 2.0;
-  const double lattice_top = settings.fill.method == FillMethod::lattice ? lattice_top_height(settings) : 0.0;
-  upper[D - 1] = std::max(container.top(), lattice_top) + 10.0;
+  lower[D - 1] = settings.grid_bottom;
+  upper[D - 1] = std::max(container.top(), settings.grid_top) + 10.0;
   list.configure(lower, upper, cutoff_ratio(settings.law), settings.skin);
 }
-template void configure_neighbor_grid(NeighborList<2>&, const Settings&, const Container<2>&);
-template void configure_neighbor_grid(NeighborList<3>&, const Settings&, const Container<3>&);
+template void configure_neighbor_grid(NeighborList<2>&, const EngineSettings&, const Container<2>&);
+template void configure_neighbor_grid(NeighborList<3>&, const EngineSettings&, const Container<3>&);
 
 template <int D>
-Engine<D>::Engine(const Settings& settings, const Communicator& comm)
+Engine<D>::Engine(const EngineSettings& settings, const Communicator& comm)
     : settings_(settings), container_(build_container<D>(settings)),
       // The ghost layer: the largest cut-off (σ = 1) plus the skin; slabs cut over the container.
       domain_(comm, 0.0, container_.top(), hopperdem::cutoff_ratio(settings.law) + settings.skin,
@@ -332,56 +324,6 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential) {
     // The deferred terms in share order, each thread adding those on its own range of slots.
     add_deferred_in_share_order(deferred_, p.force.data(), p.torque.data(), n, t, threads_);
   }
-}
-
-// ---------------------------------------------------------------- time-step check
-double time_step_limit(const Settings& s, std::string* detail) {
-  const int d = s.dimension;
-  const double smallest = s.sizes.smallest();
-  const double mass = d == 2 ? smallest * smallest : smallest * smallest * smallest;
-  const double effective_mass = 0.5 * mass;  // two of the smallest particles
-  const double random_speed = std::sqrt(static_cast<double>(d)) * s.fill.random_speed;
-  // The highest fall before the first impact: the insertion slab, the lattice's top layer,
-  // or (particles from a file) the container's height.
-  double drop = 0.0;
-  switch (s.fill.method) {
-    case FillMethod::gradual:
-      drop = s.fill.slab == SlabPlacement::surface ? s.fill.gap + s.fill.thickness + 1.0
-                                                   : (s.container == ContainerKind::hopper ? s.hopper.height
-                                                                                          : s.box.height);
-      break;
-    case FillMethod::lattice: drop = lattice_top_height(s); break;
-    case FillMethod::file:
-    case FillMethod::none:
-      drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height;
-      if (s.container == ContainerKind::mesh) {  // from the lowest corner to the highest
-        double low = INFINITY, high = -INFINITY;
-        for (const MeshSurface& surface : s.mesh_surfaces)
-          for (const Vec3& x : surface.mesh.vertices) low = std::min(low, x[2]), high = std::max(high, x[2]);
-        drop = high > low ? high - low : 0.0;
-      }
-      break;
-  }
-  const double impact_speed = std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed;
-  const PairShape shape{smallest, 0.25 * smallest};
-  return std::visit(
-      [&](const auto& law) {
-        const double cutoff = law.cutoff_ratio() * shape.sigma;
-        const double r_impact = separation_where([&](double r) { return law.energy(r, shape); }, cutoff,
-                                                 0.5 * effective_mass * impact_speed * impact_speed);
-        const double r_load = separation_where([&](double r) { return law.force(r, shape); }, cutoff, s.design_load);
-        const double k_max = std::max(law.stiffness(r_impact, shape), law.stiffness(r_load, shape));
-        const double limit = s.stability_factor * std::sqrt(effective_mass / k_max);
-        if (detail)
-          *detail = fmt::format(
-              "stiffest contact: k_N = {:.4g} (impact at {:.3g} \u221a(g\u03c3) reaches k_N = {:.4g}; the design load "
-              "time.design_load = {} mg reaches k_N = {:.4g}), m_eff = {:.4g}; limit = time.stability_factor ({}) "
-              "\u00d7 \u221a(m_eff/k_N) = {:.4g}",
-              k_max, impact_speed, law.stiffness(r_impact, shape), s.design_load, law.stiffness(r_load, shape),
-              effective_mass, s.stability_factor, limit);
-        return limit;
-      },
-      s.law);
 }
 
 template class Engine<2>;

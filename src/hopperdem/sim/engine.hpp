@@ -45,15 +45,15 @@ struct ContactRecord {
 
 // The run's container, and its neighbour grid (which refuses a grid too large to index).
 template <int D>
-Container<D> build_container(const Settings& settings);
+Container<D> build_container(const EngineSettings& settings);
 template <int D>
-void configure_neighbor_grid(NeighborList<D>& list, const Settings& settings, const Container<D>& container);
+void configure_neighbor_grid(NeighborList<D>& list, const EngineSettings& settings, const Container<D>& container);
 
 template <int D>
 class Engine {
 public:
   // Spread over the ranks of `comm` (one rank: all particles here).
-  explicit Engine(const Settings& settings, const Communicator& comm = Communicator::world());
+  explicit Engine(const EngineSettings& settings, const Communicator& comm = Communicator::world());
 
   // Adds a particle at rest from contacts (gravity is its first force) with the id and the
   // mixture's species given, inserted now unless `inserted` says when (a particle moved).
@@ -74,7 +74,7 @@ public:
   void transfer(Archive& archive);
 
   // --- state ---
-  const Settings& settings() const { return settings_; }
+  const EngineSettings& settings() const { return settings_; }
   const Particles<D>& particles() const { return particles_; }
   Particles<D>& particles() { return particles_; }
   const Container<D>& container() const { return container_; }
@@ -166,7 +166,7 @@ private:
   std::vector<typename NeighborList<D>::Carried> live_histories() const;
   void restart_spread(const std::vector<typename NeighborList<D>::Carried>& histories);
 
-  Settings settings_;
+  EngineSettings settings_;  // its part only: nothing of filling, outputs or measurements
   Container<D> container_;
   Domain<D> domain_;
   Particles<D> particles_;
@@ -216,10 +216,5 @@ private:
   std::uint64_t damping_limited_total_ = 0;
   StageTimes stage_times_;
 };
-
-// Largest stable Δt for these settings (SPEC §5 and PHYSICS §4): stability_factor ·
-// √(m_eff/k_max), with k_max the stiffness at the larger of the design load and the
-// overlap an impact at the fastest expected speed reaches. `detail` receives how.
-double time_step_limit(const Settings& settings, std::string* detail = nullptr);
 
 }  // namespace hopperdem

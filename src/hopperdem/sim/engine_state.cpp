@@ -255,13 +255,13 @@ void Engine<D>::check_health() const {
         "The integration has blown up; the usual cause is a time step too large for the contact stiffness "
         "reached (time.step = {}, limit {:.3g}); try a smaller time.step or a softer law.",
         time_, step_count_, p.id[fast], finite ? "moves absurdly fast" : "has a non-finite position or velocity",
-        std::sqrt(speed2), settings_.max_speed, settings_.step, time_step_limit(settings_));
+        std::sqrt(speed2), settings_.max_speed, settings_.step, settings_.step_limit);
   } else if (escaped < n) {
     failure = fmt::format(
         "run stopped at t = {:.4f} (step {}): particle {} escaped the walls at ({:.3f}). The contact forces were too "
         "weak or the time step too large to hold it (time.step = {}, limit {:.3g}).",
         time_, step_count_, p.id[escaped], fmt::join(p.position[escaped].c, ", "), settings_.step,
-        time_step_limit(settings_));
+        settings_.step_limit);
   }
   // A blow-up on one rank stops every rank, each with the messages of all that failed.
   const Communicator& comm = domain_.comm();

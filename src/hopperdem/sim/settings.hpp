@@ -1,7 +1,7 @@
 #pragma once
-// Everything a run needs, as plain data. Filled and validated from a scenario file by
-// session/scenario (whose registry holds each setting's key path, unit, meaning and default);
-// tests and benchmarks may fill it directly.
+// Everything a run needs, as plain data, in four parts by who reads them. Filled and validated
+// from a scenario file by session/scenario (whose registry holds each setting's key path, unit,
+// meaning, default and field); tests and benchmarks may fill it directly.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -63,16 +63,18 @@ struct ClogSettings {
   int clogs = 0;                  // end the run after this many clogs; 0: at t_stop
 };
 
-struct Settings {
+// The settings by who reads them. The engine holds only its part (EngineSettings); the
+// experiment, the outputs and the measurements read theirs from the whole Settings. Each plain
+// setting's scenario default and key are in the registry (session/settings.cpp); the
+// initialisers here are the defaults of code that fills Settings by hand (tests, benchmarks).
+
+// The engine's: the particles' world, the contact, the walls, the integration, the neighbours.
+struct EngineSettings {
   int dimension = 3;
-  std::uint64_t seed = 1;
   int threads = 1;  // OpenMP threads; 0: every core
   bool vector_pass = true;  // particle–particle forces a vector of contacts at a time (same bits as one at a time)
   std::vector<double> gravity;  // resolved to dimension components
-
-  // particles
-  int count = 8000;
-  SizeDistribution sizes;  // diameters: SPEC's uniform δ (0.1), a discrete mixture, or a lognormal
+  double max_speed = 100.0;  // a particle faster than this stops the run
 
   // container
   ContainerKind container = ContainerKind::hopper;
@@ -81,10 +83,6 @@ struct Settings {
   MeshShape mesh_shape;                    // container mesh: the built-in surfaces, if any
   std::vector<MeshSurface> mesh_surfaces;  // container mesh (3D): the built-in's, then the files'
   double feature_angle = 15.0;             // degrees: a mesh's edges folded less are smooth
-  // A mesh's gate slides out at t_open at this speed along this unit direction (0: it is
-  // removed at once, as the analytic hoppers' gate).
-  double gate_speed = 0.0;
-  std::vector<double> gate_direction{1.0, 0.0, 0.0};
 
   // contact
   NormalLaw law = ContinuousLaw{};
@@ -95,17 +93,7 @@ struct Settings {
   std::vector<MaterialPair> surface_pairs;
   ContactConventions conventions;
 
-  // time
-  double step = 0.001;
-  double open = 50.0;
-  double stop = 75.0;
-  double stability_factor = 0.3;  // Δt ≤ factor·√(m_eff/k_max)
-  double design_load = 250.0;     // largest static contact load the step check allows for, mg
-
-  FillSettings fill;
-
-  // outlet
-  double removal_depth = 3.0;
+  double step = 0.001;  // Δt
 
   // neighbour search
   double skin = 0.3;
@@ -113,11 +101,35 @@ struct Settings {
   // over MPI ranks: the slabs are re-cut at a rebuild once the largest work of a rank (its
   // particles and their contact-list entries) exceeds the mean by this factor
   double rebalance_threshold = 1.1;
+  // The neighbour grid's vertical reach besides the walls', which the experiment knows
+  // (engine_settings in sim/simulation.hpp): the lowest a particle goes (below the outlet, to
+  // its removal depth) and the highest one starts (a lattice release's top; 0: the walls').
+  double grid_bottom = -5.0;
+  double grid_top = 0.0;
+  // The time-step check's limit (sim/time_step.hpp), for the health check's message.
+  double step_limit = 0.0;
+};
 
-  // run control
-  double max_speed = 100.0;  // a particle faster than this stops the run
+// The experiment's (Simulation<D>): filling, the gate, the outlet, clogging, the times.
+struct ExperimentSettings {
+  std::uint64_t seed = 1;
+  int count = 8000;
+  SizeDistribution sizes;  // diameters: SPEC's uniform δ (0.1), a discrete mixture, or a lognormal
+  // A mesh's gate slides out at t_open at this speed along this unit direction (0: it is
+  // removed at once, as the analytic hoppers' gate).
+  double gate_speed = 0.0;
+  std::vector<double> gate_direction{1.0, 0.0, 0.0};
+  double open = 50.0;
+  double stop = 75.0;
+  double stability_factor = 0.3;  // Δt ≤ factor·√(m_eff/k_max)
+  double design_load = 250.0;     // largest static contact load the step check allows for, mg
+  FillSettings fill;
+  double removal_depth = 3.0;  // below the outlet, a particle leaves the run
+  ClogSettings clogging;
+};
 
-  // output
+// The outputs' (session/run.*).
+struct OutputSettings {
   double timeseries_interval = 0.1;
   std::vector<double> snapshot_times;
   double snapshot_interval = 0.0;  // 0: only the listed times
@@ -126,21 +138,22 @@ struct Settings {
   double rate_end_fraction = 0.85; // ... and ends when this fraction of the mass has left
   double progress_interval = 0.5;  // wall seconds between progress lines
   bool contact_csv = true;         // contact list beside each CSV snapshot
+};
 
-  // measurement (SPEC §6)
+// The measurements' and the theory's (measure/, SPEC §6, PHYSICS §1).
+struct MeasureSettings {
   double wall_element = 2.0;                 // wall element length along the wall
   std::vector<double> static_window{-2, 0};  // relative to t_open
   std::vector<double> dynamic_window{1, 3};  // relative to t_open
   double slice_thickness = 2.0;
   double region_lateral = 4.0, region_bottom = 2.0, region_top = 9.0;  // packing / histogram region
-
   FieldSettings fields;
-  ClogSettings clogging;
-
-  // theory (PHYSICS §1)
   double beverloo_coefficient = 0.58;
   double beverloo_k = 1.4;
   double rose_tanaka_beta = 45.0;  // degrees
 };
+
+// A whole run's.
+struct Settings : EngineSettings, ExperimentSettings, OutputSettings, MeasureSettings {};
 
 }  // namespace hopperdem

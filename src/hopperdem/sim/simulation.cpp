@@ -1,4 +1,5 @@
 #include "hopperdem/sim/simulation.hpp"
+#include "hopperdem/sim/time_step.hpp"
 
 #include <fmt/format.h>
 
@@ -34,9 +35,17 @@ double seconds_since(Clock::time_point start) {
 
 }  // namespace
 
+EngineSettings engine_settings(const Settings& s) {
+  EngineSettings engine = s;  // the engine's part
+  engine.grid_bottom = -s.removal_depth - 2.0;
+  engine.grid_top = s.fill.method == FillMethod::lattice ? lattice_top_height(s) : 0.0;
+  engine.step_limit = time_step_limit(s);
+  return engine;
+}
+
 template <int D>
 Simulation<D>::Simulation(const Settings& settings, io::ArchiveReader* state, const Communicator& comm)
-    : settings_(settings), engine_(settings, comm), random_(settings.seed) {
+    : settings_(settings), engine_(engine_settings(settings), comm), random_(settings.seed) {
   if (state) {
     transfer(*state);
     return;

@@ -41,6 +41,10 @@ struct ClogEvent {
 // What the outputs read of a run at one moment: on one rank the simulation's own arrays; over
 // MPI ranks every rank's particles (not ghosts) and contacts gathered on rank 0, in rank order
 // (the other ranks get none), and the counters of all ranks.
+// The engine's part of a run's settings, with what only the experiment knows of the neighbour
+// grid's reach: the outlet's removal depth below, a lattice release's top above.
+EngineSettings engine_settings(const Settings& settings);
+
 template <int D>
 struct OutputState {
   double time_now;

@@ -1,0 +1,68 @@
+#include "hopperdem/sim/time_step.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "hopperdem/contact/normal_laws.hpp"
+#include "hopperdem/math/vec.hpp"
+
+namespace hopperdem {
+
+double lattice_top_height(const Settings& s) {
+  const double width = s.container == ContainerKind::hopper ? s.hopper.diameter : s.box.width;
+  const double per_layer = std::pow(std::max(1.0, std::floor(width / s.fill.lattice_spacing)), s.dimension - 1);
+  return s.fill.lattice_bottom + s.fill.lattice_spacing * (s.count / per_layer + 2);
+}
+
+double time_step_limit(const Settings& s, std::string* detail) {
+  const int d = s.dimension;
+  const double smallest = s.sizes.smallest();
+  const double mass = d == 2 ? smallest * smallest : smallest * smallest * smallest;
+  const double effective_mass = 0.5 * mass;  // two of the smallest particles
+  const double random_speed = std::sqrt(static_cast<double>(d)) * s.fill.random_speed;
+  // The highest fall before the first impact: the insertion slab, the lattice's top layer,
+  // or (particles from a file) the container's height.
+  double drop = 0.0;
+  switch (s.fill.method) {
+    case FillMethod::gradual:
+      drop = s.fill.slab == SlabPlacement::surface ? s.fill.gap + s.fill.thickness + 1.0
+                                                   : (s.container == ContainerKind::hopper ? s.hopper.height
+                                                                                          : s.box.height);
+      break;
+    case FillMethod::lattice: drop = lattice_top_height(s); break;
+    case FillMethod::file:
+    case FillMethod::none:
+      drop = s.container == ContainerKind::hopper ? s.hopper.height : s.box.height;
+      if (s.container == ContainerKind::mesh) {  // from the lowest corner to the highest
+        double low = INFINITY, high = -INFINITY;
+        for (const MeshSurface& surface : s.mesh_surfaces)
+          for (const Vec3& x : surface.mesh.vertices) low = std::min(low, x[2]), high = std::max(high, x[2]);
+        drop = high > low ? high - low : 0.0;
+      }
+      break;
+  }
+  const double impact_speed = std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed;
+  const PairShape shape{smallest, 0.25 * smallest};
+  return std::visit(
+      [&](const auto& law) {
+        const double cutoff = law.cutoff_ratio() * shape.sigma;
+        const double r_impact = separation_where([&](double r) { return law.energy(r, shape); }, cutoff,
+                                                 0.5 * effective_mass * impact_speed * impact_speed);
+        const double r_load = separation_where([&](double r) { return law.force(r, shape); }, cutoff, s.design_load);
+        const double k_max = std::max(law.stiffness(r_impact, shape), law.stiffness(r_load, shape));
+        const double limit = s.stability_factor * std::sqrt(effective_mass / k_max);
+        if (detail)
+          *detail = fmt::format(
+              "stiffest contact: k_N = {:.4g} (impact at {:.3g} \u221a(g\u03c3) reaches k_N = {:.4g}; the design load "
+              "time.design_load = {} mg reaches k_N = {:.4g}), m_eff = {:.4g}; limit = time.stability_factor ({}) "
+              "\u00d7 \u221a(m_eff/k_N) = {:.4g}",
+              k_max, impact_speed, law.stiffness(r_impact, shape), s.design_load, law.stiffness(r_load, shape),
+              effective_mass, s.stability_factor, limit);
+        return limit;
+      },
+      s.law);
+}
+
+}  // namespace hopperdem

@@ -1,0 +1,18 @@
+#pragma once
+// What the run's filling means for the time step: the highest fall before a particle's first
+// impact, and the largest stable Δt (the scenario's check; the engine's health message).
+#include <string>
+
+#include "hopperdem/sim/settings.hpp"
+
+namespace hopperdem {
+
+// Height of the top layer of the en-masse lattice (fill.method = "lattice"), roughly.
+double lattice_top_height(const Settings& s);
+
+// Largest stable Δt for these settings (SPEC §5 and PHYSICS §4): stability_factor ·
+// √(m_eff/k_max), with k_max the stiffness at the larger of the design load and the
+// overlap an impact at the fastest expected speed reaches. `detail` receives how.
+double time_step_limit(const Settings& settings, std::string* detail = nullptr);
+
+}  // namespace hopperdem
