@@ -80,6 +80,8 @@ Engine<D>::Engine(const EngineSettings& settings, const Communicator& comm)
   if (wall_materials_.size() > 255) throw InputError("more than 255 distinct wall materials");
   wall_batches_.resize(threads_ * wall_materials_.size());
   configure_neighbor_grid(neighbors_, settings, container_);
+  // The container holds the walls now; the triangles they were built from are the experiment's.
+  settings_.mesh_surfaces = {};
 }
 
 template <int D>

@@ -74,6 +74,7 @@ public:
   void transfer(Archive& archive);
 
   // --- state ---
+  // Its settings, but for the mesh surfaces' triangles: container() holds the walls built from them.
   const EngineSettings& settings() const { return settings_; }
   const Particles<D>& particles() const { return particles_; }
   Particles<D>& particles() { return particles_; }
