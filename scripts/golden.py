@@ -2,8 +2,12 @@
 """The golden set: a refactor proves it changed no output by running these cases with the binary
 before and after and comparing the folders byte for byte.
 
-    scripts/golden.py record OUT [--build build]   # run every case into OUT/<case>/
+    scripts/golden.py record OUT [--build build] [--threads N] [--resume]  # every case into OUT/<case>/
     scripts/golden.py compare REFERENCE CANDIDATE  # exit 1 and name each file that differs
+
+--threads sets simulation.threads of every case but the MPI one (default 2); --resume stops each
+command-line case with SIGINT at its third snapshot and goes on with `hopperdem resume`, so the
+compare shows that a resumed run is the run that never stopped.
 
 Every file is compared byte for byte except summary.json (compared as JSON without its wall-clock
 `performance` block) and run.json (without the wall-clock and host fields, and without "container", which is new); walls.vtp
@@ -17,8 +21,10 @@ import json
 import os
 import pathlib
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 SNAPSHOTS = ["output.snapshot_csv=true", "output.snapshot_interval=1", "output.timeseries_interval=0.1"]
@@ -62,7 +68,20 @@ def run(command, log):
         sys.exit(f"golden: {' '.join(map(str, command))} failed (exit {result.returncode}); see {log}")
 
 
-def record(out, build):
+def run_interrupted(binary, arguments, directory, log):
+    """The run stopped by SIGINT once its third snapshot is written, then resumed to its end."""
+    with open(log, "w") as out:
+        process = subprocess.Popen([binary, *arguments], stdout=out, stderr=subprocess.STDOUT, cwd=ROOT)
+        while process.poll() is None and not (directory / "snapshots" / "snapshot_00003.vtp").exists():
+            time.sleep(0.005)
+        process.send_signal(signal.SIGINT)
+        process.wait()
+    if not (directory / "checkpoint.bin").exists():
+        sys.exit(f"golden: {directory.name} ended before it could be interrupted; see {log}")
+    run([binary, "resume", directory, "--quiet", "--no-plot", "--checkpoint-every", "off"], log.with_suffix(".resume.log"))
+
+
+def record(out, build, threads, resume):
     binary = (ROOT / build / "hopperdem").resolve()
     out = pathlib.Path(out).resolve()
     if out.exists():
@@ -70,10 +89,14 @@ def record(out, build):
     out.mkdir(parents=True)
     common = ["--quiet", "--no-plot", "--checkpoint-every", "off"]
     sets = lambda settings: [a for s in settings + SNAPSHOTS for a in ("--set", s)]
+    threaded = f"simulation.threads={threads}"
     for name, (scenario, settings) in CASES.items():
         print(f"golden: {name}", flush=True)
-        run([binary, "run", scenario, "--out", out / name, *common, *sets(settings + ["simulation.threads=2"])],
-            out / f"{name}.log")
+        arguments = ["run", scenario, "--out", out / name, *common, *sets(settings + [threaded])]
+        if resume:
+            run_interrupted(binary, arguments, out / name, out / f"{name}.log")
+        else:
+            run([binary, *arguments], out / f"{name}.log")
     name, scenario, settings = MPI_CASE
     print(f"golden: {name}", flush=True)
     run(["mpirun", "--oversubscribe", "--allow-run-as-root", "-np", "2", binary, "run", scenario, "--out",
@@ -82,8 +105,8 @@ def record(out, build):
     env_path = str((ROOT / build / "python").resolve())
     os.environ["PYTHONPATH"] = env_path + os.pathsep + os.environ.get("PYTHONPATH", "")
     run(["/usr/bin/python3", "-c", PYTHON_CASE, "examples/paper-2d-ff.toml", str(out / "python"),
-         "particles.count=300", "hopper.height=40", "fill.rate=80", "time.open=4", "time.stop=6",
-         "simulation.threads=2", *SNAPSHOTS], out / "python.log")
+         "particles.count=300", "hopper.height=40", "fill.rate=80", "time.open=4", "time.stop=6", threaded,
+         *SNAPSHOTS], out / "python.log")
 
 
 def comparable_json(path, name):
@@ -92,7 +115,7 @@ def comparable_json(path, name):
         data.pop("performance", None)
         data.pop("resumed_at", None)
     if name == "run.json":
-        for key in ("started", "finished", "host", "wall_seconds", "command", "output", "container"):
+        for key in ("started", "container"):  # the wall-clock start; the measures, new in issue 26
             data.pop(key, None)
     return json.dumps(data, indent=1, sort_keys=True)
 
@@ -129,12 +152,14 @@ def main():
     rec = commands.add_parser("record", help="run the golden set into OUT")
     rec.add_argument("out")
     rec.add_argument("--build", default="build", help="the build folder whose hopperdem and python module run")
+    rec.add_argument("--threads", type=int, default=2, help="simulation.threads of every case but the MPI one")
+    rec.add_argument("--resume", action="store_true", help="interrupt each command-line case and resume it")
     cmp = commands.add_parser("compare", help="compare two recorded golden sets")
     cmp.add_argument("reference")
     cmp.add_argument("candidate")
     args = parser.parse_args()
     if args.command == "record":
-        record(args.out, args.build)
+        record(args.out, args.build, args.threads, args.resume)
         return 0
     return compare(args.reference, args.candidate)
 

@@ -15,18 +15,17 @@ import numpy as np
 from .reader import Run, vtp_array
 
 
-def measure(run: Run, key: str, default=None):
-    """A measure of the container: run.json's container[KEY], else summary.json's hopper[KEY],
-    else the resolved setting hopper.KEY."""
-    for value in (run.container.get(key), run.get("hopper", key), run.setting("hopper", key)):
+def measure(run: Run, key: str, default=None, container_key: str | None = None):
+    """A measure of the container: run.json's container[CONTAINER_KEY] (default KEY), else
+    summary.json's hopper[KEY], else the resolved setting hopper.KEY."""
+    for value in (run.container.get(container_key or key), run.get("hopper", key), run.setting("hopper", key)):
         if value is not None:
             return value
     return default
 
 
 def orifice(run: Run, default=None):
-    value = run.container.get("orifice_width")
-    return value if value is not None else measure(run, "orifice", default)
+    return measure(run, "orifice", default, container_key="orifice_width")
 
 
 def half_angle(run: Run) -> float:
