@@ -11,6 +11,7 @@ add_executable(hopperdem_tests
   test_dynamics.cpp
   test_rolling.cpp
   test_cohesion.cpp
+  test_periodic.cpp
   test_mesh.cpp
   test_mesh_volume.cpp
   test_neighbors_geometry.cpp

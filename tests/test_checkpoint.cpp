@@ -28,8 +28,16 @@ namespace fs = std::filesystem;
 // beside δ_t, in the pair list and the wall histories).
 // kLiquidBridges: the 3D hopper with liquid bridges (a bond beside δ_t, holding beyond touch);
 // kJkr: the 2D hopper with JKR adhesion on the Hertz law.
-constexpr int kSlidingGate = 4, kRollingSpring = 5, kLiquidBridges = 6, kJkr = 7;
+// kPeriodicSlot: a wedge of periodic depth (its images and their pairs across the seam).
+constexpr int kSlidingGate = 4, kRollingSpring = 5, kLiquidBridges = 6, kJkr = 7, kPeriodicSlot = 8;
 std::string scenario_text(int dimension) {
+  if (dimension == kPeriodicSlot)
+    return "[simulation]\ndimension = 3\nseed = 5\n[particles]\ncount = 150\n"
+           "[container]\nkind = \"mesh\"\n[mesh]\nshape = \"wedge\"\ndepth = 5\n[periodic]\ny = true\n"
+           "[hopper]\ndiameter = 8\norifice = 4\nhalf_angle = 30\nheight = 14\n[time]\nopen = 3\nstop = 5\n"
+           "[fill]\nrate = 150\ninitial_speed = 3\n"
+           "[measure]\nstatic_window = [-0.5, 0]\ndynamic_window = [0.5, 1.5]\n"
+           "[output]\nsnapshot_interval = 1\nsnapshot_csv = true\ncontact_csv = true\ntimeseries_interval = 0.05\n";
   if (dimension == kLiquidBridges)
     return scenario_text(3) +
            "[contact]\ncohesion = \"liquid_bridge\"\nbridge_volume = 0.002\nsurface_tension = 0.3\n"
@@ -155,6 +163,8 @@ INSTANTIATE_TEST_SUITE_P(Mesh, Resume, ::testing::Values(kSlidingGate),
                          [](const auto&) { return std::string("SlidingGate"); });
 INSTANTIATE_TEST_SUITE_P(Rolling, Resume, ::testing::Values(kRollingSpring),
                          [](const auto&) { return std::string("RollingSpring"); });
+INSTANTIATE_TEST_SUITE_P(Periodic, Resume, ::testing::Values(kPeriodicSlot),
+                         [](const auto&) { return std::string("Slot"); });
 INSTANTIATE_TEST_SUITE_P(Cohesion, Resume, ::testing::Values(kLiquidBridges, kJkr),
                          [](const auto& info) { return std::string(info.param == kJkr ? "Jkr" : "LiquidBridges"); });
 

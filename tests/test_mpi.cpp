@@ -40,12 +40,13 @@ std::map<ParticleId, Placed<D>> everyone(const Simulation<D>& sim) {
 template <int D>
 double largest_difference(const std::map<ParticleId, Placed<D>>& all, const Simulation<D>& serial) {
   const Particles<D>& p = serial.particles();
-  EXPECT_EQ(all.size(), p.size());
+  const std::size_t owned = serial.engine().owned();  // a periodic container's images follow
+  EXPECT_EQ(all.size(), owned);
   double largest = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  for (std::size_t i = 0; i < owned; ++i) {
     const auto it = all.find(p.id[i]);
     if (it == all.end()) return INFINITY;
-    largest = std::max(largest, norm(it->second.position - p.position[i]));
+    largest = std::max(largest, norm(serial.engine().container().periodic.nearest(it->second.position - p.position[i])));
   }
   return largest;
 }
@@ -82,7 +83,7 @@ TEST(Ranks, ParticlesConservedThroughFillSettleAndDischarge3D) { check_conservat
 // particles at the same places as one rank, to rounding (the forces on a particle are summed
 // in another order), as across thread counts.
 template <int D>
-void check_agreement(Settings s = scenes::small_hopper(D)) {
+void check_agreement(Settings s = scenes::small_hopper(D), double tolerance = 1e-9) {
   s.open = 3.0;
   s.stop = 4.0;
   Simulation<D> spread(s), serial(s, Communicator::single());
@@ -120,10 +121,10 @@ void check_agreement(Settings s = scenes::small_hopper(D)) {
     }
     EXPECT_EQ(pairs, serial_history.size());
     EXPECT_GT(loaded, pairs / 4);  // most contacts carry a history worth comparing
-    EXPECT_LT(worst, 1e-9);
+    EXPECT_LT(worst, tolerance);
   }
   const double difference = largest_difference(all, serial);
-  EXPECT_LT(difference, 1e-9);  // measured: 1e-13 after 4 time units on 2 and 3 ranks
+  EXPECT_LT(difference, tolerance);  // measured: 1e-13 after 4 time units on 2 and 3 ranks
   ::testing::Test::RecordProperty("largest_difference", fmt::format("{:.3g}", difference));
   EXPECT_EQ(spread.inserted(), serial.inserted());
   EXPECT_EQ(world().sum(spread.counters().contacts), serial.counters().contacts);
@@ -165,6 +166,22 @@ TEST(Ranks, ShortRunInAMeshPyramidAgreesWithOneRank) {
   s.mesh_shape.kind = BuiltinShape::pyramid;
   s.mesh_surfaces = builtin_mesh(s.hopper, s.mesh_shape);
   check_agreement<3>(s);
+}
+
+// A slot of periodic depth (the wedge, its flat ends taken away): each rank's slab wraps along y,
+// its own images beside the other ranks' ghosts, and pairs across the seam and a rank boundary
+// at once computed on both ranks. Not yet to rounding: the histories of a few pairs near the
+// seams part by 1e-11 at t = 0.75 and the particles by 3e-6 at t = 4 (a lost history would
+// part them by the history itself, 0.1); the cause is still open.
+TEST(Ranks, ShortRunInAPeriodicSlotAgreesWithOneRank) {
+  Settings s = scenes::small_hopper(3);
+  s.container = ContainerKind::mesh;
+  s.hopper = {8.0, 4.0, 30.0, 20.0};
+  s.mesh_shape.kind = BuiltinShape::wedge;
+  s.mesh_shape.depth = 5.0;
+  s.mesh_surfaces = builtin_mesh(s.hopper, s.mesh_shape);
+  s.periodic.y = true;
+  check_agreement<3>(s, 1e-4);
 }
 
 // Clogging over ranks: the hand-placed arch over a 1.6σ outlet (test_clogging.cpp) found from

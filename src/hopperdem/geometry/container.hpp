@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "hopperdem/geometry/container_geometry.hpp"
+#include "hopperdem/geometry/periodic.hpp"
 #include "hopperdem/geometry/section_profile.hpp"
 #include "hopperdem/geometry/walls.hpp"
 
@@ -22,6 +23,8 @@ struct Container {
   // Mesh: the cross-sections of the region inside the walls (granular_sections in mesh.hpp),
   // computed once when it is built; the analytic shapes' measures are formulas.
   SectionProfile sections;
+  // Periodic along some horizontal axes (make_periodic): the period is the walls' extent there.
+  Periodicity<D> periodic;
 
   // The outlet plane is height 0 (a mesh's surfaces leave it open where the orifice is).
   bool has_outlet() const { return kind != ContainerKind::box; }
@@ -48,5 +51,12 @@ template <int D>
 Container<D> build_hopper(const HopperShape& shape);
 template <int D>
 Container<D> build_box(const BoxShape& shape);
+
+// The container periodic along `axes` (a box or a mesh; session/scenario refuses a hopper's):
+// the period along each is the walls' extent, and the walls that lie in a boundary plane across
+// it (a box's side walls, a wedge's flat ends) are taken away, the particles meeting their
+// images there instead.
+template <int D>
+void make_periodic(Container<D>& container, const PeriodicAxes& axes);
 
 }  // namespace hopperdem

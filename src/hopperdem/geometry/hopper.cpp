@@ -95,13 +95,13 @@ bool Container<D>::contains(const Vec<D>& x, double tolerance) const {
   if (kind == ContainerKind::mesh) {  // across, the walls' bounding box; open above and below
     if (h < 0.0) return true;          // below the outlet: discharged, falling to removal
     for (int k = 0; k < D - 1; ++k)
-      if (x[k] < lower[k] - tolerance || x[k] > upper[k] + tolerance) return false;
+      if (!periodic.along[k] && (x[k] < lower[k] - tolerance || x[k] > upper[k] + tolerance)) return false;
     return true;
   }
   if (kind == ContainerKind::box) {
     if (h < -tolerance) return false;
     for (int k = 0; k < D - 1; ++k)
-      if (std::abs(x[k]) > 0.5 * (k == 0 ? box.width : box.depth) + tolerance) return false;
+      if (!periodic.along[k] && std::abs(x[k]) > 0.5 * (k == 0 ? box.width : box.depth) + tolerance) return false;
     return true;
   }
   if (h < 0.0) return true;  // below the outlet: discharged, falling to removal
@@ -110,6 +110,30 @@ bool Container<D>::contains(const Vec<D>& x, double tolerance) const {
   const double limit = half_width_at(std::min(h, geometry.height)) + tolerance;
   return lateral2 <= limit * limit;
 }
+
+template <int D>
+void make_periodic(Container<D>& c, const PeriodicAxes& axes) {
+  for (int k = 0; k < D - 1; ++k) {
+    if (!axes.along(k)) continue;
+    c.periodic.along[k] = true;
+    c.periodic.lower[k] = c.lower[k];
+    c.periodic.period[k] = c.upper[k] - c.lower[k];
+  }
+  // A wall in a boundary plane: all of it at the lower or the upper end of a periodic axis.
+  auto on_seam = [&](const WallPatch<D>& patch) {
+    const Bounds<D> b = patch.bounds();
+    for (int k = 0; k < D - 1; ++k) {
+      if (!c.periodic.along[k]) continue;
+      const double tolerance = 1e-9 * c.periodic.period[k];
+      for (const double end : {c.lower[k], c.upper[k]})
+        if (std::abs(b.lower[k] - end) <= tolerance && std::abs(b.upper[k] - end) <= tolerance) return true;
+    }
+    return false;
+  };
+  std::erase_if(c.patches, on_seam);
+}
+template void make_periodic(Container<2>&, const PeriodicAxes&);
+template void make_periodic(Container<3>&, const PeriodicAxes&);
 
 template struct Container<2>;
 template struct Container<3>;

@@ -267,6 +267,12 @@ ContainerGeometry mesh_geometry(const HopperShape& hopper, const MeshShape& shap
 }
 
 SlabWalls::SlabWalls(const Container<3>& container, double low, double high, double margin) {
+  // The ray's direction is horizontal and generic (1 radian from x), so that it passes through
+  // no corner or edge of a mesh built on a grid or a circle, where a crossing would count twice;
+  // across a periodic axis it would leave through the open boundary: then along the other axis.
+  const bool x = container.periodic.along[0], y = container.periodic.along[1];
+  direction_ = x && y ? Vec3{} : x ? Vec3{{0.0, 1.0, 0.0}} : y ? Vec3{{1.0, 0.0, 0.0}}
+                                                                  : Vec3{{std::cos(1.0), std::sin(1.0), 0.0}};
   for (const WallPatch<3>& patch : container.patches) {
     const auto* triangle = std::get_if<Triangle>(&patch.shape);
     if (!patch.active || !triangle) continue;
@@ -291,15 +297,13 @@ bool ray_meets(const Triangle& t, const Vec3& x, const Vec3& direction) {
 }  // namespace
 
 bool SlabWalls::admits(const Vec3& x, double clearance) const {
-  // The ray's direction is horizontal and generic (1 radian from x), so that it passes through
-  // no corner or edge of a mesh built on a grid or a circle, where a crossing would count twice.
-  const Vec3 direction{{std::cos(1.0), std::sin(1.0), 0.0}};
+  const bool open_across = norm2(direction_) == 0.0;  // periodic along x and y: inside everywhere
   bool inside = false;
   for (const Triangle& t : triangles_) {
     if (norm2(t.nearest(x) - x) < clearance * clearance) return false;
-    if (ray_meets(t, x, direction)) inside = !inside;
+    if (!open_across && ray_meets(t, x, direction_)) inside = !inside;
   }
-  return inside;
+  return inside || open_across;
 }
 
 std::string outlet_problem(const Container<3>& container) {

@@ -83,6 +83,7 @@ class SlabWalls {
 
  private:
   std::vector<Triangle> triangles_;
+  Vec3 direction_{};  // of the ray that counts the walls crossed (zero: periodic both ways)
 };
 
 // What is wrong with a mesh container's outlet (session/scenario refuses such a mesh), or "": the

@@ -37,6 +37,18 @@ struct PairKey {
   friend bool operator==(const PairKey&, const PairKey&) = default;
 };
 
+// Where a periodic container's images lie among the particles (sim/domain.hpp): slots from
+// `first` on, each an image of particle `source[slot - first]`; the first `owned` particles are
+// this rank's. None by default.
+struct ImageSlots {
+  std::size_t first = SIZE_MAX;
+  std::size_t owned = SIZE_MAX;
+  const std::uint32_t* source = nullptr;
+  bool image(std::size_t slot) const { return slot >= first; }
+  // A slot whose pairs this rank lists: its own particles' and their images'.
+  bool lists(std::size_t slot) const { return slot < owned || (slot >= first && source[slot - first] < owned); }
+};
+
 template <int D>
 class NeighborList {
 public:
@@ -286,12 +298,16 @@ public:
         archive.fail(bonds_ ? "no bonds, which contact.cohesion keeps (saved with another cohesion model?)"
                             : "bonds, which this contact.cohesion does not keep (saved with another cohesion model?)");
       if (valid_ && reference_.size() != particle_count) archive.fail("neighbour reference positions do not match the particles");
-      for (const Pair& pair : pairs_)
-        if (pair.i >= particle_count || pair.j >= particle_count) archive.fail("a pair of particles that do not exist");
+      // A list waiting for its rebuild (particles were added since, and a periodic container's
+      // images dropped) may name slots that are gone: its next step reads only its histories.
+      if (valid_)
+        for (const Pair& pair : pairs_)
+          if (pair.i >= particle_count || pair.j >= particle_count) archive.fail("a pair of particles that do not exist");
       // Every entry with a history joins, near or not: none is lost.
-      find_contact_entries(particles, 1, [&](std::size_t k) {
+      auto with_history = [&](std::size_t k) {
         return norm2(history[k]) > 0.0 || (rolling_ && spin_norm2(rolling[k]) > 0.0) || (bonds_ && bond[k] > 0.0);
-      });
+      };
+      find_contact_entries<true>(particles, 1, with_history, valid_);
       for (std::size_t c = 0; c < contact_entry_.size(); ++c) {
         contact_history_[c] = history[contact_entry_[c]];
         if (rolling_) contact_rolling_[c] = rolling[contact_entry_[c]];
@@ -319,10 +335,13 @@ private:
 
   // The contact list anew (histories left for the caller): the pair-list entries within their
   // cut-off plus the contact skin, or that `also(entry)` asks for, in entry order.
-  template <class Also>
-  void find_contact_entries(const Particles<D>& p, int threads, Also&& also) {
+  // (`near = false`: only those `also` asks for, the slots not read.)
+  template <bool kMayBeFar = false, class Also>
+  void find_contact_entries(const Particles<D>& p, int threads, Also&& also, bool near = true) {
     const double thin = contact_skin();
     select_in_order(pairs_.size(), threads, thread_entries_, contact_entry_, [&](std::size_t k) {
+      if constexpr (kMayBeFar)
+        if (!near) return static_cast<int>(also(k));
       const auto [i, j] = pairs_[k];
       const double reach = cutoff_ratio_ * 0.5 * (p.diameter[i] + p.diameter[j]) + thin + bond_reach_;
       return (norm2(p.position[j] - p.position[i]) < reach * reach) | also(k);
@@ -351,8 +370,11 @@ public:
   // thread searches a contiguous range of particles and the ranges are joined in order, so
   // the list is the same for any thread count.
   // Only pairs with one of the first `owned` particles are listed: the others are ghosts, and
-  // a pair of two ghosts is another rank's.
-  void rebuild(const Particles<D>& p, double cutoff_ratio, int threads = 1, std::size_t owned = SIZE_MAX) {
+  // a pair of two ghosts is another rank's. With periodic images, also the pairs of an image of
+  // an owned particle; a pair across the seam is listed once, as the particle of lower id with
+  // the image of the other (its force on the image goes to that image's particle).
+  void rebuild(const Particles<D>& p, double cutoff_ratio, int threads = 1, std::size_t owned = SIZE_MAX,
+               const ImageSlots& images = {}) {
     // Keep the live histories (and those brought by arriving particles), bucketed by their
     // lower id (a counting sort: linear, where a comparison sort of every contact at every
     // rebuild was a fifth of the rebuild's time).
@@ -388,7 +410,10 @@ public:
     fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
     for (std::size_t i = 0; i < n; ++i) cell_members_[fill_[particle_cell_[i]]++] = static_cast<std::uint32_t>(i);
 
-    collect_in_order(std::min(owned, n), threads, thread_pairs_, pairs_, [&](std::size_t i, std::vector<Pair>& mine) {
+    const bool periodic = images.source != nullptr;
+    const std::size_t listing = periodic ? n : std::min(owned, n);
+    collect_in_order(listing, threads, thread_pairs_, pairs_, [&](std::size_t i, std::vector<Pair>& mine) {
+      if (periodic && !images.lists(i)) return;
       int coords[3] = {0, 0, 0};
       int rest = particle_cell_[i];
       for (int k = 0; k < D; ++k) {
@@ -398,10 +423,12 @@ public:
       visit_stencil(coords, [&](int cell) {
         for (int m = cell_start_[cell]; m < cell_start_[cell + 1]; ++m) {
           const std::uint32_t j = cell_members_[m];
-          if (j <= i) continue;
+          if (j <= i && (!periodic || images.lists(j))) continue;  // found from j
           const double reach = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]) + skin_ + bond_reach_;
           if (norm2(p.position[j] - p.position[i]) >= reach * reach) continue;
-          if (p.id[i] < p.id[j]) mine.push_back({static_cast<std::uint32_t>(i), j});
+          const bool i_lower = p.id[i] < p.id[j];
+          if (periodic && images.image(i_lower ? i : j)) continue;  // listed as the other's image
+          if (i_lower) mine.push_back({static_cast<std::uint32_t>(i), j});
           else mine.push_back({j, static_cast<std::uint32_t>(i)});
         }
       });

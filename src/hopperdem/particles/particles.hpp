@@ -14,6 +14,9 @@
 namespace hopperdem {
 
 using ParticleId = std::uint64_t;
+// The periods a particle has crossed along each horizontal axis of a periodic container (x, y;
+// a disc's y stays 0): its unwrapped position is its position plus these times the periods.
+using ImageCount = std::array<std::int32_t, 2>;
 
 // The tangential histories of one particle's wall contacts (SPEC §4: one per (particle, wall
 // patch)). Kept with the particle rather than in a shared table, so the wall loop can run in
@@ -50,6 +53,7 @@ struct Particles {
   std::vector<double> inserted;  // time it was added (its residence time starts there)
   std::vector<std::int32_t> species;  // its component of a mixture (particles.sizes), else 0
   std::vector<WallHistory<D>> wall_history;
+  std::vector<ImageCount> image;  // periods crossed (geometry/periodic.hpp); zero without
 
   std::size_t size() const { return id.size(); }
   bool empty() const { return id.empty(); }
@@ -71,6 +75,7 @@ struct Particles {
     inserted.push_back(time);
     species.push_back(kind);
     wall_history.push_back({});
+    image.push_back({});
   }
 
   // Removes every particle whose flag is set, keeping the order of the rest (so results do
@@ -114,10 +119,11 @@ struct Particles {
     char discharged;
     double inserted;
     std::int32_t species;
+    ImageCount image;
   };
   Record record(std::size_t i) const {
     return {id[i], position[i], velocity[i], force[i], angular_velocity[i], torque[i], diameter[i], wall_history[i],
-            discharged[i], inserted[i], species[i]};
+            discharged[i], inserted[i], species[i], image[i]};
   }
   void add(const Record& r) {
     add(r.id, r.position, r.velocity, r.angular_velocity, r.diameter, r.inserted, r.species);
@@ -125,6 +131,7 @@ struct Particles {
     torque.back() = r.torque;
     wall_history.back() = r.walls;
     discharged.back() = r.discharged;
+    image.back() = r.image;
   }
 
 private:
@@ -145,6 +152,7 @@ private:
     visit(inserted);
     visit(species);
     visit(wall_history);
+    visit(image);
   }
 };
 

@@ -282,6 +282,13 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
     fail(source, fmt::format("fields.grid = \"{}\" does not fit a {}D run: 2D maps are \"plane\", 3D maps "
                              "\"axisymmetric\" or \"slice\" (or \"automatic\")",
                              grid, s.dimension));
+  if (s.periodic.any() && s.container == ContainerKind::hopper)
+    fail(source, fmt::format("periodic.{} = true needs container.kind = \"box\" or \"mesh\" (here \"hopper\"): the "
+                             "analytic hopper's walls close it all round (a slot of periodic depth is mesh.shape = "
+                             "\"wedge\" with periodic.y)",
+                             s.periodic.x ? "x" : "y"));
+  if (s.periodic.y && s.dimension == 2)
+    fail(source, "periodic.y = true is for spheres: a 2D run's horizontal axis is x (periodic.x)");
   if (s.clogging.enabled && s.container != ContainerKind::hopper)
     fail(source, fmt::format("clogging.enabled = true needs container.kind = \"hopper\" (here \"{}\"): the arch is "
                              "found about the analytic hopper's outlet",

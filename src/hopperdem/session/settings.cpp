@@ -117,6 +117,14 @@ std::vector<SettingSpec> make_registry() {
       into_choice<ContainerKind>(choice("container.kind", "hopper", {"hopper", "box", "mesh"},
              "a hopper (SPEC section 5), a plain rectangular box, or triangulated surfaces (3D): a built-in "
              "mesh.shape and/or STL files ([[mesh.surfaces]])"), {ContainerKind::hopper, ContainerKind::box, ContainerKind::mesh}, &Settings::container),
+      into(boolean("periodic.x", false,
+                   "the container wraps along x (a box or a mesh; not a hopper): particles leaving one side enter the "
+                   "other and touch across it; the period is the walls' extent along x, and walls lying in the "
+                   "boundary planes (a box's side walls) are taken away"),
+           &Settings::periodic, &PeriodicAxes::x),
+      into(boolean("periodic.y", false,
+                   "the container wraps along y (3D): as periodic.x (a wedge's flat ends go: a slot of periodic depth)"),
+           &Settings::periodic, &PeriodicAxes::y),
       choice("mesh.shape", "none", {"none", "cone", "pyramid", "wedge", "insert", "eccentric"},
              "built-in mesh walls from hopper.diameter, orifice, half_angle and height: cone (the paper's "
              "hopper), pyramid (square bin and orifice), wedge (plane flow, flat end walls \"ends\", "

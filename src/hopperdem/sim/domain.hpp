@@ -13,6 +13,14 @@
 // histories and their pair histories, and the ghosts are found anew. A particle moves less
 // than half the skin between rebuilds, so every pair the list can need is within the reach.
 //
+// A periodic container's images are ghosts too, the rank's own: after the other ranks' ghosts,
+// a copy of each particle (owned or ghost) within the reach of a periodic boundary, moved by
+// the period to just beyond the other side (and to the corner beyond two). A pair across the
+// seam is listed once, between the particle of lower id and the image of the other (never
+// between two images: NeighborList::rebuild), and the force the pass adds to an image is added
+// to its particle after the pass, so the pair's forces are equal and opposite to the bit. An
+// image of another rank's particle is, like its ghost, computed for this rank's particles only.
+//
 // The slabs are balanced by work counted, not timed: a particle's own cost plus a share for
 // each contact-list entry it is in. Timing would balance better on a busy machine, but the
 // cuts decide which pairs a rank computes from ghosts, and so the rounding: counted work keeps a
@@ -24,6 +32,7 @@
 #include <limits>
 #include <vector>
 
+#include "hopperdem/geometry/periodic.hpp"
 #include "hopperdem/neighbor/neighbor_list.hpp"
 #include "hopperdem/parallel/communicator.hpp"
 #include "hopperdem/particles/particles.hpp"
@@ -46,14 +55,18 @@ public:
   // The slabs divide [bottom, top] evenly to begin with (rank 0 also takes everything below,
   // the last rank everything above); `reach` is the ghost layer's thickness and the thinnest
   // slab allowed; a re-cut happens at a rebuild once the imbalance exceeds `recut_above`.
-  Domain(const Communicator& comm, double bottom, double top, double reach, double recut_above)
-      : comm_(comm), reach_(reach), recut_above_(recut_above) {
+  Domain(const Communicator& comm, double bottom, double top, double reach, double recut_above,
+         const Periodicity<D>& periodic = {})
+      : comm_(comm), reach_(reach), recut_above_(recut_above), periodic_(periodic) {
     const int ranks = comm.size();
     for (int r = 1; r < ranks; ++r) cuts_.push_back(bottom + (top - bottom) * r / ranks);
     enforce_thickness();
   }
 
   bool active() const { return comm_.parallel(); }
+  // Whether the rank holds ghosts at all: other ranks' particles or periodic images.
+  bool holds_ghosts() const { return active() || periodic_.any(); }
+  const Periodicity<D>& periodic() const { return periodic_; }
   const Communicator& comm() const { return comm_; }
   const std::vector<double>& cuts() const { return cuts_; }
   const DomainBalance& balance() const { return balance_; }
@@ -61,18 +74,59 @@ public:
     return static_cast<int>(std::upper_bound(cuts_.begin(), cuts_.end(), height) - cuts_.begin());
   }
   bool owns(const Vec<D>& x) const { return owner_of(x[D - 1]) == comm_.rank(); }
-  // The particles this rank owns: slots [0, owned()); ghosts after them.
-  std::size_t owned(const Particles<D>& p) const { return p.size() - balance_.ghosts; }
+  // The particles this rank owns: slots [0, owned()); the other ranks' ghosts after them, then
+  // the periodic images from slot first_image().
+  std::size_t owned(const Particles<D>& p) const { return p.size() - balance_.ghosts - image_source_.size(); }
+  std::size_t first_image(const Particles<D>& p) const { return p.size() - image_source_.size(); }
+  // The images' slots and particles, for the neighbour list's rebuild.
+  ImageSlots images(const Particles<D>& p) const { return {first_image(p), owned(p), image_source_.data()}; }
 
-  // Drops the ghosts (before particles are added between steps; the next rebuild finds them).
+  // Drops the ghosts and images (before particles are added between steps, and at a rebuild,
+  // which finds them anew).
   void drop_ghosts(Particles<D>& p) {
-    if (balance_.ghosts == 0) return;
+    const std::size_t held = balance_.ghosts + image_source_.size();
+    if (held == 0) return;
     std::vector<char> ghost(p.size(), 0);
-    std::fill(ghost.end() - static_cast<std::ptrdiff_t>(balance_.ghosts), ghost.end(), 1);
+    std::fill(ghost.end() - static_cast<std::ptrdiff_t>(held), ghost.end(), 1);
     p.remove_flagged(ghost);
     balance_.ghosts = 0;
+    image_source_.clear();
+    image_shift_.clear();
     send_below_.clear();
     send_above_.clear();
+  }
+
+  // At a rebuild, before the ghosts are found: every owned particle back inside the period
+  // along each periodic axis, its image count following.
+  void wrap(Particles<D>& p) const {
+    if (!periodic_.any()) return;
+    for (std::size_t i = 0; i < owned(p); ++i) periodic_.wrap(p.position[i], p.image[i]);
+  }
+
+  // After the pair pass: the forces and torques on each image of this rank's particles added
+  // to the particle, in image order.
+  void add_image_forces(Particles<D>& p) const {
+    const std::size_t first = first_image(p), mine = owned(p);
+    for (std::size_t k = 0; k < image_source_.size(); ++k) {
+      const std::uint32_t i = image_source_[k];
+      if (i >= mine) continue;  // another rank's particle, or removed since the rebuild
+      p.force[i] += p.force[first + k];
+      p.torque[i] += p.torque[first + k];
+    }
+  }
+
+  // Saves or loads the images (a one-rank checkpoint holds the particles as they lie, images
+  // included, with the pair list that names their slots).
+  template <class Archive>
+  void transfer_images(Archive& archive, const Particles<D>& p) {
+    archive(image_source_);
+    archive(image_shift_);
+    if constexpr (Archive::loading) {
+      if (image_shift_.size() != image_source_.size() || image_source_.size() > p.size())
+        archive.fail("periodic images that do not match the particles");
+      for (const std::uint32_t i : image_source_)
+        if (i != kRemoved && i >= first_image(p)) archive.fail("a periodic image of a particle that does not exist");
+    }
   }
 
   // At a rebuild: the slabs re-cut if uneven, particles moved to their owners with their
@@ -80,6 +134,8 @@ public:
   // `sort` then orders them; build_ghosts adds the ghosts.
   void redistribute(Particles<D>& p, NeighborList<D>& list) {
     const std::vector<double> work = work_of_owned(p, list);
+    // A pair with an image is its particle's pair: its history goes where the particle goes.
+    const std::vector<std::uint32_t> particle_of_slot = particles_of_slots(p);
     drop_ghosts(p);
     recut_if_uneven(p, work);
     const int ranks = comm_.size();
@@ -101,8 +157,10 @@ public:
     const auto& pairs = list.contact_pairs();
     for (std::size_t c = 0; c < pairs.size(); ++c) {
       if (!list.has_history(c)) continue;
-      for (const std::uint32_t slot : {pairs[c].i, pairs[c].j})
+      for (const std::uint32_t pair_slot : {pairs[c].i, pairs[c].j}) {
+        const std::uint32_t slot = pair_slot < particle_of_slot.size() ? particle_of_slot[pair_slot] : kRemoved;
         if (slot < leaving.size() && leaving[slot]) histories[destination[slot]].push_back(list.carried(c));
+      }
     }
     for (int r = 0; r < ranks; ++r) {
       const std::uint64_t count = records[r].size();
@@ -132,6 +190,30 @@ public:
   // The ghosts anew: this rank's particles within the reach of each boundary go to the rank
   // across it; theirs arrive, those from below first.
   void build_ghosts(Particles<D>& p) {
+    if (active()) exchange_ghosts(p);
+    build_images(p);
+  }
+
+  // Every step between rebuilds: the ghosts' positions and velocities as their owners have
+  // them now, then the images' as their particles'.
+  void update_ghosts(Particles<D>& p) {
+    if (active()) update_exchanged_ghosts(p);
+    const std::size_t first = first_image(p);
+    for (std::size_t k = 0; k < image_source_.size(); ++k) {
+      const std::uint32_t i = image_source_[k];
+      if (i == kRemoved) {
+        p.position[first + k][D - 1] = kTombstoneHeight;
+        continue;
+      }
+      p.position[first + k] = p.position[i] + image_shift_[k];
+      p.velocity[first + k] = p.velocity[i];
+      p.angular_velocity[first + k] = p.angular_velocity[i];
+    }
+  }
+
+private:
+  // The other ranks' ghosts anew (build_ghosts).
+  void exchange_ghosts(Particles<D>& p) {
     send_below_.clear();
     send_above_.clear();
     const int rank = comm_.rank();
@@ -155,10 +237,54 @@ public:
     balance_.ghosts = p.size() - owned;
   }
 
-  // Every step between rebuilds: the ghosts' positions and velocities as their owners have
-  // them now. A particle its owner removed comes as a tombstone far below everything: it
-  // touches nothing until the next rebuild drops it.
-  void update_ghosts(Particles<D>& p) {
+  // The images anew, after the ghosts (build_ghosts): of every particle held, within the reach
+  // of a periodic boundary, moved by the period to just beyond the other one; of a particle
+  // near two boundaries also the one across the corner.
+  void build_images(Particles<D>& p) {
+    if (!periodic_.any()) return;
+    const std::size_t held = p.size();
+    for (std::size_t i = 0; i < held; ++i) {
+      // each periodic axis's choice: stay (0), or move by +period (1) or -period (2)
+      std::array<int, 2> moves{};
+      int count[2] = {1, 1};
+      for (int k = 0; k < D - 1; ++k) {
+        if (!periodic_.along[k]) continue;
+        const double x = p.position[i][k];
+        if (x < periodic_.lower[k] + reach_) moves[k] |= 1;
+        if (x >= periodic_.lower[k] + periodic_.period[k] - reach_) moves[k] |= 2;
+        count[k] = 3;
+      }
+      for (int a = 0; a < count[0]; ++a)
+        for (int b = 0; b < count[1]; ++b) {
+          if ((a == 0 && b == 0) || (a && !(moves[0] & a)) || (b && !(moves[1] & b))) continue;
+          Vec<D> shift{};
+          const int choice[2] = {a, b};
+          for (int k = 0; k < D - 1; ++k)
+            if (choice[k]) shift[k] = choice[k] == 1 ? periodic_.period[k] : -periodic_.period[k];
+          image_source_.push_back(static_cast<std::uint32_t>(i));
+          image_shift_.push_back(shift);
+        }
+    }
+    for (std::size_t k = 0; k < image_source_.size(); ++k) {
+      typename Particles<D>::Record record = p.record(image_source_[k]);
+      record.position += image_shift_[k];
+      p.add(record);
+    }
+  }
+
+  // A slot's particle: itself, the particle an image is of, or kRemoved.
+  std::vector<std::uint32_t> particles_of_slots(const Particles<D>& p) const {
+    std::vector<std::uint32_t> particle(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) particle[i] = static_cast<std::uint32_t>(i);
+    const std::size_t first = first_image(p);
+    for (std::size_t k = 0; k < image_source_.size(); ++k) particle[first + k] = image_source_[k];
+    return particle;
+  }
+
+  // The other ranks' ghosts' positions and velocities (update_ghosts). A particle its owner
+  // removed comes as a tombstone far below everything: it touches nothing until the next
+  // rebuild drops it.
+  void update_exchanged_ghosts(Particles<D>& p) {
     Bytes to_below, to_above, from_below, from_above;
     for (const auto& [list, out] : {std::pair{&send_below_, &to_below}, std::pair{&send_above_, &to_above}})
       for (const std::uint32_t i : *list) {
@@ -184,6 +310,7 @@ public:
       }
   }
 
+public:
   // Before the particles' own removal (`remove[i]` set: slot i goes; ghosts are never removed
   // here): the ghost lists follow the renumbering, and a removed particle becomes a tombstone.
   void on_removal(const std::vector<char>& remove) {
@@ -193,7 +320,7 @@ public:
       new_index[i] = remove[i] ? kRemoved : kept;
       kept += remove[i] ? 0 : 1;
     }
-    for (auto* list : {&send_below_, &send_above_})
+    for (auto* list : {&send_below_, &send_above_, &image_source_})
       for (auto& i : *list)
         if (i != kRemoved) i = new_index[i];
   }
@@ -284,8 +411,12 @@ private:
 
   const Communicator& comm_;
   double reach_, recut_above_;
+  Periodicity<D> periodic_;
   std::vector<double> cuts_;
   std::vector<std::uint32_t> send_below_, send_above_;  // slots of this rank's particles
+  // each periodic image's particle (kRemoved once it was removed) and how far it is moved
+  std::vector<std::uint32_t> image_source_;
+  std::vector<Vec<D>> image_shift_;
   DomainBalance balance_;
 };
 

@@ -25,15 +25,18 @@ double seconds_since(Clock::time_point start) {
 
 template <int D>
 Container<D> build_container(const EngineSettings& s) {
+  Container<D> c;
   if (s.container == ContainerKind::mesh) {
     if constexpr (D == 3) {
-      Container<3> c = build_mesh_container(s.mesh_surfaces, s.feature_angle);
+      c = build_mesh_container(s.mesh_surfaces, s.feature_angle);
       c.geometry = mesh_geometry(s.hopper, s.mesh_shape, c.lower, c.upper);
-      return c;
     }
     else throw InputError("container.kind = \"mesh\" is for spheres only (simulation.dimension = 3)");
+  } else {
+    c = s.container == ContainerKind::hopper ? build_hopper<D>(s.hopper) : build_box<D>(s.box);
   }
-  return s.container == ContainerKind::hopper ? build_hopper<D>(s.hopper) : build_box<D>(s.box);
+  if (s.periodic.any()) make_periodic(c, s.periodic);
+  return c;
 }
 template Container<2> build_container(const EngineSettings&);
 template Container<3> build_container(const EngineSettings&);
@@ -63,10 +66,13 @@ template <int D>
 void configure_neighbor_grid(NeighborList<D>& list, const EngineSettings& settings, const Container<D>& container) {
   // The grid covers the container, the fall below the outlet (grid_bottom) and room above the
   // top (a lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
+  // Across a periodic boundary it reaches as far as the images do.
   Vec<D> lower = container.lower, upper = container.upper;
+  const double image_reach = cutoff_ratio(settings.law) + settings.skin + pair_bond_reach(settings);
   for (int k = 0; k < D - 1; ++k) {
-    lower[k] -= 1.0;
-    upper[k] += 1.0;
+    const double margin = container.periodic.along[k] ? std::max(1.0, image_reach) : 1.0;
+    lower[k] -= margin;
+    upper[k] += margin;
   }
   lower[D - 1] = settings.grid_bottom;
   upper[D - 1] = std::max(container.top(), settings.grid_top) + 10.0;
@@ -84,7 +90,14 @@ Engine<D>::Engine(const EngineSettings& settings, const Communicator& comm)
       // over the container.
       domain_(comm, 0.0, container_.top(),
               hopperdem::cutoff_ratio(settings.law) + settings.skin + pair_bond_reach(settings),
-              settings.rebalance_threshold) {
+              settings.rebalance_threshold, container_.periodic) {
+  // A particle must meet only one image of another: the period at least twice the reach.
+  const double reach = hopperdem::cutoff_ratio(settings.law) + settings.skin + pair_bond_reach(settings);
+  for (int k = 0; k < D - 1; ++k)
+    if (container_.periodic.along[k] && container_.periodic.period[k] < 2.0 * reach)
+      throw InputError(fmt::format("periodic.{}: the period {:.4g} (the container's extent along {}) must be at least "
+                                   "twice the neighbour reach {:.4g} (the cut-off, contact.skin and a bond's reach)",
+                                   k == 0 ? "x" : "y", container_.periodic.period[k], k == 0 ? "x" : "y", reach));
   for (int k = 0; k < D; ++k) gravity_[k] = settings.gravity.size() == D ? settings.gravity[k] : 0.0;
   if (settings.gravity.size() != D) gravity_[D - 1] = -1.0;
   cutoff_ratio_ = hopperdem::cutoff_ratio(settings.law);
@@ -171,20 +184,22 @@ void Engine<D>::update_neighbors() {
     wall_travel_since_rebuild_ = 0.0;
     rebuild_neighbors(settings_.sort_interval > 0 && neighbors_.rebuilds() % settings_.sort_interval == 0);
   } else {
-    if (domain_.active()) domain_.update_ghosts(particles_);
+    if (domain_.holds_ghosts()) domain_.update_ghosts(particles_);
     neighbors_.update_contacts(particles_, threads_);
   }
 }
 
-// Over MPI ranks: particles to their owners first, then (optionally) the re-ordering, then the
-// ghosts. The re-ordering along the cell grid puts neighbours close in memory; histories are
-// keyed by id and survive it.
+// Over MPI ranks: particles to their owners first, then back inside a periodic container's
+// period, then (optionally) the re-ordering, then the ghosts and images. The re-ordering along
+// the cell grid puts neighbours close in memory; histories are keyed by id and survive it.
 template <int D>
 void Engine<D>::rebuild_neighbors(bool sort) {
   if (domain_.active()) domain_.redistribute(particles_, neighbors_);
+  else domain_.drop_ghosts(particles_);  // a periodic container's images
+  domain_.wrap(particles_);
   if (sort) sort_particles();
-  if (domain_.active()) domain_.build_ghosts(particles_);
-  neighbors_.rebuild(particles_, cutoff_ratio_, threads_, owned());
+  if (domain_.holds_ghosts()) domain_.build_ghosts(particles_);
+  neighbors_.rebuild(particles_, cutoff_ratio_, threads_, owned(), domain_.images(particles_));
 }
 
 // Velocity Verlet half-kick for translation and rotation (SPEC §3.4, eqs 7–8).
@@ -229,6 +244,7 @@ void Engine<D>::compute_forces() {
     p.force[i] = p.mass[i] * gravity_;
     p.torque[i] = Spin<D>{};
   }
+  for (std::size_t i = domain_.first_image(p); i < n; ++i) p.force[i] = Vec<D>{};  // an image's forces go to its particle
   for (auto& c : thread_counters_) c = {};
   records_.clear();
   // Each pass's records joined in thread order, the pairs' before the walls': the order of
@@ -247,6 +263,7 @@ void Engine<D>::compute_forces() {
         if constexpr (kCombines<Cohesion, Law>) pair_forces(law, tangential, rolling, cohesion);
       },
       settings_.law, settings_.tangential, settings_.rolling, settings_.cohesion);
+  domain_.add_image_forces(p);
   join_records();
   stage_times_.pair_forces += seconds_since(t0);
   t0 = Clock::now();

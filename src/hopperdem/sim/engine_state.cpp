@@ -73,9 +73,13 @@ void Engine<D>::transfer(Archive& archive) {
   }
   if (!spread) {
     particles_.transfer(archive);
+    domain_.transfer_images(archive, particles_);
     neighbors_.transfer(archive, particles_);
     if constexpr (Archive::loading)
-      if (domain_.active()) restart_spread(live_histories());
+      if (domain_.active()) {  // a one-rank checkpoint spread over ranks: its images are found anew
+        domain_.drop_ghosts(particles_);
+        restart_spread(live_histories());
+      }
   } else if constexpr (Archive::loading) {
     // Part by part, this rank keeps what is its own: the particles of its slab and the
     // histories of their pairs.

@@ -83,6 +83,7 @@ struct EngineSettings {
   MeshShape mesh_shape;                    // container mesh: the built-in surfaces, if any
   std::vector<MeshSurface> mesh_surfaces;  // container mesh (3D): the built-in's, then the files'
   double feature_angle = 15.0;             // degrees: a mesh's edges folded less are smooth
+  PeriodicAxes periodic;                   // a box's or mesh's horizontal axes that wrap
 
   // contact
   NormalLaw law = ContinuousLaw{};

@@ -142,7 +142,9 @@ void Simulation<D>::run_until(double time) {
 
 template <int D>
 OutputState<D> Simulation<D>::output_state(bool particles, bool contacts) {
-  if (engine_.ranks() == 1) return {time(), engine_.particles(), engine_.contact_records(), engine_.counters()};
+  // One rank's particles as they lie, unless a periodic container's images follow them.
+  if (engine_.ranks() == 1 && engine_.owned() == engine_.particles().size())
+    return {time(), engine_.particles(), engine_.contact_records(), engine_.counters()};
   gathered_particles_ = {};
   gathered_records_.clear();
   if (particles) gathered_particles_ = engine_.gather_particles();
@@ -240,7 +242,8 @@ void Simulation<D>::advance_phase() {
     }
     inside_mass_at_open_ += engine_.global_mass();
     flow_restarted_ = time();
-    const double per_particle = engine_.particles().empty() ? 0.0 : translational_kinetic_energy() / engine_.particles().size();
+    const std::size_t held = count_particles();  // of every rank, as the energy is
+    const double per_particle = held == 0 ? 0.0 : translational_kinetic_energy() / static_cast<double>(held);
     note(fmt::format("{}: kinetic energy per particle {:.3g} mg\u03c3",
                      !gate ? "t_open reached" : settings_.gate_speed > 0.0 ? "gate sliding out" : "gate opened",
                      per_particle));
@@ -317,13 +320,15 @@ bool Simulation<D>::random_point_in_slab(double low, double high, double diamete
   if (engine_.container().kind == ContainerKind::mesh) {  // within the walls' bounds (SlabWalls decides)
     const Container<D>& c = engine_.container();
     for (int k = 0; k < D - 1; ++k)
-      x[k] = feed < kInfinity ? 0.5 * (c.lower[k] + c.upper[k]) + std::min(0.5 * (c.upper[k] - c.lower[k]) - margin, feed) *
+      x[k] = c.periodic.along[k] && !(feed < kInfinity) ? c.lower[k] + (c.upper[k] - c.lower[k]) * unit(random_)  // no walls
+             : feed < kInfinity ? 0.5 * (c.lower[k] + c.upper[k]) + std::min(0.5 * (c.upper[k] - c.lower[k]) - margin, feed) *
                                                                      (2.0 * unit(random_) - 1.0)
                               : c.lower[k] + margin + (c.upper[k] - c.lower[k] - 2.0 * margin) * unit(random_);
   } else if (engine_.container().kind == ContainerKind::box) {
     for (int k = 0; k < D - 1; ++k) {
-      const double half =
-          std::min(0.5 * (k == 0 ? engine_.container().box.width : engine_.container().box.depth) - margin, feed);
+      const bool walled = !engine_.container().periodic.along[k];
+      const double half = std::min(
+          0.5 * (k == 0 ? engine_.container().box.width : engine_.container().box.depth) - (walled ? margin : 0.0), feed);
       if (half <= 0.0) return false;
       x[k] = half * (2.0 * unit(random_) - 1.0);
     }
@@ -385,6 +390,7 @@ std::vector<typename Simulation<D>::Waiting> Simulation<D>::place_in_slab(const 
   std::vector<Placed> placed;
   std::vector<Waiting> unplaced;
   const MeshWalls walls = mesh_walls(low, high);
+  const Periodicity<D>& periodic = engine_.container().periodic;
   for (std::uint64_t n = 0; n < waiting.size() + new_ones; ++n) {
     const Waiting particle = n < waiting.size() ? waiting[n] : Waiting{settings_.sizes.draw(random_), kNextId, 0.0};
     const double diameter = particle.size.diameter;
@@ -393,9 +399,9 @@ std::vector<typename Simulation<D>::Waiting> Simulation<D>::place_in_slab(const 
     for (int attempt = 0; attempt < fill.max_tries && !ok; ++attempt) {
       if (!random_point_in_slab(low, high, diameter, x)) break;
       if (!within_mesh(walls, x, diameter)) continue;
-      auto clear = [&](const Vec<D>& other, double other_diameter) {
+      auto clear = [&](const Vec<D>& other, double other_diameter) {  // across a periodic seam too
         const double reach = 0.5 * engine_.cutoff_ratio() * (diameter + other_diameter);
-        return norm2(other - x) >= reach * reach;
+        return norm2(periodic.nearest(other - x)) >= reach * reach;
       };
       ok = std::all_of(nearby.begin(), nearby.end(), [&](const Nearby& q) { return clear(q.position, q.diameter); }) &&
            std::all_of(placed.begin(), placed.end(),
