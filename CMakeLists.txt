@@ -72,6 +72,7 @@ add_library(hopperdem_core
   src/hopperdem/geometry/hopper.cpp
   src/hopperdem/geometry/mesh.cpp
   src/hopperdem/geometry/mesh_volume.cpp
+  src/hopperdem/geometry/wall_motion.cpp
   src/hopperdem/measure/coarse_grain.cpp
   src/hopperdem/measure/field_map.cpp
   src/hopperdem/measure/repose.cpp

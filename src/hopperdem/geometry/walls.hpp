@@ -151,7 +151,13 @@ struct WallPatch {
   // one region that face nearly the same way touches the region once (Engine::wall_forces).
   int smooth_region = -1;
   Vec<D> plane_normal{};  // a mesh triangle's unit normal (either way round: windings vary)
-  Vec<D> velocity{};      // a sliding gate's; the other walls stand still
+  // A moving wall's velocity (a sliding gate's, a prescribed motion's): its translation plus its
+  // spin about `centre`; the other walls stand still.
+  Vec<D> velocity{};
+  Spin<D> spin{};
+  Vec<D> centre{};
+
+  Vec<D> velocity_at(const Vec<D>& x) const { return velocity + cross(spin, x - centre); }
 
   Vec<D> nearest(const Vec<D>& x) const {
     return visit([&](const auto& s) { return s.nearest(x); });
