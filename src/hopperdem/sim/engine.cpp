@@ -108,6 +108,7 @@ Engine<D>::Engine(const EngineSettings& settings, const Communicator& comm)
   configure_neighbor_grid(neighbors_, settings, container_);
   // The container holds the walls now; the triangles they were built from are the experiment's.
   settings_.mesh_surfaces = {};
+  set_up_moving_walls();
 }
 
 template <int D>
@@ -142,6 +143,7 @@ void Engine<D>::step() {
   half_kick();
   drift();
   if (gate_travel_left_ > 0.0) move_gate(dt);
+  if (!motions_.empty()) move_walls();
   stage_times_.integration += seconds_since(t0);
 
   t0 = Clock::now();

@@ -80,6 +80,9 @@ public:
   Particles<D>& particles() { return particles_; }
   const Container<D>& container() const { return container_; }
   Container<D>& container() { return container_; }  // the experiment opens the gate
+  // The container with its moving walls and gate where they started: what the wall-stress
+  // elements are laid on, alike in a run and in its resumed part.
+  Container<D> container_as_built() const;
   const NeighborList<D>& neighbors() const { return neighbors_; }
   double cutoff_ratio() const { return cutoff_ratio_; }
   // Over MPI ranks, this rank's slab (its tests look into it); its own particles are the first
@@ -164,7 +167,13 @@ private:
   void check_health() const;
   void move_gate(double dt);
   void place_gate();  // where it started, moved by gate_moved_: the same bits after a resume
-  void hold_gate_start();  // the patches as they are (the gate shut), and the gate's velocity on its own
+  void give_gate_velocity();  // to the gate's patches, from gate_velocity_
+  // The gate's and the moving walls' start held, the walls with a prescribed motion
+  // (settings.wall_motions) found by name and checked.
+  void set_up_moving_walls();
+  // Where the moving walls are at time t, and their velocities (from their start: a resume's bits).
+  void place_moving_walls(double t);
+  void move_walls();  // to the end of this step, counting their travel towards a rebuild
   std::vector<typename NeighborList<D>::Carried> live_histories() const;
   void restart_spread(const std::vector<typename NeighborList<D>::Carried>& histories);
 
@@ -191,7 +200,15 @@ private:
   // has left to go, and how far walls have moved since the last neighbour rebuild (a rebuild
   // is due when that reaches half the skin, as for a particle; the patch grid is stale).
   Vec<D> gate_velocity_{}, gate_moved_{};
-  std::vector<WallShape<D>> gate_start_;  // by patch (empty but for a mesh's gate)
+  // The patches as built (the gate shut, the moving walls at their start), with their plane
+  // normals, by patch; empty without a gate or a moving wall.
+  std::vector<WallShape<D>> wall_start_;
+  std::vector<Vec<D>> normal_start_;
+  // The prescribed motions, each one's farthest patch corner from its axis (a rotation's
+  // travel), and each patch's motion (-1: none).
+  std::vector<WallMotion> motions_;
+  std::vector<double> motion_reach_;
+  std::vector<int> patch_motion_;
   double gate_travel_left_ = 0.0, wall_travel_since_rebuild_ = 0.0;
   bool patch_grid_stale_ = false;
   std::uint64_t wall_candidates_revision_ = ~std::uint64_t{0};

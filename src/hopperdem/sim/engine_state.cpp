@@ -67,9 +67,10 @@ void Engine<D>::transfer(Archive& archive) {
     if (active.size() != container_.patches.size()) archive.fail("wall patches of another container");
     for (std::size_t w = 0; w < active.size(); ++w) container_.patches[w].active = active[w] != 0;
     if (gate_travel_left_ > 0.0 || norm2(gate_moved_) > 0.0) {  // the container was built with the gate shut
-      hold_gate_start();
+      give_gate_velocity();
       place_gate();
     }
+    if (!motions_.empty()) place_moving_walls(time_);  // and the moving walls at their start
   }
   if (!spread) {
     particles_.transfer(archive);

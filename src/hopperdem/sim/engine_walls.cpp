@@ -1,4 +1,4 @@
-// The engine's walls: a mesh's sliding gate, the particle–wall pass and each particle's
+// The engine's walls: a mesh's sliding gate, the walls with a prescribed motion, the particle–wall pass and each particle's
 // candidate patches.
 #include "hopperdem/sim/engine.hpp"
 
@@ -27,16 +27,13 @@ void Engine<D>::slide_gate(const Vec<D>& velocity) {
   for (int k = 0; k < D; ++k) width += std::abs(velocity[k] / speed) * (gate.upper[k] - gate.lower[k]);
   gate_velocity_ = velocity;
   gate_travel_left_ = width;
-  hold_gate_start();
+  give_gate_velocity();
 }
 
 template <int D>
-void Engine<D>::hold_gate_start() {
-  gate_start_.clear();
-  for (auto& patch : container_.patches) {
-    gate_start_.push_back(patch.shape);
+void Engine<D>::give_gate_velocity() {
+  for (auto& patch : container_.patches)
     if (patch.is_gate) patch.velocity = gate_velocity_;
-  }
 }
 
 template <int D>
@@ -44,7 +41,7 @@ void Engine<D>::place_gate() {
   if constexpr (D == 3)
     for (std::size_t w = 0; w < container_.patches.size(); ++w)
       if (container_.patches[w].is_gate) {
-        Triangle moved = std::get<Triangle>(gate_start_[w]);  // a mesh's (session/scenario checks)
+        Triangle moved = std::get<Triangle>(wall_start_[w]);  // a mesh's (session/scenario checks)
         moved.translate(gate_moved_);
         container_.patches[w].shape = moved;
       }
@@ -64,6 +61,89 @@ void Engine<D>::move_gate(double dt) {
     for (auto& patch : container_.patches)
       if (patch.is_gate) patch.active = false, patch.velocity = {};
   }
+}
+
+namespace {
+
+// A patch's corners (the farthest of its points from any line is one of them).
+inline std::vector<Vec2> corners(const Segment& s) { return {s.a, s.b}; }
+inline std::vector<Vec3> corners(const Triangle& t) { return {t.a, t.b, t.c}; }
+inline std::vector<Vec3> corners(const Rectangle& r) {
+  const Vec3 su = r.half_u * r.u, sv = r.half_v * r.v;
+  return {r.center - su - sv, r.center - su + sv, r.center + su - sv, r.center + su + sv};
+}
+inline std::vector<Vec3> corners(const RevolvedSegment&) { return {}; }  // never moves
+
+}  // namespace
+
+template <int D>
+void Engine<D>::set_up_moving_walls() {
+  auto& patches = container_.patches;
+  patch_motion_ = patch_motions(patches, settings_.wall_motions);
+  for (const NamedMotion& named : settings_.wall_motions) motions_.push_back(named.motion);
+  if (std::all_of(patch_motion_.begin(), patch_motion_.end(), [](int m) { return m < 0; })) motions_.clear();
+  if (motions_.empty() && container_.gate() < 0) return;
+  for (const auto& patch : patches) {
+    wall_start_.push_back(patch.shape);
+    normal_start_.push_back(patch.plane_normal);
+  }
+  motion_reach_.assign(motions_.size(), 0.0);
+  for (std::size_t w = 0; w < patches.size(); ++w)
+    if (const int m = patch_motion_[w]; m >= 0) {
+      const WallMotion& motion = motions_[m];
+      const Vec<D> centre = WallMotion::lead<D>(motion.centre);
+      for (const Vec<D>& x : std::visit([](const auto& s) { return corners(s); }, patches[w].shape)) {
+        double distance;  // from the axis
+        if constexpr (D == 3) distance = norm(cross(motion.axis, x - centre));
+        else distance = norm(x - centre);
+        motion_reach_[m] = std::max(motion_reach_[m], distance);
+      }
+    }
+  place_moving_walls(time_);
+}
+
+template <int D>
+void Engine<D>::place_moving_walls(double t) {
+  std::vector<WallMotion::Pose<D>> poses;
+  for (const WallMotion& motion : motions_) poses.push_back(motion.pose<D>(t));
+  for (std::size_t w = 0; w < container_.patches.size(); ++w) {
+    const int m = patch_motion_[w];
+    if (m < 0) continue;
+    const WallMotion& motion = motions_[m];
+    WallPatch<D>& patch = container_.patches[w];
+    patch.shape = std::visit(
+        [&](const auto& start) -> WallShape<D> {
+          if constexpr (std::is_same_v<std::decay_t<decltype(start)>, RevolvedSegment>) return start;  // refused above
+          else return placed(start, poses[m]);
+        },
+        wall_start_[w]);
+    patch.plane_normal = poses[m].orient(normal_start_[w]);
+    patch.velocity = WallMotion::lead<D>(motion.shift_velocity(t));
+    patch.spin = motion.spin_vector<D>(t);
+    patch.centre = WallMotion::lead<D>(motion.centre);
+  }
+  patch_grid_stale_ = true;
+}
+
+template <int D>
+Container<D> Engine<D>::container_as_built() const {
+  Container<D> built = container_;
+  for (std::size_t w = 0; w < wall_start_.size(); ++w) {
+    WallPatch<D>& patch = built.patches[w];
+    patch.shape = wall_start_[w];
+    patch.plane_normal = normal_start_[w];
+  }
+  return built;
+}
+
+template <int D>
+void Engine<D>::move_walls() {
+  const double before = time_, after = static_cast<double>(step_count_ + 1) * settings_.step;  // as step() sets time_
+  double travel = 0.0;
+  for (std::size_t m = 0; m < motions_.size(); ++m)
+    travel = std::max(travel, motions_[m].travel(before, after, motion_reach_[m]));
+  wall_travel_since_rebuild_ += travel;
+  place_moving_walls(after);
 }
 
 // The wall pass, dispatched on the normal law and the tangential model once, not per contact.
@@ -285,11 +365,11 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential, const 
                                     cutoff_ratio_ * shape.sigma,
                                     p.mass[i],  // m_eff = m_i (SPEC §4)
                                     p.velocity[i] + cross(p.angular_velocity[i], lever * normal) -
-                                        patches[contact.patch].velocity};
+                                        patches[contact.patch].velocity_at(contact.point)};
         if constexpr (Rolling::kTorque) {
-          // A wall does not turn; a sphere rolls on it about the contact point at R_i from its
-          // centre, with either wall model (the mirror image's R* = R_i/2 is the normal law's).
-          geometry.relative_spin = p.angular_velocity[i];
+          // A sphere rolls on a wall about the contact point at R_i from its centre, with either
+          // wall model (the mirror image's R* = R_i/2 is the normal law's).
+          geometry.relative_spin = p.angular_velocity[i] - patches[contact.patch].spin;
           geometry.rolling_radius = radius;
           geometry.rolling_inertia = p.mass[i] * p.diameter[i] * p.diameter[i];
         }
@@ -376,8 +456,16 @@ void Engine<D>::find_listed_wall_candidates() {
 
 template void Engine<2>::slide_gate(const Vec<2>&);
 template void Engine<3>::slide_gate(const Vec<3>&);
-template void Engine<2>::hold_gate_start();
-template void Engine<3>::hold_gate_start();
+template void Engine<2>::give_gate_velocity();
+template void Engine<3>::give_gate_velocity();
+template void Engine<2>::set_up_moving_walls();
+template void Engine<3>::set_up_moving_walls();
+template void Engine<2>::place_moving_walls(double);
+template void Engine<3>::place_moving_walls(double);
+template Container<2> Engine<2>::container_as_built() const;
+template Container<3> Engine<3>::container_as_built() const;
+template void Engine<2>::move_walls();
+template void Engine<3>::move_walls();
 template void Engine<2>::place_gate();
 template void Engine<3>::place_gate();
 template void Engine<2>::move_gate(double);

@@ -10,6 +10,7 @@
 #include "hopperdem/contact/normal_laws.hpp"
 #include "hopperdem/geometry/container.hpp"
 #include "hopperdem/geometry/mesh.hpp"
+#include "hopperdem/geometry/wall_motion.hpp"
 #include "hopperdem/particles/sizes.hpp"
 
 namespace hopperdem {
@@ -83,6 +84,8 @@ struct EngineSettings {
   MeshShape mesh_shape;                    // container mesh: the built-in surfaces, if any
   std::vector<MeshSurface> mesh_surfaces;  // container mesh (3D): the built-in's, then the files'
   double feature_angle = 15.0;             // degrees: a mesh's edges folded less are smooth
+  // Walls with a prescribed motion (a box's walls, a mesh's surfaces), by the name of their patches.
+  std::vector<NamedMotion> wall_motions;
 
   // contact
   NormalLaw law = ContinuousLaw{};
