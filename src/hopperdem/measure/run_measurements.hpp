@@ -25,13 +25,15 @@ class RunMeasurements {
 public:
   using json = nlohmann::ordered_json;
 
-  // `threads`: those the fields are summed on.
-  RunMeasurements(const Settings& s, const Container<D>& c, int threads = 1)
+  // `threads`: those the fields are summed on; `as_built`: the walls the wall-stress elements
+  // are laid on, where they started (Engine::container_as_built), read here only.
+  RunMeasurements(const Settings& s, const Container<D>& c, int threads = 1) : RunMeasurements(s, c, c, threads) {}
+  RunMeasurements(const Settings& s, const Container<D>& c, const Container<D>& as_built, int threads)
       : settings_(s), container_(c), threads_(threads),
         windows_{Window{"static", s.open + s.static_window[0], s.open + s.static_window[1],
-                        WallStress<D>(c, s.wall_element), 0, 0, std::nullopt, 0},
+                        WallStress<D>(as_built, s.wall_element), 0, 0, std::nullopt, 0},
                  Window{"dynamic", s.open + s.dynamic_window[0], s.open + s.dynamic_window[1],
-                        WallStress<D>(c, s.wall_element), 0, 0, std::nullopt, 0}} {
+                        WallStress<D>(as_built, s.wall_element), 0, 0, std::nullopt, 0}} {
     if (!s.fields.enabled) return;
     field_grid_ = field_grid_geometry(s.fields, resolve_field_grid<D>(s.fields.grid, s), c);
     const GaussianKernel<D> kernel(s.fields.width, s.fields.cutoff);

@@ -48,7 +48,7 @@ public:
                 "index,time,label,height_low,height_high,particles,solid_fraction,contacts,coordination,"
                 "mean_normal_load,max_normal_load"),
         pvd_(directory_ / "particles.pvd"),
-        measurements_(scenario.settings, sim_.container(), sim_.threads()) {
+        measurements_(scenario.settings, sim_.container(), sim_.engine().container_as_built(), sim_.threads()) {
     const Settings& s = scenario.settings;
     // The paper's three states (Fig. 4): filling, the static bed at t_open, discharging.
     labels_ = {{0.5 * s.open, "fill"},
