@@ -200,6 +200,21 @@ std::vector<MeshSurface> wedge_mesh(const HopperShape& shape, double depth, doub
           {"gate", std::move(gate.mesh), true}};
 }
 
+std::vector<MeshSurface> drum_mesh(const HopperShape& shape, int segments, double depth, double cell) {
+  const double radius = 0.5 * shape.diameter, y = 0.5 * depth;
+  SurfaceBuilder side(cell), ends(cell);
+  // Built about z, then turned so that its axis is y, at height D/2, and by half a segment
+  // about it: a flat facet at the bottom, and no edge at the axis' height (where a filling's
+  // horizontal ray would run along one).
+  side.band(at(0, 0, -y), radius, at(0, 0, y), radius, segments);
+  for (const double end : {-y, y}) ends.band(at(0, 0, end), radius, at(0, 0, end), 0.0, segments);
+  std::vector<MeshSurface> surfaces{{"drum", std::move(side.mesh), false}, {"ends", std::move(ends.mesh), false}};
+  const double c = std::cos(std::numbers::pi / segments), s = std::sin(std::numbers::pi / segments);
+  for (MeshSurface& surface : surfaces)
+    for (Vec3& x : surface.mesh.vertices) x = at(c * x[0] - s * x[1], x[2], radius + s * x[0] + c * x[1]);
+  return surfaces;
+}
+
 }  // namespace
 
 std::vector<MeshSurface> hopper_mesh(const HopperShape& shape, int segments, double cell) {
@@ -234,6 +249,7 @@ std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape
       surfaces.push_back({"insert", std::move(insert.mesh), false});
       return surfaces;
     }
+    case BuiltinShape::drum: return drum_mesh(hopper, shape.segments, shape.depth, shape.cell);
     case BuiltinShape::eccentric: {
       HopperShape flat = hopper;
       flat.half_angle = 90.0;
@@ -253,6 +269,16 @@ ContainerGeometry mesh_geometry(const HopperShape& hopper, const MeshShape& shap
     g.height = upper[2];
     g.diameter = upper[0] - lower[0];
     g.outline = {{0.5 * g.diameter, std::max(lower[2], 0.0)}, {0.5 * g.diameter, upper[2]}};
+  } else if (shape.kind == BuiltinShape::drum) {  // closed: no orifice; its circle across the axis
+    const double radius = 0.5 * hopper.diameter;
+    g.dimension = 3;
+    g.orifice_center = {0.0, 0.0};
+    g.height = hopper.diameter;
+    g.diameter = hopper.diameter;
+    for (int k = 0; k <= 16; ++k) {  // from its lowest line up its side to its top
+      const double phi = std::numbers::pi * k / 16;
+      g.outline.push_back({radius * std::sin(phi), radius * (1.0 - std::cos(phi))});
+    }
   } else if (shape.kind == BuiltinShape::eccentric) {  // a flat bottom, the orifice off the axis
     HopperShape flat = hopper;
     flat.half_angle = 90.0;

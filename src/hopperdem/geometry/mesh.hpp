@@ -37,13 +37,14 @@ std::vector<int> smooth_regions(const TriangleMesh& mesh, double feature_angle_d
 
 // The built-in hoppers (mesh.shape), from the hopper's D, B, α and H and each shape's own
 // measures; every flat face cut into cells of about `cell` σ, every circle a polygon.
-enum class BuiltinShape { none, cone, pyramid, wedge, insert, eccentric };
-inline constexpr std::array<const char*, 6> kBuiltinShapeNames = {"none", "cone", "pyramid", "wedge", "insert", "eccentric"};
+enum class BuiltinShape { none, cone, pyramid, wedge, insert, eccentric, drum };
+inline constexpr std::array<const char*, 7> kBuiltinShapeNames = {"none",   "cone",      "pyramid", "wedge",
+                                                                  "insert", "eccentric", "drum"};
 struct MeshShape {
   BuiltinShape kind = BuiltinShape::none;
   int segments = 64;             // corners of each circle
   double cell = 2.0;             // σ: the triangles' sides, about (long slivers cost wall candidates)
-  double depth = 10.0;           // wedge: its extent along y, between the flat end walls
+  double depth = 10.0;           // wedge, drum: the extent along y, between the flat end walls
   double insert_diameter = 0.0;  // insert: its base's diameter (0: D/2)
   double insert_height = 0.0;    // insert: the height of its base (0: the top of the cone)
   double insert_angle = 30.0;    // insert: its cone's half-angle from the vertical, degrees
@@ -63,7 +64,10 @@ std::vector<MeshSurface> box_mesh(const BoxShape& shape, double cell = 2.0);
 // - wedge: plane flow, the 2D hopper's profile (slot B, width D, walls at α) extruded along y
 //   over `depth`, with flat vertical end walls ("ends");
 // - insert: the cone with an inverted cone on a closed base above the orifice ("insert");
-// - eccentric: a flat-bottomed cylinder with its orifice off the axis by `eccentricity`.
+// - eccentric: a flat-bottomed cylinder with its orifice off the axis by `eccentricity`;
+// - drum: a closed cylinder of diameter D and length `depth` lying along y, its axis at height
+//   D/2 (its lowest facet just above the outlet plane): its side ("drum") and its two discs
+//   ("ends"), no outlet and no gate; what a rotating-drum run turns about its axis (a wall motion).
 // The measures must make a hopper (session/scenario.cpp checks them: an orifice inside the base, ...).
 std::vector<MeshSurface> builtin_mesh(const HopperShape& hopper, const MeshShape& shape);
 
