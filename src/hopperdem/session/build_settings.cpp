@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "hopperdem/errors.hpp"
 #include "hopperdem/io/stl.hpp"
 #include "hopperdem/session/scenario_values.hpp"
 #include "hopperdem/sim/engine.hpp"
@@ -29,6 +30,23 @@ std::vector<MaterialPair> surface_pairs(const Settings& s, const std::vector<Sur
     for (const auto& [key, value] : material.values) pair.*(material_key(key)->field) = value;
   }
   return pairs;
+}
+
+// The wall motions checked against the walls they name (patch_motions), their axes and
+// directions normalised here, once: a resumed run reads them as given and gets the same bits.
+template <int D>
+void checked_motions(Settings& s, const std::vector<WallPatch<D>>& patches, const std::string& source,
+                     const std::string& tables) {
+  try {
+    patch_motions(patches, s.wall_motions);
+  } catch (const InputError& e) {
+    fail(source, fmt::format("{} ({})", e.what(), tables));
+  }
+  for (NamedMotion& named : s.wall_motions) {
+    WallMotion& m = named.motion;
+    m.axis = (1.0 / norm(m.axis)) * m.axis;
+    m.direction = (1.0 / norm(m.direction)) * m.direction;
+  }
 }
 
 // A surface's STL file, placed: scaled, rotated about x, then y, then z, then offset.
@@ -166,7 +184,8 @@ void check_cohesion(const Settings& s, const std::string& law, const std::string
 
 Settings build_settings(const std::map<std::string, SettingValue>& v, const std::string& source,
                         const std::filesystem::path& base_directory, const std::vector<MeshSurfaceSpec>& meshes,
-                        const std::vector<SurfaceMaterialSpec>& materials) {
+                        const std::vector<SurfaceMaterialSpec>& materials, const std::vector<NamedMotion>& box_motions,
+                        const std::vector<NamedMotion>& mesh_motions) {
   auto real = [&](const char* key) { return get<double>(v, key); };
   auto text = [&](const char* key) { return get<std::string>(v, key); };
   // Every plain setting goes where its registry row says (SettingSpec::assign); what follows
@@ -181,7 +200,7 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
 
   const std::string kind = text("container.kind");
   const std::string shape = text("mesh.shape");
-  if (s.container == ContainerKind::hopper || shape != "none") {
+  if (s.container == ContainerKind::hopper || (shape != "none" && shape != "drum")) {
     if (s.hopper.orifice >= s.hopper.diameter)
       fail(source, fmt::format("hopper.orifice = {} must be smaller than hopper.diameter = {} (B < D)",
                                s.hopper.orifice, s.hopper.diameter));
@@ -215,17 +234,35 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
       fail(source, fmt::format("mesh.gate_speed = {} needs a gate: a mesh.shape, or a [[mesh.surfaces]] entry "
                                "with gate = true",
                                s.gate_speed));
-    if (const std::string problem = outlet_problem(build_mesh_container(s.mesh_surfaces, s.feature_angle));
-        !problem.empty())
+    const Container<3> walls = build_mesh_container(s.mesh_surfaces, s.feature_angle);
+    if (const std::string problem = outlet_problem(walls); !problem.empty())
       fail(source, "container.kind = \"mesh\": " + problem);
+    s.wall_motions = mesh_motions;
+    for (const MeshSurfaceSpec& spec : meshes)
+      if (spec.motion.kind != MotionKind::none) s.wall_motions.push_back({spec.name, spec.motion});
+    checked_motions(s, walls.patches, source, "[mesh.motions] or [[mesh.surfaces]]");
   } else if (real("mesh.gate_speed") > 0.0) {
     fail(source, fmt::format("mesh.gate_speed = {} slides a mesh's gate: it needs container.kind = \"mesh\" (the "
                              "analytic hoppers' gate is removed at time.open)",
                              real("mesh.gate_speed")));
-  } else if (!meshes.empty() || shape != "none" || !materials.empty()) {
+  } else if (!meshes.empty() || shape != "none" || !materials.empty() || !mesh_motions.empty()) {
     fail(source, fmt::format("{} only read with container.kind = \"mesh\" (here \"{}\")",
-                             !meshes.empty() ? "[[mesh.surfaces]] are" : shape != "none" ? "mesh.shape is" : "[mesh.materials] are",
+                             !meshes.empty()        ? "[[mesh.surfaces]] are"
+                             : shape != "none"      ? "mesh.shape is"
+                             : !materials.empty()   ? "[mesh.materials] are"
+                                                    : "[mesh.motions] are",
                              kind));
+  }
+  if (s.container == ContainerKind::box) {
+    s.wall_motions = box_motions;
+    if (s.dimension == 2) checked_motions(s, build_box<2>(s.box).patches, source, "[box.motions]");
+    else checked_motions(s, build_box<3>(s.box).patches, source, "[box.motions]");
+  } else if (!box_motions.empty()) {
+    fail(source, fmt::format("[box.motions.{}] is only read with container.kind = \"box\" (here \"{}\"){}",
+                             box_motions.front().wall, kind,
+                             s.container == ContainerKind::mesh ? ": a mesh surface's motion is [mesh.motions.NAME]"
+                                                                : ": the analytic hopper's walls do not move (a mesh "
+                                                                  "hopper's do: container.kind = \"mesh\")"));
   }
   const std::string law = text("contact.law");
   if (law == "hertz") s.law = HertzLaw{real("contact.hertz.modulus")};

@@ -90,14 +90,16 @@ std::string where(const std::string& source, const toml::node& node) {
 
 constexpr const char* kMeshSurfaces = "mesh.surfaces";    // an array of tables, outside the registry
 constexpr const char* kMeshMaterials = "mesh.materials";  // a table of tables by surface name, likewise
+constexpr const char* kBoxMotions = "box.motions";        // tables by wall name, likewise
+constexpr const char* kMeshMotions = "mesh.motions";      // tables by surface name, likewise
 
-// Collects every leaf key path of the table, rejecting unknown keys (mesh.surfaces and
-// mesh.materials are collected whole).
+// Collects every leaf key path of the table, rejecting unknown keys (mesh.surfaces,
+// mesh.materials and the motions are collected whole).
 void collect(const toml::table& table, const std::string& prefix, const std::string& source,
              std::map<std::string, const toml::node*>& leaves) {
   for (const auto& [name, node] : table) {
     const std::string key = prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
-    if (find_spec(key) || key == kMeshSurfaces || key == kMeshMaterials) {
+    if (find_spec(key) || key == kMeshSurfaces || key == kMeshMaterials || key == kBoxMotions || key == kMeshMotions) {
       leaves[key] = &node;
     } else if (node.is_table() && is_table_prefix(key)) {
       collect(*node.as_table(), key, source, leaves);
@@ -192,6 +194,119 @@ std::string apply_override(toml::table& root, const std::string& assignment, con
   return key;
 }
 
+const MotionKey* motion_key(std::string_view key) {
+  for (const MotionKey& known : kMotionKeys)
+    if (key == known.key) return &known;
+  return nullptr;
+}
+
+// A wall's motion from the kMotionKeys of `table` (its other keys are the caller's), named
+// `label` in messages ("box.motions.floor", "mesh.surfaces[0]"); axis and direction as given.
+WallMotion read_motion(const toml::table& table, const std::string& label, const std::string& source, int dimension) {
+  WallMotion motion;
+  if (dimension == 2) motion.direction = {{0, 1, 0}};  // vertical
+  auto wrong = [&](const toml::node& at, const std::string& key, const std::string& why) {
+    return InputError(fmt::format("{}: {}.{} = {} is not allowed: {}", where(source, at), label, key, describe(at), why));
+  };
+  const toml::node* kind = table.get("motion");
+  if (kind) {
+    const auto text = kind->value_exact<std::string>();
+    const auto found = std::find_if(kMotionKindNames.begin(), kMotionKindNames.end(),
+                                    [&](const char* name) { return text && *text == name; });
+    if (found == kMotionKindNames.end()) throw wrong(*kind, "motion", fmt::format("expected {}", kMotionKeys[0].allowed));
+    motion.kind = static_cast<MotionKind>(found - kMotionKindNames.begin());
+  }
+  for (const auto& [name, value] : table) {
+    const std::string key(name.str());
+    const MotionKey* known = motion_key(key);
+    if (!known || key == "motion") continue;
+    if (!kind)
+      throw InputError(fmt::format("{}: {}.{} is given without {}.motion ({})", where(source, value), label, key, label,
+                                   kMotionKeys[0].allowed));
+    if (known->of != MotionKind::none && known->of != motion.kind)
+      throw wrong(value, key,
+                  fmt::format("it is a {}'s key, and this wall's motion is \"{}\"",
+                              kMotionKindNames[static_cast<std::size_t>(known->of)],
+                              kMotionKindNames[static_cast<std::size_t>(motion.kind)]));
+    const std::string expected = fmt::format("expected {}", known->allowed);
+    auto number = [&](bool non_negative) {
+      const auto f = value.value<double>();
+      if (!f || !std::isfinite(*f) || (non_negative && *f < 0)) throw wrong(value, key, expected);
+      return *f;
+    };
+    auto vector = [&](bool nonzero) {
+      const toml::array* array = value.as_array();
+      Vec3 x{};
+      if (!array || array->size() != static_cast<std::size_t>(dimension)) throw wrong(value, key, expected);
+      for (int k = 0; k < dimension; ++k) {
+        const auto f = array->get(k)->value<double>();
+        if (!f || !std::isfinite(*f)) throw wrong(value, key, expected);
+        x[k] = *f;
+      }
+      if (nonzero && !(norm(x) > 0.0)) throw wrong(value, key, expected);
+      return x;
+    };
+    if (key == "start") motion.start = number(true);
+    else if (key == "axis") {
+      if (dimension == 2)
+        throw wrong(value, key, "a 2D wall turns in the plane: give its sense by the sign of angular_velocity");
+      motion.axis = vector(true);
+    } else if (key == "centre") motion.centre = vector(false);
+    else if (key == "angular_velocity") motion.angular_velocity = number(false);
+    else if (key == "ramp") motion.ramp = number(true);
+    else if (key == "velocity") motion.velocity = vector(false);
+    else if (key == "amplitude") motion.amplitude = number(true);
+    else if (key == "frequency") motion.frequency = number(true);
+    else if (key == "direction") motion.direction = vector(true);
+  }
+  return motion;
+}
+
+// [box.motions.WALL], [mesh.motions.SURFACE]: each table a wall's motion, by its name.
+std::vector<NamedMotion> motion_tables(const toml::node* node, const std::string& label, const std::string& source,
+                                       int dimension) {
+  std::vector<NamedMotion> motions;
+  if (!node) return motions;
+  const toml::table* tables = node->as_table();
+  if (!tables)
+    throw InputError(fmt::format("{}: {} must be tables by wall name: [{}.NAME] with any of {}", where(source, *node),
+                                 label, label, motion_key_list()));
+  for (const auto& [name, table] : *tables) {
+    const std::string wall(name.str()), at = label + "." + wall;
+    if (!table.is_table())
+      throw InputError(fmt::format("{}: {} must be a table ([{}] with any of {})", where(source, table), at, at,
+                                   motion_key_list()));
+    for (const auto& [key, value] : *table.as_table())
+      if (!motion_key(key.str()))
+        throw InputError(fmt::format("{}: unknown key '{}' in [{}] (allowed: {})", where(source, value), key.str(), at,
+                                     motion_key_list()));
+    motions.push_back({wall, read_motion(*table.as_table(), at, source, dimension)});
+  }
+  return motions;
+}
+
+// A motion's resolved keys: its kind, and for a motion its start and its own keys.
+std::vector<std::pair<std::string, SettingValue>> motion_values(const WallMotion& m, int dimension) {
+  auto list = [&](const Vec3& x) { return std::vector<double>(x.c.begin(), x.c.begin() + dimension); };
+  std::vector<std::pair<std::string, SettingValue>> out{
+      {"motion", std::string(kMotionKindNames[static_cast<std::size_t>(m.kind)])}};
+  if (m.kind == MotionKind::none) return out;
+  out.emplace_back("start", m.start);
+  if (m.kind == MotionKind::rotation) {
+    if (dimension == 3) out.emplace_back("axis", list(m.axis));
+    out.emplace_back("centre", list(m.centre));
+    out.emplace_back("angular_velocity", m.angular_velocity);
+    out.emplace_back("ramp", m.ramp);
+  } else if (m.kind == MotionKind::translation) {
+    out.emplace_back("velocity", list(m.velocity));
+  } else {
+    out.emplace_back("amplitude", m.amplitude);
+    out.emplace_back("frequency", m.frequency);
+    out.emplace_back("direction", list(m.direction));
+  }
+  return out;
+}
+
 // [[mesh.surfaces]]: each entry's keys checked as the registry's are.
 std::vector<MeshSurfaceSpec> mesh_surfaces(const toml::node* node, const std::string& source,
                                            const std::filesystem::path& base_directory) {
@@ -202,7 +317,7 @@ std::vector<MeshSurfaceSpec> mesh_surfaces(const toml::node* node, const std::st
     throw InputError(fmt::format("{}: mesh.surfaces must be an array of tables: [[mesh.surfaces]] with file = "
                                  "\"walls.stl\" and optionally name, scale, rotation, offset, gate",
                                  where(source, *node)));
-  const std::string allowed = "name, file, scale, rotation, offset, gate";
+  const std::string allowed = "name, file, scale, rotation, offset, gate, " + motion_key_list();
   for (const auto& entry : *entries) {
     const toml::table& table = *entry.as_table();
     MeshSurfaceSpec surface;
@@ -244,11 +359,12 @@ std::vector<MeshSurfaceSpec> mesh_surfaces(const toml::node* node, const std::st
         auto b = value.value_exact<bool>();
         if (!b) throw wrong(value, key, "expected true or false");
         surface.gate = *b;
-      } else {
+      } else if (!motion_key(key)) {
         throw InputError(fmt::format("{}: unknown key '{}' in [[mesh.surfaces]] (allowed: {})", where(source, value),
                                      key, allowed));
       }
     }
+    surface.motion = read_motion(table, fmt::format("mesh.surfaces[{}]", surfaces.size()), source, 3);
     if (!has_file) throw InputError(fmt::format("{}: a [[mesh.surfaces]] entry without file = \"...\" (its STL file)",
                                                 where(source, entry)));
     surfaces.push_back(std::move(surface));
@@ -291,6 +407,21 @@ std::vector<SurfaceMaterialSpec> mesh_materials(const toml::node* node, const st
   return materials;
 }
 
+void insert_values(toml::table& table, const std::vector<std::pair<std::string, SettingValue>>& values) {
+  for (const auto& [key, value] : values)
+    std::visit(
+        [&](const auto& x) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(x)>, std::vector<double>>) {
+            toml::array array;
+            for (double e : x) array.push_back(e);
+            table.insert(key, std::move(array));
+          } else {
+            table.insert(key, x);
+          }
+        },
+        value);
+}
+
 toml::table as_toml(const Scenario& scenario) {
   toml::table root;
   for (const auto& [key, value] : scenario.resolved) {
@@ -320,8 +451,10 @@ toml::table as_toml(const Scenario& scenario) {
     for (const MeshSurfaceSpec& m : scenario.mesh_surfaces) {
       toml::array rotation, offset;
       for (int k = 0; k < 3; ++k) rotation.push_back(m.rotation[k]), offset.push_back(m.offset[k]);
-      surfaces.push_back(toml::table{{"name", m.name}, {"file", m.file}, {"scale", m.scale},
-                                     {"rotation", std::move(rotation)}, {"offset", std::move(offset)}, {"gate", m.gate}});
+      toml::table surface{{"name", m.name},         {"file", m.file},     {"scale", m.scale},
+                          {"rotation", std::move(rotation)}, {"offset", std::move(offset)}, {"gate", m.gate}};
+      if (m.motion.kind != MotionKind::none) insert_values(surface, motion_values(m.motion, 3));
+      surfaces.push_back(std::move(surface));
     }
     if (!root.contains("mesh")) root.insert("mesh", toml::table{});
     root["mesh"].as_table()->insert("surfaces", std::move(surfaces));
@@ -336,6 +469,17 @@ toml::table as_toml(const Scenario& scenario) {
     if (!root.contains("mesh")) root.insert("mesh", toml::table{});
     root["mesh"].as_table()->insert("materials", std::move(materials));
   }
+  for (const auto& [table, motions] : {std::pair{"box", &scenario.box_motions}, std::pair{"mesh", &scenario.mesh_motions}}) {
+    if (motions->empty()) continue;
+    toml::table by_wall;
+    for (const NamedMotion& m : *motions) {
+      toml::table values;
+      insert_values(values, motion_values(m.motion, scenario.settings.dimension));
+      by_wall.insert(m.wall, std::move(values));
+    }
+    if (!root.contains(table)) root.insert(table, toml::table{});
+    root[table].as_table()->insert("motions", std::move(by_wall));
+  }
   return root;
 }
 
@@ -349,6 +493,11 @@ const MaterialKey* material_key(const std::string& key) {
   for (const MaterialKey& known : kMaterialKeys)
     if (key == known.key) return &known;
   return nullptr;
+}
+std::string motion_key_list() {
+  std::vector<std::string> keys;
+  for (const MotionKey& known : kMotionKeys) keys.emplace_back(known.key);
+  return fmt::format("{}", fmt::join(keys, ", "));
 }
 std::string material_key_list() {
   std::vector<std::string> keys;
@@ -384,6 +533,11 @@ Scenario scenario_from_table(toml::table root, const std::string& source, const 
 
   std::map<std::string, const toml::node*> leaves;
   collect(root, "", source, leaves);
+  // The dimension picks the defaults of everything else, so it is read first.
+  int dimension = 3;
+  if (auto it = leaves.find("simulation.dimension"); it != leaves.end())
+    dimension = static_cast<int>(std::get<std::int64_t>(convert(*find_spec(it->first), *it->second, at(it->first, *it->second))));
+
   const auto surfaces = leaves.find(kMeshSurfaces);
   Scenario scenario;
   if (surfaces != leaves.end()) {
@@ -394,11 +548,11 @@ Scenario scenario_from_table(toml::table root, const std::string& source, const 
     scenario.mesh_materials = mesh_materials(materials->second, source);
     leaves.erase(materials);
   }
-
-  // The dimension picks the defaults of everything else, so it is read first.
-  int dimension = 3;
-  if (auto it = leaves.find("simulation.dimension"); it != leaves.end())
-    dimension = static_cast<int>(std::get<std::int64_t>(convert(*find_spec(it->first), *it->second, at(it->first, *it->second))));
+  for (const auto& [key, motions] : {std::pair{kBoxMotions, &scenario.box_motions}, std::pair{kMeshMotions, &scenario.mesh_motions}})
+    if (const auto found = leaves.find(key); found != leaves.end()) {
+      *motions = motion_tables(found->second, key, source, dimension);
+      leaves.erase(found);
+    }
 
   scenario.source = source;
   std::map<std::string, SettingValue> values;
@@ -409,7 +563,8 @@ Scenario scenario_from_table(toml::table root, const std::string& source, const 
     values[spec.key] = value;
     scenario.resolved.emplace_back(spec.key, std::move(value));
   }
-  scenario.settings = build_settings(values, source, base_directory, scenario.mesh_surfaces, scenario.mesh_materials);
+  scenario.settings = build_settings(values, source, base_directory, scenario.mesh_surfaces, scenario.mesh_materials,
+                                     scenario.box_motions, scenario.mesh_motions);
 
   scenario.time_step_limit = time_step_limit(scenario.settings, &scenario.time_step_detail);
   if (scenario.settings.step > scenario.time_step_limit)
@@ -449,14 +604,24 @@ std::string resolved_as_toml(const Scenario& scenario) {
     }
     out += fmt::format("{} = {}\n", key.substr(key.rfind('.') + 1), format_value(value));
   }
-  for (const MeshSurfaceSpec& m : scenario.mesh_surfaces)
+  auto lines = [&](const std::vector<std::pair<std::string, SettingValue>>& values) {
+    for (const auto& [key, value] : values) out += fmt::format("{} = {}\n", key, format_value(value));
+  };
+  for (const MeshSurfaceSpec& m : scenario.mesh_surfaces) {
     out += fmt::format("\n[[mesh.surfaces]]\nname = {}\nfile = {}\nscale = {}\nrotation = {}\noffset = {}\ngate = {}\n",
                        format_value(m.name), format_value(m.file), format_value(m.scale), format_value(m.rotation),
                        format_value(m.offset), format_value(m.gate));
+    if (m.motion.kind != MotionKind::none) lines(motion_values(m.motion, 3));
+  }
   for (const SurfaceMaterialSpec& m : scenario.mesh_materials) {
     out += fmt::format("\n[mesh.materials.{}]\n", format_value(m.surface));
     for (const auto& [key, value] : m.values) out += fmt::format("{} = {}\n", key, format_value(value));
   }
+  for (const auto& [table, motions] : {std::pair{"box", &scenario.box_motions}, std::pair{"mesh", &scenario.mesh_motions}})
+    for (const NamedMotion& m : *motions) {
+      out += fmt::format("\n[{}.motions.{}]\n", table, format_value(m.wall));
+      lines(motion_values(m.motion, scenario.settings.dimension));
+    }
   return out;
 }
 
@@ -484,6 +649,48 @@ std::string format_value(const SettingValue& value) {
       },
       value);
 }
+
+namespace {
+
+std::string motions_reference_markdown() {
+  std::string out = R"(
+## Moving walls
+
+A mesh surface (its `[[mesh.surfaces]]` table, or `[mesh.motions.NAME]` for any surface by name:
+a built-in shape's, e.g. the drum's "drum" and "ends") and a box's wall (`[box.motions.NAME]`:
+"floor", "wall_x_low", "wall_x_high", "wall_y_low", "wall_y_high"; 2D "floor", "wall_left",
+"wall_right") may move: a rotation about an axis, a translation or a vibration. Its position at
+time t is worked out from its start and t (a resumed run places it with the same bits); the
+wall's velocity at the contact point enters every contact with it. A gate, and the analytic
+hopper's walls, do not move.
+
+| key | allowed | meaning |
+|---|---|---|
+)";
+  for (const MotionKey& key : kMotionKeys)
+    out += fmt::format("| `{}` | {}{} | {} |\n", key.key, key.allowed,
+                       key.of == MotionKind::none ? "" : fmt::format(" ({})", kMotionKindNames[static_cast<std::size_t>(key.of)]),
+                       key.meaning);
+  return out + R"(
+```toml
+[mesh.motions.drum]      # mesh.shape = "drum": turn it about its axis
+motion = "rotation"
+axis = [0, 1, 0]
+centre = [0, 0, 10]      # its axis: at height hopper.diameter / 2
+angular_velocity = 0.5   # rad per time unit, reached over the ramp
+ramp = 2.0
+start = 5.0
+
+[box.motions.floor]      # a vibrating floor
+motion = "vibration"
+amplitude = 0.1
+frequency = 2.0
+direction = [0, 0, 1]
+```
+)";
+}
+
+}  // namespace
 
 std::string settings_reference_markdown() {
   std::string out =
@@ -523,7 +730,7 @@ table with any of )" + material_key_list() + R"(; the keys it leaves out come fr
 [mesh.materials.ends]    # a plane-flow wedge's end walls, of glass
 friction = 0.1
 ```
-)";
+)" + motions_reference_markdown();
 }
 
 }  // namespace hopperdem::io

@@ -44,6 +44,7 @@ struct MeshSurfaceSpec {
   double scale = 1.0;
   std::vector<double> rotation{0, 0, 0}, offset{0, 0, 0};
   bool gate = false;
+  WallMotion motion;  // its keys beside the others' (kMotionKeys), axis and direction as given
 };
 
 // One [mesh.materials.NAME] table: the wall material of the mesh surface NAME, its keys
@@ -59,6 +60,9 @@ struct Scenario {
   std::vector<std::pair<std::string, SettingValue>> resolved;  // every key, in registry order
   std::vector<MeshSurfaceSpec> mesh_surfaces;                  // container.kind = "mesh"
   std::vector<SurfaceMaterialSpec> mesh_materials;             // container.kind = "mesh"
+  // [box.motions.WALL] and [mesh.motions.SURFACE] tables, axis and direction as given (a
+  // resumed run normalises them as the run did).
+  std::vector<NamedMotion> box_motions, mesh_motions;
   std::string source;                                          // file name, for messages
   double time_step_limit = 0;
   std::string time_step_detail;

@@ -117,14 +117,16 @@ std::vector<SettingSpec> make_registry() {
       into_choice<ContainerKind>(choice("container.kind", "hopper", {"hopper", "box", "mesh"},
              "a hopper (SPEC section 5), a plain rectangular box, or triangulated surfaces (3D): a built-in "
              "mesh.shape and/or STL files ([[mesh.surfaces]])"), {ContainerKind::hopper, ContainerKind::box, ContainerKind::mesh}, &Settings::container),
-      choice("mesh.shape", "none", {"none", "cone", "pyramid", "wedge", "insert", "eccentric"},
+      choice("mesh.shape", "none", {"none", "cone", "pyramid", "wedge", "insert", "eccentric", "drum"},
              "built-in mesh walls from hopper.diameter, orifice, half_angle and height: cone (the paper's "
              "hopper), pyramid (square bin and orifice), wedge (plane flow, flat end walls \"ends\", "
              "mesh.depth deep), insert (the cone with an inverted cone \"insert\" above the orifice), "
-             "eccentric (flat bottom, orifice off the axis); each with a gate over the orifice"),
+             "eccentric (flat bottom, orifice off the axis); each with a gate over the orifice; or drum (a "
+             "closed cylinder of diameter hopper.diameter and length mesh.depth along y, lying on z = 0: "
+             "surfaces \"drum\" and \"ends\", turned by [mesh.motions.drum])"),
       integer("mesh.segments", 64, 64, 8, 100000, "", "corners of each circle of a built-in mesh.shape"),
       positive("mesh.cell", 2, 2, "sigma", "built-in mesh.shape: the triangles' sides, about"),
-      positive("mesh.depth", 10, 10, "sigma", "mesh.shape = wedge: extent along y between the end walls"),
+      positive("mesh.depth", 10, 10, "sigma", "mesh.shape = wedge or drum: extent along y between the end walls"),
       non_negative("mesh.insert_diameter", 0, 0, "sigma", "mesh.shape = insert: its base's diameter; 0 = D/2"),
       non_negative("mesh.insert_height", 0, 0, "sigma",
                    "mesh.shape = insert: height of its base above the outlet; 0 = the top of the cone"),

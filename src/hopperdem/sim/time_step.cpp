@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "hopperdem/contact/normal_laws.hpp"
 #include "hopperdem/math/vec.hpp"
@@ -93,6 +94,35 @@ std::string attraction_limit(const Settings& s, double smallest, double mass, do
   return said;
 }
 
+// The fastest any wall with a prescribed motion moves: a rotation's at its corner farthest from
+// the axis (of the mesh surface it turns, or of the box).
+double fastest_wall(const Settings& s) {
+  double fastest = 0.0;
+  for (const NamedMotion& named : s.wall_motions) {
+    const WallMotion& m = named.motion;
+    if (m.kind == MotionKind::translation) fastest = std::max(fastest, norm(m.velocity));
+    if (m.kind == MotionKind::vibration) fastest = std::max(fastest, m.amplitude * 2.0 * std::numbers::pi * m.frequency);
+    if (m.kind != MotionKind::rotation) continue;
+    double reach = 0.0;
+    auto farther = [&](const Vec3& x) {
+      const Vec3 d = x - m.centre;
+      reach = std::max(reach, s.dimension == 3 ? norm(cross(m.axis, d)) : std::hypot(d[0], d[1]));
+    };
+    if (s.container == ContainerKind::mesh) {
+      for (const MeshSurface& surface : s.mesh_surfaces)
+        if (surface.name == named.wall)
+          for (const Vec3& x : surface.mesh.vertices) farther(x);
+    } else {
+      const double w = 0.5 * s.box.width, across = s.dimension == 3 ? 0.5 * s.box.depth : 0.0;
+      for (const double x : {-w, w})
+        for (const double y : {-across, across})
+          for (const double z : {0.0, s.box.height}) farther(s.dimension == 3 ? Vec3{{x, y, z}} : Vec3{{x, z, 0.0}});
+    }
+    fastest = std::max(fastest, std::abs(m.angular_velocity) * reach);
+  }
+  return fastest;
+}
+
 }  // namespace
 
 BondNumbers bond_numbers(const Settings& s) {
@@ -133,7 +163,9 @@ double time_step_limit(const Settings& s, std::string* detail) {
       }
       break;
   }
-  const double impact_speed = std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed;
+  // A moving wall meets a particle at its speed besides the particle's own.
+  const double impact_speed =
+      std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed + fastest_wall(s);
   const PairShape shape{smallest, 0.25 * smallest};
   return std::visit(
       [&](const auto& law) {
