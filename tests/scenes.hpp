@@ -27,6 +27,28 @@ inline Settings quiet_box(int dimension, NormalLaw law = HookeLaw{500.0}) {
   return s;
 }
 
+// The square [-half, half]² at height 0 as n × n cells of two triangles each; `jitter` moves
+// each inner corner at random within the plane (an irregular triangulation of the same plane).
+inline TriangleMesh floor_mesh(double half, int n, double jitter = 0.0) {
+  TriangleMesh mesh;
+  std::mt19937_64 random(3);
+  std::uniform_real_distribution<double> offset(-jitter, jitter);
+  const double step = 2 * half / n;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const bool inner = i > 0 && i < n && j > 0 && j < n;
+      mesh.vertices.push_back(Vec3{{-half + i * step + (inner ? offset(random) * step : 0.0),
+                                   -half + j * step + (inner ? offset(random) * step : 0.0), 0.0}});
+    }
+  auto index = [&](int i, int j) { return static_cast<std::uint32_t>(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      mesh.triangles.push_back({index(i, j), index(i + 1, j), index(i + 1, j + 1)});
+      mesh.triangles.push_back({index(i, j), index(i + 1, j + 1), index(i, j + 1)});
+    }
+  return mesh;
+}
+
 // The paper's hopper, made small enough for a test.
 inline Settings small_hopper(int dimension) {
   Settings s;

@@ -28,8 +28,20 @@ namespace fs = std::filesystem;
 // beside δ_t, in the pair list and the wall histories).
 // kLiquidBridges: the 3D hopper with liquid bridges (a bond beside δ_t, holding beyond touch);
 // kJkr: the 2D hopper with JKR adhesion on the Hertz law.
-constexpr int kSlidingGate = 4, kRollingSpring = 5, kLiquidBridges = 6, kJkr = 7;
+// kMovingWalls: a 3D box whose floor vibrates from t = 1 and one wall tilts inwards from t = 2
+// about its bottom edge (the walls are placed from their start and the time: nothing of them
+// is saved).
+constexpr int kSlidingGate = 4, kRollingSpring = 5, kLiquidBridges = 6, kJkr = 7, kMovingWalls = 8;
 std::string scenario_text(int dimension) {
+  if (dimension == kMovingWalls)
+    return "[simulation]\ndimension = 3\nseed = 5\n[particles]\ncount = 150\n"
+           "[container]\nkind = \"box\"\n[box]\nwidth = 7\ndepth = 7\nheight = 14\n[time]\nopen = 3\nstop = 5\n"
+           "[box.motions.floor]\nmotion = \"vibration\"\namplitude = 0.05\nfrequency = 2\nstart = 1\n"
+           "[box.motions.wall_x_high]\nmotion = \"rotation\"\naxis = [0, 1, 0]\ncentre = [3.5, 0, 0]\n"
+           "angular_velocity = -0.05\nramp = 0.5\nstart = 2\n"
+           "[fill]\nrate = 150\ninitial_speed = 3\n"
+           "[measure]\nstatic_window = [-0.5, 0]\ndynamic_window = [0.5, 1.5]\n"
+           "[output]\nsnapshot_interval = 1\nsnapshot_csv = true\ncontact_csv = true\ntimeseries_interval = 0.05\n";
   if (dimension == kLiquidBridges)
     return scenario_text(3) +
            "[contact]\ncohesion = \"liquid_bridge\"\nbridge_volume = 0.002\nsurface_tension = 0.3\n"
@@ -155,6 +167,8 @@ INSTANTIATE_TEST_SUITE_P(Mesh, Resume, ::testing::Values(kSlidingGate),
                          [](const auto&) { return std::string("SlidingGate"); });
 INSTANTIATE_TEST_SUITE_P(Rolling, Resume, ::testing::Values(kRollingSpring),
                          [](const auto&) { return std::string("RollingSpring"); });
+INSTANTIATE_TEST_SUITE_P(MovingWalls, Resume, ::testing::Values(kMovingWalls),
+                         [](const auto&) { return std::string("MovingWalls"); });
 INSTANTIATE_TEST_SUITE_P(Cohesion, Resume, ::testing::Values(kLiquidBridges, kJkr),
                          [](const auto& info) { return std::string(info.param == kJkr ? "Jkr" : "LiquidBridges"); });
 
