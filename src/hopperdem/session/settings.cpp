@@ -122,7 +122,7 @@ std::vector<SettingSpec> make_registry() {
              "hopper), pyramid (square bin and orifice), wedge (plane flow, flat end walls \"ends\", "
              "mesh.depth deep), insert (the cone with an inverted cone \"insert\" above the orifice), "
              "eccentric (flat bottom, orifice off the axis); each with a gate over the orifice; or drum (a "
-             "closed cylinder of diameter hopper.diameter and length mesh.depth along y, lying on z = 0: "
+             "closed cylinder of diameter hopper.diameter and length mesh.depth along y, its axis at height D/2: "
              "surfaces \"drum\" and \"ends\", turned by [mesh.motions.drum])"),
       integer("mesh.segments", 64, 64, 8, 100000, "", "corners of each circle of a built-in mesh.shape"),
       positive("mesh.cell", 2, 2, "sigma", "built-in mesh.shape: the triangles' sides, about"),
