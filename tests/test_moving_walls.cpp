@@ -134,6 +134,10 @@ TEST(MovingWalls, ARotatingWallIsItsStartTurnedByTheClosedFormAngle) {
     EXPECT_LT(worst, 1e-12) << "t = " << engine.time();
     EXPECT_LT(worst_speed, 1e-12) << "t = " << engine.time();
   }
+  // Without a ramp it spins at ω from its start, not before.
+  const WallMotion sudden = rotation(axis, centre, omega, 0.0, start);
+  EXPECT_EQ(sudden.spin(0.5 * start), 0.0);
+  EXPECT_EQ(sudden.spin(start), omega);
 }
 
 // A sphere dropped with a spin onto the box's floor, bouncing and sliding along it (friction

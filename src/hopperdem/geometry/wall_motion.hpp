@@ -33,6 +33,7 @@ struct WallMotion {
   double elapsed(double t) const { return std::max(0.0, t - start); }
   // ω(t) and its integral, the angle turned.
   double spin(double t) const {
+    if (t < start) return 0.0;
     const double s = elapsed(t);
     return ramp > 0.0 && s < ramp ? angular_velocity * (s / ramp) : angular_velocity;
   }

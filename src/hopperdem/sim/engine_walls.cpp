@@ -1,5 +1,5 @@
-// The engine's walls: a mesh's sliding gate, the walls with a prescribed motion, the particle–wall pass and each particle's
-// candidate patches.
+// The engine's walls: a mesh's sliding gate, the walls with a prescribed motion, the
+// particle–wall pass and each particle's candidate patches.
 #include "hopperdem/sim/engine.hpp"
 
 #include <fmt/format.h>
@@ -66,13 +66,13 @@ void Engine<D>::move_gate(double dt) {
 namespace {
 
 // A patch's corners (the farthest of its points from any line is one of them).
-inline std::vector<Vec2> corners(const Segment& s) { return {s.a, s.b}; }
-inline std::vector<Vec3> corners(const Triangle& t) { return {t.a, t.b, t.c}; }
-inline std::vector<Vec3> corners(const Rectangle& r) {
+std::vector<Vec2> corners(const Segment& s) { return {s.a, s.b}; }
+std::vector<Vec3> corners(const Triangle& t) { return {t.a, t.b, t.c}; }
+std::vector<Vec3> corners(const Rectangle& r) {
   const Vec3 su = r.half_u * r.u, sv = r.half_v * r.v;
   return {r.center - su - sv, r.center - su + sv, r.center + su - sv, r.center + su + sv};
 }
-inline std::vector<Vec3> corners(const RevolvedSegment&) { return {}; }  // never moves
+std::vector<Vec3> corners(const RevolvedSegment&) { return {}; }  // never moves
 
 }  // namespace
 
