@@ -10,6 +10,7 @@
 #include "hopperdem/contact/normal_laws.hpp"
 #include "hopperdem/geometry/container.hpp"
 #include "hopperdem/geometry/mesh.hpp"
+#include "hopperdem/geometry/wall_motion.hpp"
 #include "hopperdem/particles/sizes.hpp"
 
 namespace hopperdem {
@@ -84,6 +85,8 @@ struct EngineSettings {
   std::vector<MeshSurface> mesh_surfaces;  // container mesh (3D): the built-in's, then the files'
   double feature_angle = 15.0;             // degrees: a mesh's edges folded less are smooth
   PeriodicAxes periodic;                   // a box's or mesh's horizontal axes that wrap
+  // Walls with a prescribed motion (a box's walls, a mesh's surfaces), by the name of their patches.
+  std::vector<NamedMotion> wall_motions;
 
   // contact
   NormalLaw law = ContinuousLaw{};
