@@ -181,7 +181,7 @@ TEST(Ranks, ShortRunInAPeriodicSlotAgreesWithOneRank) {
   s.mesh_shape.depth = 5.0;
   s.mesh_surfaces = builtin_mesh(s.hopper, s.mesh_shape);
   s.periodic.y = true;
-  check_agreement<3>(s, 1e-4);
+  check_agreement<3>(s);
 }
 
 // Clogging over ranks: the hand-placed arch over a 1.6σ outlet (test_clogging.cpp) found from

@@ -216,8 +216,9 @@ WallMotion read_motion(const toml::table& table, const std::string& label, const
     if (found == kMotionKindNames.end()) throw wrong(*kind, "motion", fmt::format("expected {}", kMotionKeys[0].allowed));
     motion.kind = static_cast<MotionKind>(found - kMotionKindNames.begin());
   }
-  for (const auto& [name, value] : table) {
-    const std::string key(name.str());
+  for (const auto& entry : table) {
+    const toml::node& value = entry.second;  // not a structured binding: clang 14's lambdas cannot capture one
+    const std::string key(entry.first.str());
     const MotionKey* known = motion_key(key);
     if (!known || key == "motion") continue;
     if (!kind)

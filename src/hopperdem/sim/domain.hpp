@@ -134,8 +134,6 @@ public:
   // `sort` then orders them; build_ghosts adds the ghosts.
   void redistribute(Particles<D>& p, NeighborList<D>& list) {
     const std::vector<double> work = work_of_owned(p, list);
-    // A pair with an image is its particle's pair: its history goes where the particle goes.
-    const std::vector<std::uint32_t> particle_of_slot = particles_of_slots(p);
     drop_ghosts(p);
     recut_if_uneven(p, work);
     const int ranks = comm_.size();
@@ -147,19 +145,24 @@ public:
       leaving[i] = destination[i] != comm_.rank();
     }
     // The particles, then their live pair histories (a pair may travel twice: the copies agree).
-    // The list still names the slots from before the ghosts were dropped: a ghost's is past the
-    // end, or since taken by a particle inserted between steps. Either way the history goes
-    // with its own id key, so at worst a receiver is handed one it has no pair for.
+    // The list still names the slots from before the ghosts and images were dropped (a ghost's
+    // or an image's is past the end, or since taken by a particle inserted between steps), so a
+    // history goes with the particles its id key names.
     std::vector<std::vector<Record>> records(ranks);
+    std::vector<std::pair<ParticleId, int>> leaving_ids;
     for (std::size_t i = 0; i < p.size(); ++i)
-      if (leaving[i]) records[destination[i]].push_back(p.record(i));
+      if (leaving[i]) {
+        records[destination[i]].push_back(p.record(i));
+        leaving_ids.emplace_back(p.id[i], destination[i]);
+      }
+    std::sort(leaving_ids.begin(), leaving_ids.end());
     std::vector<std::vector<typename NeighborList<D>::Carried>> histories(ranks);
-    const auto& pairs = list.contact_pairs();
-    for (std::size_t c = 0; c < pairs.size(); ++c) {
+    for (std::size_t c = 0; c < list.contact_pairs().size(); ++c) {
       if (!list.has_history(c)) continue;
-      for (const std::uint32_t pair_slot : {pairs[c].i, pairs[c].j}) {
-        const std::uint32_t slot = pair_slot < particle_of_slot.size() ? particle_of_slot[pair_slot] : kRemoved;
-        if (slot < leaving.size() && leaving[slot]) histories[destination[slot]].push_back(list.carried(c));
+      const PairKey key = list.contact_key(c);
+      for (const ParticleId id : {key.lo, key.hi}) {
+        const auto it = std::lower_bound(leaving_ids.begin(), leaving_ids.end(), std::pair<ParticleId, int>{id, -1});
+        if (it != leaving_ids.end() && it->first == id) histories[it->second].push_back(list.carried(c));
       }
     }
     for (int r = 0; r < ranks; ++r) {
@@ -270,15 +273,6 @@ private:
       record.position += image_shift_[k];
       p.add(record);
     }
-  }
-
-  // A slot's particle: itself, the particle an image is of, or kRemoved.
-  std::vector<std::uint32_t> particles_of_slots(const Particles<D>& p) const {
-    std::vector<std::uint32_t> particle(p.size());
-    for (std::size_t i = 0; i < p.size(); ++i) particle[i] = static_cast<std::uint32_t>(i);
-    const std::size_t first = first_image(p);
-    for (std::size_t k = 0; k < image_source_.size(); ++k) particle[first + k] = image_source_[k];
-    return particle;
   }
 
   // The other ranks' ghosts' positions and velocities (update_ghosts). A particle its owner
