@@ -409,7 +409,8 @@ std::vector<SurfaceMaterialSpec> mesh_materials(const toml::node* node, const st
 }
 
 void insert_values(toml::table& table, const std::vector<std::pair<std::string, SettingValue>>& values) {
-  for (const auto& [key, value] : values)
+  for (const auto& entry : values) {  // not a structured binding: clang 14's lambdas cannot capture one
+    const std::string& key = entry.first;
     std::visit(
         [&](const auto& x) {
           if constexpr (std::is_same_v<std::decay_t<decltype(x)>, std::vector<double>>) {
@@ -420,7 +421,8 @@ void insert_values(toml::table& table, const std::vector<std::pair<std::string, 
             table.insert(key, x);
           }
         },
-        value);
+        entry.second);
+  }
 }
 
 toml::table as_toml(const Scenario& scenario) {
