@@ -49,6 +49,9 @@ double pair_bond_reach(const EngineSettings& s) {
   const HertzLaw* hertz = std::get_if<HertzLaw>(&s.law);
   return cohesion::bond_reach(s.cohesion, s.particle_pair, 0.25, hertz ? hertz->modulus : 0.0);
 }
+// The ghost layer's and the images' thickness: the largest cut-off (σ = 1) plus the skin and a
+// bond's reach.
+double ghost_reach(const EngineSettings& s) { return cutoff_ratio(s.law) + s.skin + pair_bond_reach(s); }
 double wall_bond_reach(const EngineSettings& s) {
   const HertzLaw* hertz = std::get_if<HertzLaw>(&s.law);
   const bool mirror = s.conventions.wall == WallModel::mirror;
@@ -68,9 +71,8 @@ void configure_neighbor_grid(NeighborList<D>& list, const EngineSettings& settin
   // top (a lattice release, bouncing); its cells fit the largest particle (σ = 1) ever inserted.
   // Across a periodic boundary it reaches as far as the images do.
   Vec<D> lower = container.lower, upper = container.upper;
-  const double image_reach = cutoff_ratio(settings.law) + settings.skin + pair_bond_reach(settings);
   for (int k = 0; k < D - 1; ++k) {
-    const double margin = container.periodic.along[k] ? std::max(1.0, image_reach) : 1.0;
+    const double margin = container.periodic.along[k] ? std::max(1.0, ghost_reach(settings)) : 1.0;
     lower[k] -= margin;
     upper[k] += margin;
   }
@@ -86,13 +88,10 @@ template void configure_neighbor_grid(NeighborList<3>&, const EngineSettings&, c
 template <int D>
 Engine<D>::Engine(const EngineSettings& settings, const Communicator& comm)
     : settings_(settings), container_(build_container<D>(settings)),
-      // The ghost layer: the largest cut-off (σ = 1) plus the skin and a bond's reach; slabs cut
-      // over the container.
-      domain_(comm, 0.0, container_.top(),
-              hopperdem::cutoff_ratio(settings.law) + settings.skin + pair_bond_reach(settings),
-              settings.rebalance_threshold, container_.periodic) {
+      // Slabs cut over the container.
+      domain_(comm, 0.0, container_.top(), ghost_reach(settings), settings.rebalance_threshold, container_.periodic) {
   // A particle must meet only one image of another: the period at least twice the reach.
-  const double reach = hopperdem::cutoff_ratio(settings.law) + settings.skin + pair_bond_reach(settings);
+  const double reach = ghost_reach(settings);
   for (int k = 0; k < D - 1; ++k)
     if (container_.periodic.along[k] && container_.periodic.period[k] < 2.0 * reach)
       throw InputError(fmt::format("periodic.{}: the period {:.4g} (the container's extent along {}) must be at least "
