@@ -51,6 +51,10 @@ if(HOPPERDEM_SANITIZE OR HOPPERDEM_FUZZ)
   # Any undefined behaviour is an error that stops the test, not a message that scrolls past.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # But for pointer-overflow in the pair passes: with it, clang 14 took 8 minutes for the double
+  # pass and over 40 for the mixed one (the dispatch's every model combination, inlined), and
+  # CI's time ran out; without it, 1.5 and 2 minutes. ASan still checks every access there.
+  set(HOPPERDEM_KERNEL_OPTIONS -fno-sanitize=pointer-overflow)
 endif()
 if(HOPPERDEM_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
@@ -59,6 +63,7 @@ endif()
 # The engine: everything but the command line.
 add_library(hopperdem_core
   src/hopperdem/contact/pair_kernel.cpp
+  src/hopperdem/contact/pair_kernel_mixed.cpp
   src/hopperdem/io/atomic_file.cpp
   src/hopperdem/io/checkpoint.cpp
   src/hopperdem/io/stl.cpp
@@ -89,7 +94,8 @@ add_library(hopperdem_core
   src/hopperdem/session/run_files.cpp
   src/hopperdem/session/run_summary.cpp
 )
-set_source_files_properties(src/hopperdem/contact/pair_kernel.cpp PROPERTIES COMPILE_DEFINITIONS "${HOPPERDEM_HWY_TARGETS}")
+set_source_files_properties(src/hopperdem/contact/pair_kernel.cpp src/hopperdem/contact/pair_kernel_mixed.cpp PROPERTIES
+  COMPILE_DEFINITIONS "${HOPPERDEM_HWY_TARGETS}" COMPILE_OPTIONS "${HOPPERDEM_KERNEL_OPTIONS}")
 target_include_directories(hopperdem_core PUBLIC src)
 # The Python module links it into a shared object.
 set_target_properties(hopperdem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

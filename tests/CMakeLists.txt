@@ -8,6 +8,7 @@ add_executable(hopperdem_tests
   test_linear_tangential.cpp
   test_memory.cpp
   test_vector_pass.cpp
+  test_mixed_precision.cpp
   test_dynamics.cpp
   test_rolling.cpp
   test_cohesion.cpp
@@ -30,7 +31,7 @@ add_executable(hopperdem_tests
   test_reproducibility.cpp
 )
 target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)
-set_source_files_properties(test_vector_pass.cpp PROPERTIES COMPILE_DEFINITIONS "${HOPPERDEM_HWY_TARGETS}")  # the pass's targets
+set_source_files_properties(test_vector_pass.cpp test_mixed_precision.cpp PROPERTIES COMPILE_DEFINITIONS "${HOPPERDEM_HWY_TARGETS}")  # the pass's targets
 target_compile_definitions(hopperdem_tests PRIVATE HOPPERDEM_EXAMPLES="${PROJECT_SOURCE_DIR}/examples")
 # ctest runs tests side by side. Threads that wait at a barrier for a thread of another test
 # wait for a whole time slice, so the tests that run several threads (and the command-line

@@ -34,9 +34,14 @@ namespace fs = std::filesystem;
 // is saved).
 // kChute: an inclined periodic box on a rough base of fixed particles, its profiles sampled
 // from t_open (the fixed particles and the profiles' sums are state).
+// kMixed: the 3D hopper in mixed precision (simulation.precision).
 constexpr int kSlidingGate = 4, kRollingSpring = 5, kLiquidBridges = 6, kJkr = 7, kPeriodicSlot = 8, kMovingWalls = 9,
-              kChute = 10;
+              kChute = 10, kMixed = 11;
 std::string scenario_text(int dimension) {
+  if (dimension == kMixed) {
+    std::string text = scenario_text(3);
+    return text.replace(text.find("seed = 5\n"), 9, "seed = 5\nprecision = \"mixed\"\n");
+  }
   if (dimension == kChute)
     return "[simulation]\ndimension = 3\nseed = 5\n[particles]\ncount = 150\n"
            "[container]\nkind = \"box\"\n[box]\nwidth = 8\ndepth = 5\nheight = 14\n[periodic]\nx = true\ny = true\n"
@@ -191,8 +196,33 @@ INSTANTIATE_TEST_SUITE_P(MovingWalls, Resume, ::testing::Values(kMovingWalls),
                          [](const auto&) { return std::string("MovingWalls"); });
 INSTANTIATE_TEST_SUITE_P(Chute, Resume, ::testing::Values(kChute),
                          [](const auto&) { return std::string("RoughBase"); });
+INSTANTIATE_TEST_SUITE_P(Mixed, Resume, ::testing::Values(kMixed),
+                         [](const auto&) { return std::string("Precision"); });
 INSTANTIATE_TEST_SUITE_P(Cohesion, Resume, ::testing::Values(kLiquidBridges, kJkr),
                          [](const auto& info) { return std::string(info.param == kJkr ? "Jkr" : "LiquidBridges"); });
+
+// A run resumes in the precision it started in: asked for the other, it is refused, naming both.
+TEST(ResumePrecision, TheOtherPrecisionIsRefused) {
+  const fs::path dir = own_test_directory();
+  RunOptions options;
+  options.output_directory = dir / "mixed";
+  options.progress = false;
+  options.interrupted = after_steps(200);
+  EXPECT_EQ(run_scenario(io::parse_scenario(scenario_text(kMixed), "mixed.toml"), options)["status"], "interrupted");
+  options.interrupted = after_steps(1);
+  options.precision = "double";
+  try {
+    resume_run(options);
+    ADD_FAILURE() << "resumed in double";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("is of a run in mixed precision: it goes on only in mixed (asked: double)"),
+              std::string::npos)
+        << e.what();
+  }
+  options.precision = "mixed";
+  EXPECT_EQ(resume_run(options)["status"], "interrupted");
+  fs::remove_all(dir);
+}
 
 class DamagedCheckpoint : public ::testing::Test {
 protected:

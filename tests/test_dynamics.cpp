@@ -35,10 +35,12 @@ double clamped_restitution(double zeta) {
   return std::exp(-zeta * phase / root) * std::abs(std::cos(phase) - zeta / root * std::sin(phase));
 }
 
-double head_on_restitution(double zeta, double dt, ContactConventions conventions = {}) {
+double head_on_restitution(double zeta, double dt, ContactConventions conventions = {},
+                           Precision precision = Precision::full_double) {
   Settings s = scenes::quiet_box(3);
   s.particle_pair.normal_damping = zeta;
   s.conventions = conventions;
+  s.precision = precision;
   s.step = dt;
   Simulation<3> sim(s);
   const double speed = 0.5;
@@ -90,6 +92,16 @@ TEST(Restitution, MassProportionalDampingCoefficient) {
   EXPECT_NEAR(head_on_restitution(coefficient, 2e-5, per_mass), clamped_restitution(zeta), 5e-4);
 }
 
+// In mixed precision (the contact in float) the restitution is the same to float's tolerance.
+TEST(Restitution, MixedPrecisionMatchesDampingRatio) {
+  for (double zeta : {0.05, 0.3, 0.5}) {
+    const double exact = clamped_restitution(zeta);
+    const double mixed = head_on_restitution(zeta, 2e-5, {}, Precision::mixed);
+    EXPECT_NEAR(mixed, exact, 5e-4 * exact) << "zeta = " << zeta;
+    EXPECT_NEAR(mixed, head_on_restitution(zeta, 2e-5), 1e-5) << "zeta = " << zeta;
+  }
+}
+
 TEST(Restitution, UndampedCollisionIsElastic) {
   Settings s = scenes::quiet_box(2);
   Simulation<2> sim(s);
@@ -104,8 +116,9 @@ TEST(Restitution, UndampedCollisionIsElastic) {
 // Without damping or friction the total energy (kinetic + gravitational + elastic) is
 // conserved: velocity Verlet has bounded, O(Δt²) energy error and no drift.
 template <int D>
-void check_energy_conservation(NormalLaw law) {
+void check_energy_conservation(NormalLaw law, Precision precision = Precision::full_double) {
   Settings s = scenes::quiet_box(D, law);
+  s.precision = precision;
   s.box = {6.0, 6.0, 40.0};
   s.gravity.assign(D, 0.0);
   s.gravity[D - 1] = -1.0;
@@ -135,6 +148,12 @@ TEST(EnergyConservation, Hooke2D) { check_energy_conservation<2>(HookeLaw{500.0}
 TEST(EnergyConservation, Hooke3D) { check_energy_conservation<3>(HookeLaw{500.0}); }
 TEST(EnergyConservation, Hertz3D) { check_energy_conservation<3>(HertzLaw{50000.0}); }
 TEST(EnergyConservation, ContinuousInteraction2D) { check_energy_conservation<2>(ContinuousLaw{36.0, 1.2}); }
+// In mixed precision: the float contact's rounding adds no drift over the impacts.
+TEST(EnergyConservation, MixedPrecisionHooke3D) { check_energy_conservation<3>(HookeLaw{500.0}, Precision::mixed); }
+TEST(EnergyConservation, MixedPrecisionHertz3D) { check_energy_conservation<3>(HertzLaw{50000.0}, Precision::mixed); }
+TEST(EnergyConservation, MixedPrecisionContinuousInteraction2D) {
+  check_energy_conservation<2>(ContinuousLaw{36.0, 1.2}, Precision::mixed);
+}
 
 // A particle resting on the floor: the mirror-image overlap δ_n = d − 2h carries its weight,
 // so for Hooke δ_n = mg/k (SPEC §4).

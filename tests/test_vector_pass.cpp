@@ -12,24 +12,19 @@
 
 #include "hopperdem/contact/pair_kernel.hpp"
 #include "hopperdem/sim/simulation.hpp"
+#include "contact_cases.hpp"
 #include "scenes.hpp"
 
 namespace hopperdem {
 namespace {
 
+using contact_cases::Case;
+using contact_cases::cases;
+
 template <class T>
 bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
-
-struct Case {
-  std::string name;
-  NormalLaw law;
-  TangentialModel tangential;
-  ContactConventions conventions;
-  RollingModel rolling = NoRolling{};
-  CohesionModel cohesion = NoCohesion{};
-};
 
 // A packed hopper discharging for `steps` steps (contacts made, slid, broken and deleted, the
 // list rebuilt and renumbered by removals) with the vector pass and without.
@@ -37,41 +32,12 @@ template <int D>
 void expect_same_bits(const Case& c, int threads = 1) {
   auto scene = scenes::packed_hopper<D>(D == 3 ? 800 : 400, D == 3 ? 5.0 : 6.0, threads);
   Settings& s = scene.settings;
-  s.law = c.law;
-  s.tangential = c.tangential;
-  s.conventions = c.conventions;
-  s.rolling = c.rolling;
-  s.particle_pair.rolling_friction = 0.2;
-  s.wall_pair.rolling_friction = 0.1;
-  s.cohesion = c.cohesion;
-  s.particle_pair.surface_energy = 0.5;
-  s.wall_pair.surface_energy = 0.3;
-  s.particle_pair.bridge_volume = 1e-3;
-  s.particle_pair.surface_tension = 0.5;
-  s.particle_pair.contact_angle = 20.0;
-  s.wall_pair.bridge_volume = 2e-3;
-  s.wall_pair.surface_tension = 0.3;
-  s.step = std::holds_alternative<HertzLaw>(c.law) ? 5e-4 : 1e-3;
-  const int steps = static_cast<int>(0.4 / s.step);
-  s.removal_depth = 0.1;  // removals early in the run
-  s.open = s.step;
-  const bool limited_case = c.name.find("limited") != std::string::npos;
-  if (limited_case)
-    s.particle_pair.normal_damping = s.particle_pair.tangential_damping = s.particle_pair.rolling_damping = 500.0;         // discharging once the particles are in (an empty hopper at t = 0 would be done)
+  const int steps = contact_cases::apply(c, s);
   s.sort_interval = 3;
   Settings scalar = s;
   scalar.vector_pass = false;
   Simulation<D> fast(s), reference(scalar);
-  // Thrown about and downwards, so that contacts slide and particles leave within the steps.
-  std::mt19937_64 random(11);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (const auto& [x, diameter] : scene.particles) {
-    Vec<D> v;
-    for (int k = 0; k < D; ++k) v[k] = unit(random);
-    v[D - 1] -= 2.5;
-    fast.add_particle(x, v, Spin<D>{}, diameter);
-    reference.add_particle(x, v, Spin<D>{}, diameter);
-  }
+  contact_cases::throw_in(scene, fast, reference);
   std::uint64_t sliding = 0, limited = 0;
   for (int step = 0; step < steps; ++step) {
     fast.step();
@@ -130,48 +96,9 @@ void expect_same_bits(const Case& c, int threads = 1) {
   // The run exercised what it checks: contacts that slid, particles removed.
   EXPECT_GT(sliding, 0u) << c.name;
   EXPECT_LT(p.size(), scene.particles.size()) << c.name;
-  if (limited_case) {
+  if (contact_cases::limited(c)) {
     EXPECT_GT(limited, 0u) << c.name;
   }
-}
-
-std::vector<Case> cases() {
-  ContactConventions spec, other;
-  other.damping = DampingModel::mass_proportional;
-  other.tangential_slope = DampingSlope::current;
-  other.coulomb_cap = CoulombCap::elastic;
-  other.lever_arm = LeverArm::radius;
-  other.no_attraction = false;
-  other.wall = WallModel::plane;
-  std::vector<Case> all;
-  const std::pair<const char*, NormalLaw> laws[] = {
-      {"hooke", HookeLaw{500.0}},
-      {"hertz", HertzLaw{5000.0}},
-      {"ci36", ContinuousLaw{36.0, 1.2}},
-      {"ci36.5", ContinuousLaw{36.5, 1.2}}};  // a power std::pow takes, lane by lane
-  for (const auto& [law_name, law] : laws)
-    for (const auto& [model_name, model] :
-         {std::pair<const char*, TangentialModel>{"mindlin", MindlinTangential{}}, {"linear", LinearTangential{}}})
-      for (const auto& [convention_name, conventions] : {std::pair{"spec", spec}, std::pair{"other", other}})
-        all.push_back({std::string(law_name) + "+" + model_name + "/" + convention_name, law, model, conventions});
-  ContactConventions absolute;
-  absolute.damping = DampingModel::absolute;  // with dashpots beyond m_eff/Δt (below): the limit acts
-  all.push_back({"ci36+mindlin/absolute-limited", ContinuousLaw{36.0, 1.2}, MindlinTangential{}, absolute});
-  all.push_back({"hooke+linear/absolute-limited", HookeLaw{500.0}, LinearTangential{}, absolute});
-  // the rolling slot's models beside the others
-  all.push_back({"hertz+mindlin+constant/spec", HertzLaw{5000.0}, MindlinTangential{}, spec, ConstantRolling{}});
-  all.push_back({"hertz+mindlin+epsd/spec", HertzLaw{5000.0}, MindlinTangential{}, spec, EpsdRolling{}});
-  all.push_back({"ci36+linear+constant/other", ContinuousLaw{36.0, 1.2}, LinearTangential{}, other, ConstantRolling{}});
-  all.push_back({"ci36+linear+epsd/other", ContinuousLaw{36.0, 1.2}, LinearTangential{}, other, EpsdRolling{}});
-  all.push_back({"hooke+mindlin+epsd/absolute-limited", HookeLaw{500.0}, MindlinTangential{}, absolute, EpsdRolling{}});
-  // the cohesion slot's models beside the others
-  all.push_back({"hertz+mindlin+jkr/spec", HertzLaw{5000.0}, MindlinTangential{}, spec, NoRolling{}, JkrCohesion{}});
-  all.push_back({"hertz+linear+epsd+jkr/other", HertzLaw{5000.0}, LinearTangential{}, other, EpsdRolling{}, JkrCohesion{}});
-  all.push_back({"ci36+mindlin+bridge/spec", ContinuousLaw{36.0, 1.2}, MindlinTangential{}, spec, NoRolling{},
-                 LiquidBridge{}});
-  all.push_back({"hooke+linear+constant+bridge/absolute-limited", HookeLaw{500.0}, LinearTangential{}, absolute,
-                 ConstantRolling{}, LiquidBridge{}});
-  return all;
 }
 
 TEST(VectorPairPass, SameBitsAsTheScalarLoop3D) {

@@ -11,6 +11,7 @@ Command declare_resume(CLI::App& app) {
     std::string run_directory;
     RunFlags flags;
     int threads = 0;  // 0: the scenario's
+    std::string precision;  // "": the checkpoint's
   };
   auto given = std::make_shared<Options>();
   CLI::App* resume = app.add_subcommand("resume", "go on with an interrupted run from RUN_DIR/checkpoint.bin");
@@ -21,10 +22,15 @@ Command declare_resume(CLI::App& app) {
           "--threads", given->threads,
           "threads to go on with (default: the scenario's simulation.threads); the results are the same on any")
       ->check(CLI::Range(1, 1024));
+  resume
+      ->add_option("--precision", given->precision,
+                   "the precision to go on in: a run resumes only in the one it started in (simulation.precision)")
+      ->check(CLI::IsMember({"double", "mixed"}));
   auto resume_it = [given](const Context& context) {
     RunOptions options = run_options(given->flags, context);
     options.output_directory = given->run_directory;
     options.threads = given->threads;
+    options.precision = given->precision;
     context.catch_stop_signals();
     return finish_run(resume_run(options), options, given->flags, context);
   };

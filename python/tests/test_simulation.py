@@ -31,6 +31,20 @@ def test_run_writes_the_command_lines_bytes(small_hopper, tmp_path):
     assert summary.keys() == on_disk.keys()
 
 
+def test_mixed_precision_writes_the_command_lines_bytes(small_hopper, tmp_path):
+    """simulation.precision = "mixed" from Python: the command line's mixed run, not the double one."""
+    run_command_line("run", small_hopper, "--out", tmp_path / "cli", "--no-plot", "--quiet",
+                     "--set", "simulation.precision=mixed")
+    run_command_line("run", small_hopper, "--out", tmp_path / "double", "--no-plot", "--quiet")
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper).set("simulation.precision", "mixed"),
+                               out=tmp_path / "py")
+    assert sim.run()["status"] == "finished"
+    expected, actual = result_files(tmp_path / "cli"), result_files(tmp_path / "py")
+    for name in expected:
+        assert expected[name] == actual[name], f"{name} differs"
+    assert expected["timeseries.csv"] != result_files(tmp_path / "double")["timeseries.csv"]
+
+
 def test_stepping_in_pieces_changes_no_bit(small_hopper, tmp_path):
     """step(n), run_until and a callback cut the run anywhere: the outputs stay the command line's."""
     run_command_line("run", small_hopper, "--out", tmp_path / "cli", "--no-plot", "--quiet")

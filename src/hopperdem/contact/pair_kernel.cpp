@@ -18,156 +18,13 @@ HWY_BEFORE_NAMESPACE();
 namespace hopperdem::HWY_NAMESPACE {
 namespace {
 
-namespace hn = hwy::HWY_NAMESPACE;
-using DF = hn::ScalableTag<double>;
-using DI = hn::RebindToSigned<DF>;
-using VI = hn::Vec<DI>;
-
-// The contact's arithmetic (contact_model-inl.hpp) on a vector of contacts.
-struct Lanes {
-  using V = hn::Vec<DF>;
-  using M = hn::Mask<DF>;
-  static HWY_INLINE V set(double x) { return hn::Set(DF(), x); }
-  static HWY_INLINE V zero() { return hn::Zero(DF()); }
-  static HWY_INLINE V sqrt(V x) { return hn::Sqrt(x); }
-  static HWY_INLINE V neg(V x) { return hn::Neg(x); }
-  static V pow(V x, double p) {  // std::pow lane by lane: no vector twin rounds alike
-    return lane_by_lane(x, [p](double v) { return std::pow(v, p); });
-  }
-  static V cbrt(V x) {  // std::cbrt lane by lane, likewise
-    return lane_by_lane(x, [](double v) { return std::cbrt(v); });
-  }
-  template <class F>
-  static V lane_by_lane(V x, F f) {
-    alignas(64) double lane[HWY_MAX_BYTES / sizeof(double)];
-    hn::Store(x, DF(), lane);
-    for (std::size_t k = 0; k < hn::Lanes(DF()); ++k) lane[k] = f(lane[k]);
-    return hn::Load(DF(), lane);
-  }
-  static HWY_INLINE V select(M m, V yes, V no) { return hn::IfThenElse(m, yes, no); }
-  static HWY_INLINE V when(M m, V x) { return hn::IfThenElseZero(m, x); }
-  static HWY_INLINE M both(M a, M b) { return hn::And(a, b); }
-  static HWY_INLINE M either(M a, M b) { return hn::Or(a, b); }
-  static HWY_INLINE M and_not(M a, M b) { return hn::AndNot(a, b); }
-  static HWY_INLINE M negate(M m) { return hn::Not(m); }
-  static HWY_INLINE std::uint64_t count(M m) { return hn::CountTrue(DF(), m); }
-};
-#include "hopperdem/contact/contact_model-inl.hpp"
-
-// The lane counters added into a pass's ContactCounters.
-HWY_INLINE void fold_counters(const LaneCounters& lanes, std::uint64_t contacts, ContactCounters& c) {
-  const DF d;
-  c.contacts += contacts;
-  c.sliding += lanes.sliding;
-  c.damping_limited += lanes.damping_limited;
-  alignas(64) double lane[HWY_MAX_BYTES / sizeof(double)];
-  auto fold = [&](V v, double& into) {
-    hn::Store(v, d, lane);
-    for (std::size_t k = 0; k < hn::Lanes(d); ++k) into = std::max(into, lane[k]);
-  };
-  fold(lanes.largest_overlap, c.largest_overlap);
-  fold(lanes.largest_normal, c.largest_normal_force);
-  fold(lanes.largest_tangential2, c.largest_tangential_force2);
-}
+#include "hopperdem/contact/pair_lanes-inl.hpp"
 
 template <int D>
-struct Results {  // a vector's contacts, for the adding in order
+struct PartialStores {  // the last, partial vector's histories and bonds, through lanes
   static constexpr int kSpin = D == 3 ? 3 : 1;
-  alignas(64) double force[D][HWY_MAX_BYTES / 8], torque_i[kSpin][HWY_MAX_BYTES / 8],
-      torque_j[kSpin][HWY_MAX_BYTES / 8], history[D][HWY_MAX_BYTES / 8], rolling_history[kSpin][HWY_MAX_BYTES / 8],
-      bond[HWY_MAX_BYTES / 8];
+  alignas(64) double history[D][HWY_MAX_BYTES / 8], rolling_history[kSpin][HWY_MAX_BYTES / 8], bond[HWY_MAX_BYTES / 8];
 };
-
-template <int D>
-HWY_INLINE VVec<D> gather_vec(const Vec<D>* base, VI slot_times_d) {
-  VVec<D> r;
-  for (int k = 0; k < D; ++k)
-    r.c[k] = hn::GatherIndex(DF(), base[0].c.data(), hn::Add(slot_times_d, hn::Set(DI(), k)));
-  return r;
-}
-// A whole vector of consecutive Vec<D> (a history's rows) to and from lanes.
-template <int D>
-HWY_INLINE void load_consecutive(const Vec<D>* rows, VVec<D>& v) {
-  if constexpr (D == 3) hn::LoadInterleaved3(DF(), rows[0].c.data(), v.c[0], v.c[1], v.c[2]);
-  else hn::LoadInterleaved2(DF(), rows[0].c.data(), v.c[0], v.c[1]);
-}
-template <int D>
-HWY_INLINE void store_consecutive(const VVec<D>& v, Vec<D>* rows) {
-  if constexpr (D == 3) hn::StoreInterleaved3(v.c[0], v.c[1], v.c[2], DF(), rows[0].c.data());
-  else hn::StoreInterleaved2(v.c[0], v.c[1], DF(), rows[0].c.data());
-}
-// A history of angular quantities (Vec3 in 3D, double in 2D): entries [first, first + lanes)
-// whole, or those of `entry` (a partial vector).
-template <int D>
-HWY_INLINE VSpin<D> load_spins(const Spin<D>* base, std::size_t first, bool whole, VI entry) {
-  if constexpr (D == 3) {
-    VVec<3> v;
-    if (whole) load_consecutive<3>(base + first, v);
-    else v = gather_vec<3>(base, hn::Add(hn::Add(entry, entry), entry));
-    return v;
-  } else {
-    return whole ? hn::LoadU(DF(), base + first) : hn::GatherIndex(DF(), base, entry);
-  }
-}
-template <int D>
-HWY_INLINE void store_spins(const VSpin<D>& v, Spin<D>* base, std::size_t first, std::size_t count, double (*lane)[HWY_MAX_BYTES / 8]) {
-  if constexpr (D == 3) {
-    if (count == hn::Lanes(DF())) {
-      store_consecutive<3>(v, base + first);
-      return;
-    }
-    for (int k = 0; k < 3; ++k) hn::Store(v.c[k], DF(), lane[k]);
-    for (std::size_t m = 0; m < count; ++m) base[first + m] = Vec3{{lane[0][m], lane[1][m], lane[2][m]}};
-  } else {
-    hn::Store(v, DF(), lane[0]);
-    std::copy(lane[0], lane[0] + count, base + first);
-  }
-}
-template <int D>
-HWY_INLINE VI times_d(VI slot) {
-  if constexpr (D == 3) return hn::Add(hn::Add(slot, slot), slot);
-  else return hn::Add(slot, slot);
-}
-
-// A row (ParticleRows: four doubles from `offset`) of each lane's particle, as four vectors.
-struct RowLanes {
-  V c[4];
-};
-HWY_INLINE RowLanes row_lanes(const ParticleRows* rows, VI slot, int offset) {
-  RowLanes out;
-#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
-  // Eight rows loaded whole, two to a register, and transposed (4 unpacks, 4 permutes).
-  alignas(64) std::int64_t slots[8];
-  hn::Store(slot, DI(), slots);
-  auto two = [&](int a) {
-    return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(rows[slots[a]].c + offset)),
-                              _mm256_load_pd(rows[slots[a + 1]].c + offset), 1);
-  };
-  const __m512d r01 = two(0), r23 = two(2), r45 = two(4), r67 = two(6);
-  const __m512d even_a = _mm512_unpacklo_pd(r01, r23), odd_a = _mm512_unpackhi_pd(r01, r23);
-  const __m512d even_b = _mm512_unpacklo_pd(r45, r67), odd_b = _mm512_unpackhi_pd(r45, r67);
-  const __m512i first = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), second = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
-  out.c[0] = V{_mm512_permutex2var_pd(even_a, first, even_b)};
-  out.c[1] = V{_mm512_permutex2var_pd(odd_a, first, odd_b)};
-  out.c[2] = V{_mm512_permutex2var_pd(even_a, second, even_b)};
-  out.c[3] = V{_mm512_permutex2var_pd(odd_a, second, odd_b)};
-#else
-  const VI at = hn::Add(hn::ShiftLeft<3>(slot), hn::ShiftLeft<2>(slot));  // 12 doubles a row
-  for (int k = 0; k < 4; ++k) out.c[k] = hn::GatherIndex(DF(), rows[0].c + offset + k, at);
-#endif
-  return out;
-}
-template <int D>
-HWY_INLINE VVec<D> first_of(const RowLanes& row) {
-  VVec<D> r;
-  for (int k = 0; k < D; ++k) r.c[k] = row.c[k];
-  return r;
-}
-template <int D>
-HWY_INLINE VSpin<D> spin_of(const RowLanes& row) {
-  if constexpr (D == 3) return first_of<3>(row);
-  else return row.c[0];
-}
 
 template <int D, class Law, class Tangential, class Rolling, class Cohesion>
 void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential, const Rolling& rolling,
@@ -182,7 +39,8 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential, co
   const bool by_ratio = conventions.lever_arm == LeverArm::diameter_ratio;
   LaneCounters counters{0, 0, hn::Zero(d), hn::Zero(d), hn::Zero(d)};
   std::uint64_t contacts = 0;
-  Results<D> out;
+  PartialStores<D> out;
+  LaneResults<D, double> results;
   ForceSink<D> sink = p.sink;
 
   // A vector of entries at a time, in list order. Most entries of the contact list touch, so
@@ -285,49 +143,14 @@ void pass(const PairPass<D>& p, const Law& law, const Tangential& tangential, co
       else rolling_spring = hn::IfThenElseZero(valid, rolling_spring);
       store_spins<D>(rolling_spring, p.rolling_history, first, count, out.rolling_history);
     }
-    for (int k = 0; k < D; ++k) hn::Store(force_on_i.c[k], d, out.force[k]);
-    // T_i = a_i n × F_t + M_r, T_j = a_j n × F_t − M_r
-    auto with_rolling = [&](const VSpin<D>& t, bool on_i) {
-      if constexpr (!Rolling::kTorque) return t;
-      else if constexpr (D == 3) return on_i ? plus(t, contact.rolling_torque) : minus(t, contact.rolling_torque);
-      else return on_i ? hn::Add(t, contact.rolling_torque) : hn::Sub(t, contact.rolling_torque);
-    };
-    if constexpr (D == 3) {
-      const VVec<3> ti = with_rolling(torque_cross(arm_i, tangential_force_i), true),
-                    tj = with_rolling(torque_cross(arm_j, tangential_force_i), false);
-      for (int k = 0; k < 3; ++k) {
-        hn::Store(ti.c[k], d, out.torque_i[k]);
-        hn::Store(tj.c[k], d, out.torque_j[k]);
-      }
-    } else {
-      hn::Store(with_rolling(torque_cross(arm_i, tangential_force_i), true), d, out.torque_i[0]);
-      hn::Store(with_rolling(torque_cross(arm_j, tangential_force_i), false), d, out.torque_j[0]);
-    }
-
+    store_results<D, Rolling::kTorque>(d, force_on_i, arm_i, arm_j, tangential_force_i, contact.rolling_torque, results);
     // The touching ones' forces added in list order.
     std::uint8_t bits[HWY_MAX_BYTES / 64 + 1] = {};
     hn::StoreMaskBits(d, valid, bits);
-    auto add_touching = [&]<bool kOneShare>() {
-      for (std::size_t b = 0; b * 8 < lanes; ++b)
-        for (unsigned touching = bits[b]; touching; touching &= touching - 1) {
-          const std::size_t m = 8 * b + static_cast<std::size_t>(__builtin_ctz(touching));
-          const std::uint32_t pi = p.pairs[first + m].i, pj = p.pairs[first + m].j;
-          Vec<D> f;
-          for (int k = 0; k < D; ++k) f[k] = out.force[k][m];
-          if constexpr (D == 3) {
-            sink.template add<kOneShare>(pi, f, Vec3{{out.torque_i[0][m], out.torque_i[1][m], out.torque_i[2][m]}});
-            sink.template add<kOneShare>(pj, -f, Vec3{{out.torque_j[0][m], out.torque_j[1][m], out.torque_j[2][m]}});
-          } else {
-            sink.template add<kOneShare>(pi, f, out.torque_i[0][m]);
-            sink.template add<kOneShare>(pj, -f, out.torque_j[0][m]);
-          }
-        }
-    };
-    if (sink.first_share) add_touching.template operator()<false>();
-    else add_touching.template operator()<true>();
+    add_in_list_order(sink, p.pairs + first, bits, lanes, results);
   }
 
-  fold_counters(counters, contacts, *p.counters);
+  fold_counters(d, counters, contacts, *p.counters);
 }
 
 template <int D, class Law, class Tangential, class Rolling, class Cohesion>
@@ -398,17 +221,12 @@ void batch_pass(ContactBatch<D>& b, const Law& law, const Tangential& tangential
     hn::Store(f.total_normal, d, b.total_normal + m);
     hn::Store(f.normal_stiffness, d, b.normal_stiffness + m);
   }
-  fold_counters(counters, contacts, into);
+  fold_counters(d, counters, contacts, into);
 }
 
 template <int D>
 void dispatch(const PairPass<D>& p) {
-  std::visit(
-      [&]<class Law, class Tangential, class Rolling, class Cohesion>(const Law& law, const Tangential& tangential,
-                                                                      const Rolling& rolling, const Cohesion& cohesion) {
-        if constexpr (kCombines<Cohesion, Law>) pass<D>(p, law, tangential, rolling, cohesion);
-      },
-      p.law, p.tangential, p.rolling, p.cohesion);
+  with_models(p, [&](const auto&... models) { pass<D>(p, models...); });
 }
 
 }  // namespace

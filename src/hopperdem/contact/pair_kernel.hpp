@@ -189,6 +189,11 @@ struct ContactBatch {
 
 void vector_pair_pass(const PairPass<2>& pass);
 void vector_pair_pass(const PairPass<3>& pass);
+// The same pass in mixed precision (pair_kernel_mixed.cpp): the contact in float lanes, from a
+// separation found in double; histories stored in double, forces added to the double sums in
+// list order (the same bits on any thread count, not the double pass's bits).
+void mixed_pair_pass(const PairPass<2>& pass);
+void mixed_pair_pass(const PairPass<3>& pass);
 // contact_force on every contact of the batch (the same bits), counted into `counters`.
 void vector_contact_batch(ContactBatch<2>& batch, const NormalLaw& law, const TangentialModel& tangential,
                           const RollingModel& rolling, const CohesionModel& cohesion, const MaterialPair& material,

@@ -319,6 +319,9 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
     fail(source, fmt::format("fields.grid = \"{}\" does not fit a {}D run: 2D maps are \"plane\", 3D maps "
                              "\"axisymmetric\" or \"slice\" (or \"automatic\")",
                              grid, s.dimension));
+  if (s.precision == Precision::mixed && !s.vector_pass)
+    fail(source, "simulation.precision = \"mixed\" needs simulation.vector_pass = true: the contact one at a time "
+                 "is the double reference");
   if (s.periodic.any() && s.container == ContainerKind::hopper)
     fail(source, fmt::format("periodic.{} = true needs container.kind = \"box\" or \"mesh\" (here \"hopper\"): the "
                              "analytic hopper's walls close it all round (a slot of periodic depth is mesh.shape = "

@@ -401,6 +401,13 @@ RunSession RunSession::restore(const io::CheckpointFile& checkpoint, const std::
   // The thread count it ran on is recorded; it changes no sum (the forces are added in list
   // order on any), so the run goes on with the scenario's or the one asked for.
   if (threads < 1 || threads > 1024) saved.fail("a thread count outside 1 to 1024");
+  const std::string precision = state->scenario.settings.precision == Precision::mixed ? "mixed" : "double";
+  if (!options.precision.empty() && options.precision != precision)
+    throw CheckpointError(fmt::format("checkpoint '{}' is of a run in {} precision: it goes on only in {} (asked: {}); "
+                                      "to go on in {}, start a run from its last snapshot (fill.method = \"file\") "
+                                      "with simulation.precision = \"{}\"",
+                                      source, precision, precision, options.precision, options.precision,
+                                      options.precision));
   if (options.threads > 0) state->scenario.settings.threads = options.threads;
   state->start(&saved);
   return RunSession(std::move(state));

@@ -33,6 +33,9 @@ struct RunOptions {
   bool write_files = true;
   // A resumed run's threads (0: the scenario's simulation.threads); the bytes are the same on any.
   int threads = 0;
+  // A resumed run's precision as asked ("double" or "mixed"; empty: the checkpoint's). Another
+  // than the checkpoint's is refused: its histories and forces were made in that precision.
+  std::string precision;
 };
 
 // Mean discharge rate over the quasi-steady window (SPEC §6): least-squares slope of the

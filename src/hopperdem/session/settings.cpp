@@ -90,6 +90,12 @@ std::vector<SettingSpec> make_registry() {
       into(boolean("simulation.vector_pass", true,
               "particle-particle forces a SIMD vector of contacts at a time (AVX-512, AVX2, ... chosen at run time); "
               "the results are the same to the last bit as with false, one contact at a time (the reference)"), &Settings::vector_pass),
+      into_choice<Precision>(choice("simulation.precision", "double", {"double", "mixed"},
+             "the particle-particle contacts' arithmetic: double throughout, or mixed: each pair's separation in "
+             "double, its contact (forces, stiffness, dashpots, friction, rolling, cohesion) in float on twice the "
+             "SIMD lanes, the histories stored and the forces summed in double; faster, judged by statistics against "
+             "double runs (docs/validation.md), the same bytes on any thread count. Walls stay double"),
+             {Precision::full_double, Precision::mixed}, &Settings::precision),
       into(positive("simulation.max_speed", 100, 100, "sqrt(g sigma)",
                "a particle faster than this stops the run with a diagnosis (blow-up guard)"), &Settings::max_speed),
 

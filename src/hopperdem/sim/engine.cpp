@@ -359,7 +359,8 @@ void Engine<D>::pair_contact(const Law& law, const Tangential& tangential, const
 // rest, added after it in share order (ForceSink): each particle's forces are summed in list
 // order whatever the thread count, so the bits are those of one thread. A share goes through
 // the vector pass (contact/pair_kernel.hpp, the same bits as the scalar loop) unless the
-// contacts are to be listed for a measurement or simulation.vector_pass is off.
+// contacts are to be listed for a measurement or simulation.vector_pass is off; in mixed
+// precision, through the mixed pass (pair_kernel_mixed.cpp).
 template <int D>
 template <class Law, class Tangential, class Rolling, class Cohesion>
 void Engine<D>::pair_forces(const Law& law, const Tangential& tangential, const Rolling& rolling,
@@ -367,6 +368,8 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential, const 
   Particles<D>& p = particles_;
   const std::size_t pairs = neighbors_.contact_pairs().size(), n = p.size();
   const bool vector = settings_.vector_pass && recording_ != Recording::all;
+  // A step whose contacts are listed for a measurement goes through the double contact.
+  const bool mixed = vector && settings_.precision == Precision::mixed;
   auto share = [&](std::size_t begin, std::size_t end, ForceSink<D> sink, ContactCounters& counters,
                    std::vector<ContactRecord<D>>& records) {
     if (!vector) {
@@ -374,11 +377,13 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential, const 
         pair_contact(law, tangential, rolling, cohesion, k, sink, counters, records);
       return;
     }
-    vector_pair_pass(PairPass<D>{particle_rows_.data(), neighbors_.contact_pairs().data(),
-                                 neighbors_.contact_history().data(), neighbors_.contact_rolling().data(),
-                                 neighbors_.contact_bond().data(), begin, end, owned(), law, tangential, rolling,
-                                 cohesion, settings_.particle_pair, settings_.conventions,
-                                 cutoff_ratio_, settings_.step, sink, &counters});
+    const PairPass<D> pass{particle_rows_.data(), neighbors_.contact_pairs().data(),
+                           neighbors_.contact_history().data(), neighbors_.contact_rolling().data(),
+                           neighbors_.contact_bond().data(), begin, end, owned(), law, tangential, rolling,
+                           cohesion, settings_.particle_pair, settings_.conventions,
+                           cutoff_ratio_, settings_.step, sink, &counters};
+    if (mixed) mixed_pair_pass(pass);
+    else vector_pair_pass(pass);
   };
   if (vector) {
     particle_rows_.resize(n);

@@ -84,11 +84,17 @@ struct ChuteSettings {
 // setting's scenario default and key are in the registry (session/settings.cpp); the
 // initialisers here are the defaults of code that fills Settings by hand (tests, benchmarks).
 
+// The pair pass's arithmetic (issue 30): double throughout (the reference, the same bits on any
+// thread count and from any resume), or the contact in float lanes from a separation found in
+// double ("mixed": faster, judged by its statistics against double runs' seed-to-seed scatter).
+enum class Precision { full_double, mixed };
+
 // The engine's: the particles' world, the contact, the walls, the integration, the neighbours.
 struct EngineSettings {
   int dimension = 3;
   int threads = 1;  // OpenMP threads; 0: every core
   bool vector_pass = true;  // particle–particle forces a vector of contacts at a time (same bits as one at a time)
+  Precision precision = Precision::full_double;
   std::vector<double> gravity;  // resolved to dimension components
   double max_speed = 100.0;  // a particle faster than this stops the run
 
