@@ -412,34 +412,50 @@ public:
 
     const bool periodic = images.source != nullptr;
     const std::size_t listing = periodic ? n : std::min(owned, n);
-    collect_in_order(listing, threads, thread_pairs_, pairs_, [&](std::size_t i, std::vector<Pair>& mine) {
-      if (periodic && !images.lists(i)) return;
-      const bool i_fixed = p.fixed[i];
-      int coords[3] = {0, 0, 0};
-      int rest = particle_cell_[i];
-      for (int k = 0; k < D; ++k) {
-        coords[k] = rest % cells_[k];
-        rest /= cells_[k];
-      }
-      visit_stencil(coords, [&](int cell) {
-        for (int m = cell_start_[cell]; m < cell_start_[cell + 1]; ++m) {
-          const std::uint32_t j = cell_members_[m];
-          if (j <= i && (!periodic || images.lists(j))) continue;  // found from j
-          const double reach = cutoff_ratio * 0.5 * (p.diameter[i] + p.diameter[j]) + skin_ + bond_reach_;
-          if (norm2(p.position[j] - p.position[i]) >= reach * reach) continue;
-          if (i_fixed && p.fixed[j]) continue;  // neither can move: no force of theirs acts
-          const bool i_lower = p.id[i] < p.id[j];
-          if (periodic && images.image(i_lower ? i : j)) continue;  // listed as the other's image
-          if (i_lower) mine.push_back({static_cast<std::uint32_t>(i), j});
-          else mine.push_back({j, static_cast<std::uint32_t>(i)});
-        }
+    // The members' positions and diameters in cell order: a row of three cells of the stencil
+    // is then one contiguous range, searched without a branch per member.
+    member_places_.resize(n);
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (std::size_t m = 0; m < n; ++m) {
+      const std::uint32_t j = cell_members_[m];
+      member_places_[m] = {p.position[j], p.diameter[j]};
+    }
+    if (periodic) {
+      list_periodic_pairs(p, cutoff_ratio, threads, listing, images);
+    } else {
+      collect_in_order(listing, threads, thread_pairs_, pairs_, [&](std::size_t i, std::vector<Pair>& mine) {
+        const bool i_fixed = p.fixed[i];
+        const Vec<D> x = p.position[i];
+        const double diameter = p.diameter[i];
+        MemberRange rows[kStencilRows];
+        const int row_count = stencil_rows(particle_cell_[i], rows);
+        std::size_t candidates = 0;
+        for (int r = 0; r < row_count; ++r) candidates += static_cast<std::size_t>(rows[r].end - rows[r].first);
+        // One resize before the search and one after, not two per row.
+        std::size_t kept = mine.size();
+        mine.resize(kept + candidates);
+        Pair* const found = mine.data();
+        for (int r = 0; r < row_count; ++r)
+          for (int m = rows[r].first; m < rows[r].end; ++m) {
+            const std::uint32_t j = cell_members_[m];
+            const MemberPlace& place = member_places_[m];
+            const double reach = listing_reach(cutoff_ratio, diameter, place.diameter);
+            found[kept] = {static_cast<std::uint32_t>(i), j};
+            // found from the lower slot; two fixed particles exert no force on each other
+            kept += (j > i) & !(norm2(place.position - x) >= reach * reach) & !(i_fixed && p.fixed[j]);
+          }
+        mine.resize(kept);
       });
-    });
+    }
 
     keys_.resize(pairs_.size());
     const std::size_t pair_count = pairs_.size();
 #pragma omp parallel for num_threads(threads) schedule(static)
-    for (std::size_t k = 0; k < pair_count; ++k) keys_[k] = {p.id[pairs_[k].i], p.id[pairs_[k].j]};
+    for (std::size_t k = 0; k < pair_count; ++k) {  // each pair as (lower id, higher id)
+      Pair& pair = pairs_[k];
+      if (p.id[pair.i] > p.id[pair.j]) std::swap(pair.i, pair.j);
+      keys_[k] = {p.id[pair.i], p.id[pair.j]};
+    }
     cutoff_ratio_ = cutoff_ratio;
     find_contact_entries(p, threads, [](std::size_t) { return false; });
 #pragma omp parallel for num_threads(threads) schedule(static)
@@ -467,33 +483,61 @@ public:
   }
 
 private:
-  template <class Visit>
-  void visit_stencil(const int* coords, Visit&& visit) const {
-    if constexpr (D == 2) {
+  struct MemberPlace {
+    Vec<D> position;
+    double diameter;
+  };
+
+  // With periodic images: a pair across the seam is listed once, as the particle of lower id
+  // with the image of the other.
+  void list_periodic_pairs(const Particles<D>& p, double cutoff_ratio, int threads, std::size_t listing,
+                           const ImageSlots& images) {
+    collect_in_order(listing, threads, thread_pairs_, pairs_, [&](std::size_t i, std::vector<Pair>& mine) {
+      if (!images.lists(i)) return;
+      const bool i_fixed = p.fixed[i];
+      MemberRange rows[kStencilRows];
+      const int row_count = stencil_rows(particle_cell_[i], rows);
+      for (int r = 0; r < row_count; ++r)
+        for (int m = rows[r].first; m < rows[r].end; ++m) {
+          const std::uint32_t j = cell_members_[m];
+          if (j <= i && images.lists(j)) continue;  // found from j
+          const MemberPlace& place = member_places_[m];
+          const double reach = listing_reach(cutoff_ratio, p.diameter[i], place.diameter);
+          if (norm2(place.position - p.position[i]) >= reach * reach) continue;
+          if (i_fixed && p.fixed[j]) continue;  // neither can move: no force of theirs acts
+          const bool i_lower = p.id[i] < p.id[j];
+          if (images.image(i_lower ? i : j)) continue;  // listed as the other's image
+          mine.push_back(i_lower ? Pair{static_cast<std::uint32_t>(i), j} : Pair{j, static_cast<std::uint32_t>(i)});
+        }
+    });
+  }
+
+  // A pair is listed closer than this: its cut-off, the skin and a bond's reach.
+  double listing_reach(double cutoff_ratio, double diameter_i, double diameter_j) const {
+    return cutoff_ratio * 0.5 * (diameter_i + diameter_j) + skin_ + bond_reach_;
+  }
+
+  // The stencil of a cell as its rows of (up to) three cells along x, each a range of
+  // cell_members_, in the order z, y, x from the lowest; returns how many.
+  struct MemberRange {
+    int first, end;
+  };
+  static constexpr int kStencilRows = D == 3 ? 9 : 3;
+  int stencil_rows(int cell, MemberRange* rows) const {
+    const int x = cell % cells_[0];
+    const int lo = std::max(x - 1, 0) - x, hi = std::min(x + 1, cells_[0] - 1) - x;
+    const int y = (cell / cells_[0]) % cells_[1];
+    const int z = D == 3 ? cell / (cells_[0] * cells_[1]) : 0;
+    int count = 0;
+    for (int dz = (D == 3 ? -1 : 0); dz <= (D == 3 ? 1 : 0); ++dz) {
+      if (z + dz < 0 || z + dz >= cells_[2]) continue;
       for (int dy = -1; dy <= 1; ++dy) {
-        const int y = coords[1] + dy;
-        if (y < 0 || y >= cells_[1]) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = coords[0] + dx;
-          if (x < 0 || x >= cells_[0]) continue;
-          visit(y * cells_[0] + x);
-        }
-      }
-    } else {
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int z = coords[2] + dz;
-        if (z < 0 || z >= cells_[2]) continue;
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int y = coords[1] + dy;
-          if (y < 0 || y >= cells_[1]) continue;
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int x = coords[0] + dx;
-            if (x < 0 || x >= cells_[0]) continue;
-            visit((z * cells_[1] + y) * cells_[0] + x);
-          }
-        }
+        if (y + dy < 0 || y + dy >= cells_[1]) continue;
+        const int row = cell + (dz * cells_[1] + dy) * cells_[0];
+        rows[count++] = {cell_start_[row + lo], cell_start_[row + hi + 1]};
       }
     }
+    return count;
   }
 
   Vec<D> lower_{};
@@ -527,6 +571,7 @@ private:
   std::vector<std::uint32_t> bucket_start_, fill_buckets_;  // carried_ by lower id
   std::vector<int> cell_start_, fill_, particle_cell_;
   std::vector<std::uint32_t> cell_members_, new_index_, new_entry_, previous_entry_;
+  std::vector<MemberPlace> member_places_;  // cell_members_'s positions and diameters
   std::vector<Vec<D>> previous_history_;
   std::vector<Spin<D>> previous_rolling_;
   std::vector<double> previous_bond_;

@@ -47,10 +47,14 @@ void collect_in_order(std::size_t count, int threads, std::vector<std::vector<T>
   parts.resize(static_cast<std::size_t>(threads));
 #pragma omp parallel num_threads(threads)
   {
-    auto& mine = parts[static_cast<std::size_t>(thread_index())];
+    // The part grows on this thread's stack: the parts' own ends share cache lines, and each
+    // thread writing its end there slowed the other's search (false sharing).
+    auto& part = parts[static_cast<std::size_t>(thread_index())];
+    std::vector<T> mine = std::move(part);
     mine.clear();
 #pragma omp for schedule(static)
     for (std::size_t k = 0; k < count; ++k) visit(k, mine);
+    part = std::move(mine);
   }
   join_in_order(parts, result);
 }

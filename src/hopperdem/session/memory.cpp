@@ -42,10 +42,12 @@ MemoryEstimate estimate(const Settings& s) {
   MemoryEstimate m;
   // Particles<D>: five vectors, five scalars, id, flag, wall histories; the lists' reference
   // positions, cell index and slot; a removal flag; each extra thread's force and torque buffer;
-  // a sort's key and order; the vector pair pass's rows.
+  // a sort's key and order; the vector pair pass's rows; the rebuild's copy of the positions and
+  // diameters in cell order.
   const double per_particle = 3.0 * sizeof(Vec<D>) + 2.0 * sizeof(Spin<D>) + 5.0 * sizeof(double) +
                               sizeof(ParticleId) + 2.0 + sizeof(WallHistory<D>) + 2.0 * sizeof(Vec<D>) + 2.0 * sizeof(int) +
-                              (threads - 1.0) * (sizeof(Vec<D>) + sizeof(Spin<D>)) + 20.0 + sizeof(ParticleRows);
+                              (threads - 1.0) * (sizeof(Vec<D>) + sizeof(Spin<D>)) + 20.0 + sizeof(ParticleRows) +
+                              sizeof(Vec<D>) + sizeof(double);
   m.particles = n * per_particle;
   // Each pair: indices and id key, plus its copy in a thread's part while rebuilding; each
   // entry of the contact list (within the cut-off plus the contact skin): its entry, indices
