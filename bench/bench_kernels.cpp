@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "hopperdem/contact/contact_force.hpp"
+#include "hopperdem/contact/pair_kernel.hpp"
 #include "hopperdem/neighbor/neighbor_list.hpp"
 #include "scenes.hpp"
 
@@ -55,6 +56,61 @@ void BM_NeighborRebuild(benchmark::State& state) {
   state.counters["pairs"] = static_cast<double>(list.pairs().size());
 }
 BENCHMARK(BM_NeighborRebuild)->Args({8000, 1})->Args({100000, 1})->Args({100000, 2})->Unit(benchmark::kMillisecond);
+
+// The whole particle–particle pass (pair_kernel.hpp) over a settled 3D hopper's contact list, on
+// one thread, in double and in mixed precision (simulation.precision): the rows packed, the
+// contacts found, the histories updated, the forces added; SPEC's model (CI n = 36, Mindlin).
+void BM_PairPass(benchmark::State& state, Precision precision) {
+  auto scene = scenes::packed_hopper<3>(static_cast<std::size_t>(state.range(0)));
+  scene.settings.open = 1e9;  // the gate shut: a settling bed, its contacts made
+  Simulation<3> sim(scene.settings);
+  scenes::add_particles(sim, scene);
+  for (int step = 0; step < 400; ++step) sim.step();
+  const Particles<3>& p = sim.particles();
+  const NeighborList<3>& list = sim.neighbors();
+  std::vector<Vec3> history = list.contact_history(), force(p.size()), torque(p.size());
+  std::vector<ParticleRows> rows(p.size());
+  ContactCounters counters;
+  const Settings& s = scene.settings;
+  const PairPass<3> pass{rows.data(), list.contact_pairs().data(), history.data(), nullptr, nullptr, 0,
+                         list.contact_pairs().size(), p.size(), s.law, s.tangential, s.rolling, s.cohesion,
+                         s.particle_pair, s.conventions, cutoff_ratio(s.law), s.step,
+                         ForceSink<3>{force.data(), torque.data()}, &counters};
+  for (auto _ : state) {
+    pack_rows(p, 0, p.size(), rows.data());
+    if (precision == Precision::mixed) mixed_pair_pass(pass);
+    else vector_pair_pass(pass);
+    benchmark::DoNotOptimize(force.data());
+  }
+  state.SetItemsProcessed(state.iterations() * p.size());  // particle-steps of the pass
+  // The least traffic a pass can make, as bytes_per_second: each entry's indices and δ_t (read
+  // and written), each particle's state read into its row, the row written and read, its force
+  // and torque read and written.
+  const double per_entry = sizeof(PairIndices) + 2 * sizeof(Vec3);
+  const double per_particle = 4 * sizeof(Vec3) + 2 * sizeof(double) + 2 * sizeof(ParticleRows) + 4 * sizeof(Vec3);
+  state.SetBytesProcessed(static_cast<std::int64_t>(
+      static_cast<double>(state.iterations()) *
+      (per_entry * static_cast<double>(list.contact_pairs().size()) + per_particle * static_cast<double>(p.size()))));
+  state.counters["entries"] = static_cast<double>(list.contact_pairs().size());
+  state.counters["contacts"] = static_cast<double>(counters.contacts) / static_cast<double>(state.iterations());
+}
+BENCHMARK_CAPTURE(BM_PairPass, double, Precision::full_double)->Arg(8000)->Arg(100000)->Arg(1000000);
+BENCHMARK_CAPTURE(BM_PairPass, mixed, Precision::mixed)->Arg(8000)->Arg(100000)->Arg(1000000);
+
+// This machine's streaming bandwidth on one thread (STREAM's triad, a = b + s c, over arrays
+// far beyond the caches; 24 bytes an element, as STREAM counts): what the pair pass's
+// bytes_per_second is set against.
+void BM_StreamTriad(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < n; ++i) a[i] = b[i] + 3.0 * c[i];
+    benchmark::DoNotOptimize(a.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * 3 * sizeof(double) * n));
+}
+BENCHMARK(BM_StreamTriad)->Arg(1 << 24)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace hopperdem

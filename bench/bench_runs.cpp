@@ -25,7 +25,8 @@ template <int D>
 void BM_Hopper(benchmark::State& state) {
   const auto n = static_cast<std::size_t>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
-  const auto scene = scenes::packed_hopper<D>(n, D == 3 ? 9.0 : 10.0, threads);
+  auto scene = scenes::packed_hopper<D>(n, D == 3 ? 9.0 : 10.0, threads);
+  scene.settings.precision = state.range(2) ? Precision::mixed : Precision::full_double;
   for (auto _ : state) {
     state.PauseTiming();
     Simulation<D> sim(scene.settings);
@@ -57,19 +58,15 @@ void BM_Hopper(benchmark::State& state) {
     state.ResumeTiming();
   }
 }
-// (particles, threads)
+// (particles, threads, precision: 0 double, 1 mixed)
 BENCHMARK_TEMPLATE(BM_Hopper, 3)
-    ->Args({8000, 1})
-    ->Args({8000, 2})
-    ->Args({100000, 1})
-    ->Args({100000, 2})
-    ->Args({300000, 1})
-    ->Args({1000000, 1})
-    ->Args({1000000, 2})
+    ->ArgsProduct({{8000, 100000}, {1, 2}, {0, 1}})
+    ->Args({300000, 1, 0})
+    ->ArgsProduct({{1000000}, {1, 2}, {0, 1}})
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();
-BENCHMARK_TEMPLATE(BM_Hopper, 2)->Args({100000, 1})->Args({100000, 2})->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK_TEMPLATE(BM_Hopper, 2)->ArgsProduct({{100000}, {1, 2}, {0}})->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 }  // namespace
 }  // namespace hopperdem

@@ -14,6 +14,8 @@ sphere-plane contacts, contact points at the radius, no clamp on attraction.
 hopperdem also runs SPEC's own model (the paper's CI law n = 36 with Mindlin friction and
 mirror walls) from the same packing, as its own rows; --baseline BINARY runs those rows with
 another hopperdem binary too (the commit before a change), for the ratio in one invocation.
+hopperdem's rows run in both precisions (simulation.precision = "double" and "mixed"; LAMMPS
+and LIGGGHTS in double), and each row is set against hopperdem in each.
 
 Printed: particle-steps per second of each code with 1 and 2 threads/ranks, their ratios and
 the discharge rates side by side; --json writes the records.
@@ -92,7 +94,8 @@ def settle(work, geo):
     return packing
 
 
-def run_hopperdem(work, geo, packing, steps, threads, physics, binary=HOPPERDEM, label="hopperdem", dt=DT):
+def run_hopperdem(work, geo, packing, steps, threads, physics, binary=HOPPERDEM, label="hopperdem", dt=DT,
+                  precision="double"):
     out = work / f"{label}-{threads}"
     command = [str(binary), "run", str(ROOT / "examples" / "paper-3d-ff.toml"), "--out", str(out),
                "--quiet", "--no-plot",
@@ -105,6 +108,8 @@ def run_hopperdem(work, geo, packing, steps, threads, physics, binary=HOPPERDEM,
                # hopperdem did 6.7 M particle-steps/s here, without them 11.3 M)
                "--set", "fields.enabled=false",
                "--set", f"simulation.threads={threads}"]
+    if precision != "double":  # a baseline binary from before the setting runs double only
+        command += ["--set", f"simulation.precision={precision}"]
     for setting in physics:
         command += ["--set", setting]
     start = time.monotonic()
@@ -284,46 +289,55 @@ def main():
     work.mkdir(parents=True, exist_ok=True)
     packing = settle(work, geo)
     n = sum(1 for _ in open(packing)) - 1
-    hopperdem = lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, EQUAL_PHYSICS)
+    def hopperdem(precision, physics=EQUAL_PHYSICS, label="hopperdem", dt=DT, binary=HOPPERDEM):
+        return lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, physics, binary, f"{label}-{precision}", dt,
+                                                   precision)
     spec_step = SPEC_STEP / math.sqrt(max(args.scale, 1.0))
-    runs = [("hopperdem", "hooke", "linear", hopperdem), ("lammps", "hooke", "linear", run_lammps),
-            ("liggghts", "hooke", "linear", run_liggghts)]
+    # (code, law, tangential, precision, runner); the other codes run in double
+    runs = [("hopperdem", "hooke", "linear", "double", hopperdem("double")),
+            ("hopperdem", "hooke", "linear", "mixed", hopperdem("mixed")),
+            ("lammps", "hooke", "linear", "double", run_lammps),
+            ("liggghts", "hooke", "linear", "double", run_liggghts)]
     # SPEC's CI law from the Hooke packing: in the paper's hopper the Hooke overlaps are small;
     # in a deeper bed they are not (0.2 sigma at 100 layers), and the CI law there blows up.
     spec = args.scale <= 1.0
     if spec:
-        runs.append(("hopperdem", "ci", "mindlin", lambda w, g, p, s, t: run_hopperdem(
-            w, g, p, s, t, SPEC_MODEL, label="hopperdem-spec", dt=spec_step)))
+        for precision in ("double", "mixed"):
+            runs.append(("hopperdem", "ci", "mindlin", precision,
+                         hopperdem(precision, SPEC_MODEL, "hopperdem-spec", spec_step)))
     if args.baseline and spec:
-        runs.append(("baseline", "ci", "mindlin",
-                     lambda w, g, p, s, t: run_hopperdem(w, g, p, s, t, SPEC_MODEL, args.baseline, "baseline-spec",
-                                                          dt=spec_step)))
+        runs.append(("baseline", "ci", "mindlin", "double",
+                     hopperdem("double", SPEC_MODEL, "baseline-spec", spec_step, args.baseline)))
     records = []
     for threads in args.threads:
         best = {}
         for attempt in range(args.repeat):
-            for code, law, tangential, runner in runs:
+            for code, law, tangential, precision, runner in runs:
                 result = runner(work, geo, packing, args.steps, threads)
-                print(f"{code:10s} {law:5s} {tangential:7s} {threads} thread(s), run {attempt + 1}: "
+                print(f"{code:10s} {law:5s} {tangential:7s} {precision:6s} {threads} thread(s), run {attempt + 1}: "
                       f"{result['particle_steps_per_second']:.3g} particle-steps/s, "
                       f"discharge rate {result['discharge_rate'] or float('nan'):.1f}", flush=True)
-                key = (code, tangential)
+                key = (code, tangential, precision)
                 if key not in best or result["particle_steps_per_second"] > best[key]["particle_steps_per_second"]:
                     best[key] = {"code": code, "threads": threads, "law": law, "tangential": tangential,
-                                 "particles": n, "runs": args.repeat, **result}
+                                 "precision": precision, "particles": n, "runs": args.repeat, **result}
         records += best.values()
     print(f"\n{n} spheres, D = {geo['diameter']:g}, B = {geo['orifice']:g}, {args.steps} steps of {DT}"
           f"{f', fastest of {args.repeat} interleaved runs each' if args.repeat > 1 else ''}")
-    print(f"{'code':10s} {'model':13s} {'threads':>7s} {'particle-steps/s':>17s} {'hopperdem/it':>13s} {'rate W':>8s}")
+    print(f"{'code':10s} {'model':13s} {'precision':9s} {'threads':>7s} {'particle-steps/s':>17s} "
+          f"{'double/it':>10s} {'mixed/it':>9s} {'rate W':>8s}")
     for r in records:
-        # hopperdem against the same physics at the same thread count
-        ours = next(x for x in records if x["code"] == "hopperdem" and x["threads"] == r["threads"]
-                    and x["tangential"] == r["tangential"])
-        ratio = ours["particle_steps_per_second"] / r["particle_steps_per_second"]
-        print(f"{r['code']:10s} {r['law'] + '+' + r['tangential']:13s} {r['threads']:7d} "
-              f"{r['particle_steps_per_second']:17.4g} {ratio:13.2f} {(r['discharge_rate'] or float('nan')):8.1f}")
+        # hopperdem in each precision against the same physics at the same thread count
+        def ratio(precision):
+            ours = [x for x in records if x["code"] == "hopperdem" and x["threads"] == r["threads"]
+                    and x["tangential"] == r["tangential"] and x["precision"] == precision]
+            return ours[0]["particle_steps_per_second"] / r["particle_steps_per_second"] if ours else float("nan")
+        print(f"{r['code']:10s} {r['law'] + '+' + r['tangential']:13s} {r['precision']:9s} {r['threads']:7d} "
+              f"{r['particle_steps_per_second']:17.4g} {ratio('double'):10.2f} {ratio('mixed'):9.2f} "
+              f"{(r['discharge_rate'] or float('nan')):8.1f}")
     if args.json:
-        args.json.write_text(json.dumps([{k: r[k] for k in ("code", "threads", "law", "tangential", "particles",
+        args.json.write_text(json.dumps([{k: r[k] for k in ("code", "threads", "law", "tangential", "precision",
+                                                           "particles",
                                                            "runs", "particle_steps_per_second", "discharge_rate",
                                                            "wall_seconds")}
                                          for r in records], indent=2) + "\n")
