@@ -50,12 +50,17 @@ std::string type_name(py::handle value) { return py::str(py::type::of(value).att
 // `path` names the setting in errors.
 toml::table to_toml(py::handle value, const std::string& path, const std::string& source);
 
+// A dict's key as a setting's name, refused unless a string.
+std::string key_text(py::handle key, const std::string& prefix, const std::string& source) {
+  if (!py::isinstance<py::str>(key))
+    throw InputError(fmt::format("{}: key {} under '{}' is a {}, not a string", source, std::string(py::repr(key)),
+                                 prefix, type_name(key)));
+  return key.cast<std::string>();
+}
+
 void fill_table(toml::table& table, const py::dict& values, const std::string& prefix, const std::string& source) {
   for (const auto& [key_object, value] : values) {
-    if (!py::isinstance<py::str>(key_object))
-      throw InputError(fmt::format("{}: key {} under '{}' is a {}, not a string", source,
-                                   std::string(py::repr(key_object)), prefix, type_name(key_object)));
-    const std::string key = key_object.cast<std::string>();
+    const std::string key = key_text(key_object, prefix, source);
     // "hopper.orifice": 6 is hopper = {orifice = 6}
     toml::table* target = &table;
     std::string leaf = key;
@@ -151,6 +156,21 @@ public:
     }
   }
 
+  // Several settings at once ({'hopper.diameter': 10, 'hopper.orifice': 5}, or nested dicts),
+  // checked together as the command line's --set arguments are, so their order does not
+  // matter; nothing changes when the change is refused.
+  void update(const py::dict& values) {
+    const std::size_t before = overrides_.size();
+    try {
+      add_overrides(values, "");
+      resolve();
+    } catch (...) {
+      overrides_.resize(before);
+      names_.resize(before);
+      throw;
+    }
+  }
+
   const io::Scenario& resolved() const { return resolved_; }
   const std::vector<std::string>& overrides() const { return overrides_; }
 
@@ -162,6 +182,19 @@ public:
 
 private:
   PyScenario(std::string source, fs::path base) : source_(std::move(source)), base_(std::move(base)) {}
+  void add_overrides(const py::dict& values, const std::string& prefix) {
+    for (const auto& [k, value] : values) {
+      const std::string name = key_text(k, prefix, "Scenario.update");
+      const std::string key = prefix.empty() ? name : prefix + "." + name;
+      if (py::isinstance<py::dict>(value)) {
+        add_overrides(value.cast<py::dict>(), key);
+        continue;
+      }
+      const std::string call = fmt::format("Scenario.update({{'{}': {}}})", key, std::string(py::repr(value)));
+      overrides_.push_back(key + "=" + toml_text(value, key, call));
+      names_.push_back(call);
+    }
+  }
   void resolve() {
     resolved_ = text_ ? io::parse_scenario(*text_, source_, overrides_, base_, names_)
                       : io::scenario_from_table(table_, source_, overrides_, base_, names_);
@@ -552,6 +585,16 @@ PYBIND11_MODULE(_core, m) {
           },
           py::arg("key"), py::arg("value"), py::return_value_policy::reference_internal,
           "Overrides one setting, as --set does; returns the scenario. InputError (nothing changed) when refused")
+      .def(
+          "update",
+          [](PyScenario& s, const py::dict& values) -> PyScenario& {
+            s.update(values);
+            return s;
+          },
+          py::arg("settings"), py::return_value_policy::reference_internal,
+          "Overrides several settings at once ({'hopper.diameter': 10, 'hopper.orifice': 5} or nested dicts), "
+          "checked together as the command line's --set arguments are; returns the scenario. InputError "
+          "(nothing changed) when refused")
       .def("copy", [](const PyScenario& s) { return s; })
       .def("__copy__", [](const PyScenario& s) { return s; })
       .def("__getitem__", &PyScenario::get, py::arg("key"))

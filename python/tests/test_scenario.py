@@ -63,6 +63,35 @@ def test_a_refused_set_names_the_call_and_changes_nothing(small_hopper):
     assert isinstance(hopperdem.InputError("x"), ValueError)
 
 
+def test_update_checks_the_settings_together_in_any_order(small_hopper):
+    # one at a time, the narrower hopper is refused before the smaller orifice arrives
+    with pytest.raises(hopperdem.InputError, match="hopper.orifice = 6 must be smaller than hopper.diameter = 5"):
+        hopperdem.Scenario.load(small_hopper).set("hopper.diameter", 5)
+    changes = [{"hopper.diameter": 5, "hopper.orifice": 3}, {"hopper.orifice": 3, "hopper.diameter": 5},
+               {"hopper": {"diameter": 5, "orifice": 3}}]
+    scenarios = [hopperdem.Scenario.load(small_hopper).update(change) for change in changes]
+    for s in scenarios:
+        assert s["hopper.diameter"] == 5.0 and s["hopper.orifice"] == 3.0
+        assert s.settings == scenarios[0].settings
+    # the command line accepts the same two --set arguments, with the same settings
+    assert scenarios[0].settings["hopper"] == hopperdem.Scenario.load(small_hopper).set(
+        "hopper.orifice", 3).set("hopper.diameter", 5).settings["hopper"]
+
+
+def test_a_refused_update_changes_nothing(small_hopper):
+    s = hopperdem.Scenario.load(small_hopper).set("particles.count", 50)
+    before = (s.toml, list(s.overrides))
+    with pytest.raises(hopperdem.InputError, match="hopper.orifice = 8 must be smaller than hopper.diameter = 7"):
+        s.update({"hopper.orifice": 8, "hopper.diameter": 7})
+    with pytest.raises(hopperdem.InputError, match=r"Scenario.update\(\{'hopper.orifice': -3\}\)"):
+        s.update({"hopper.diameter": 12, "hopper.orifice": -3})
+    with pytest.raises(hopperdem.InputError, match="key 1 under 'hopper' is a int, not a string"):
+        s.update({"hopper": {1: 2}})
+    with pytest.raises(hopperdem.InputError, match="unknown setting 'hopper.orifce'"):
+        s.update({"hopper.orifce": 3})
+    assert (s.toml, list(s.overrides)) == before and s["particles.count"] == 50
+
+
 def test_dict_errors_name_the_key_value_and_what_is_allowed():
     with pytest.raises(hopperdem.InputError, match=r"Scenario.from_dict: setting 'contact.law' = 'spring' is not "
                                                    r"allowed: not a known choice \(allowed: one of: "):
