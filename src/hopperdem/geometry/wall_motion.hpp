@@ -27,6 +27,7 @@ struct WallMotion {
   double angular_velocity = 0.0;  // ω, rad per time unit, right-handed about the axis
   double ramp = 0.0;              // ω(t) = ω min(1, t/ramp) after the start
   Vec3 velocity{};                // translation
+  Vec3 offset{};                  // translation: where it had got to at its start (a motion changed mid-run)
   Vec3 direction{{0, 0, 1}};      // vibration: A sin(2π f t) along this unit direction
   double amplitude = 0.0, frequency = 0.0;
 
@@ -45,7 +46,7 @@ struct WallMotion {
   // translation and vibration: how far the wall has moved, and its velocity
   Vec3 shift(double t) const {
     const double s = elapsed(t);
-    if (kind == MotionKind::translation) return s * velocity;
+    if (kind == MotionKind::translation) return s * velocity + offset;
     if (kind == MotionKind::vibration) return (amplitude * std::sin(2.0 * std::numbers::pi * frequency * s)) * direction;
     return {};
   }

@@ -18,6 +18,9 @@ namespace hopperdem::io {
 // clogs; 7: the rolling histories; 8: the cohesion model's bonds; 9: periodic images; 10: fixed
 // particles
 inline constexpr std::uint32_t kCheckpointFormatVersion = 10;
+// The first string of the payload of Python's Engine.checkpoint (a run's starts with its
+// version): what tells the two apart.
+inline constexpr std::string_view kEngineCheckpointMark = "hopperdem.Engine checkpoint";
 
 // A checked checkpoint file. Its payload lies in the bytes read (a mapping of the file, not a
 // copy: a checkpoint of millions of particles is large, and every rank of a resumed run reads it).

@@ -387,6 +387,10 @@ RunSession RunSession::restore(const io::CheckpointFile& checkpoint, const std::
   std::string version, settings, scenario_source, base;
   int threads = 0;
   saved(version);
+  if (version == io::kEngineCheckpointMark)
+    throw CheckpointError(fmt::format("'{}' is a checkpoint of Python's hopperdem.Engine, not of a run: load it with "
+                                      "hopperdem.Engine.load('{}')",
+                                      source, source));
   saved(settings);
   saved(scenario_source);
   saved(base);

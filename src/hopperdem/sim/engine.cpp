@@ -271,10 +271,36 @@ void Engine<D>::compute_forces() {
   t0 = Clock::now();
   wall_pass();
   join_records();
+  if (!external_forces_.empty()) add_external_forces();
   stage_times_.wall_forces += seconds_since(t0);
   counters_ = {};
   for (const auto& c : thread_counters_) counters_.merge(c);
   damping_limited_total_ += counters_.damping_limited;
+}
+
+template <int D>
+void Engine<D>::set_external_force(ParticleId id, const Vec<D>& force) {
+  auto at = std::lower_bound(external_forces_.begin(), external_forces_.end(), id,
+                             [](const auto& entry, ParticleId key) { return entry.first < key; });
+  const bool known = at != external_forces_.end() && at->first == id;
+  if (norm2(force) == 0.0) {
+    if (known) external_forces_.erase(at);
+  } else if (known) {
+    at->second = force;
+  } else {
+    external_forces_.insert(at, {id, force});
+  }
+}
+
+// After every contact's force, so a particle's sum is its contacts' in list order plus this.
+template <int D>
+void Engine<D>::add_external_forces() {
+  Particles<D>& p = particles_;
+  for (std::size_t i = 0; i < owned(); ++i) {
+    auto at = std::lower_bound(external_forces_.begin(), external_forces_.end(), p.id[i],
+                               [](const auto& entry, ParticleId key) { return entry.first < key; });
+    if (at != external_forces_.end() && at->first == p.id[i]) p.force[i] += at->second;
+  }
 }
 
 // One particle–particle contact of the pair list (SPEC §3), added through `sink`.

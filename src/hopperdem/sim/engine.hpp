@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "hopperdem/contact/contact_force.hpp"
@@ -52,6 +54,7 @@ void configure_neighbor_grid(NeighborList<D>& list, const EngineSettings& settin
 template <int D>
 class Engine {
 public:
+  static constexpr int kDimension = D;
   // Spread over the ranks of `comm` (one rank: all particles here).
   explicit Engine(const EngineSettings& settings, const Communicator& comm = Communicator::world());
 
@@ -67,8 +70,20 @@ public:
   // At t_open: a mesh's gate slides out at `velocity`, switched off once it has moved its own
   // width along it (its triangles move with the step; contacts feel the wall's velocity).
   void slide_gate(const Vec<D>& velocity);
+  // The walls' prescribed motions from now on, in place of the settings' (each from its start
+  // as built, at the engine's time); the wall candidates are found anew at the next step.
+  void set_wall_motions(std::vector<NamedMotion> motions);
+  const std::vector<NamedMotion>& wall_motions() const { return settings_.wall_motions; }
+  // The named wall translated at `velocity` from now on, from where its motion has brought it
+  // (Python's Engine.move_wall); InputError for a rotating or vibrating wall.
+  void translate_wall(const std::string& name, const Vec<D>& velocity);
   // One velocity Verlet step; throws SimulationError when the integration has blown up.
   void step();
+  // A force on particle `id` added to gravity's and the contacts' at every force pass from the
+  // next on (an experiment's load: Python's Engine.external_forces); a zero force removes it.
+  void set_external_force(ParticleId id, const Vec<D>& force);
+  // Those set, by id.
+  const std::vector<std::pair<ParticleId, Vec<D>>>& external_forces() const { return external_forces_; }
 
   // Saves or restores the state that carries a run from one step to the next.
   template <class Archive>
@@ -153,6 +168,7 @@ private:
   void update_neighbors();
   void rebuild_neighbors(bool sort);
   void compute_forces();
+  void add_external_forces();
   template <class Law, class Tangential, class Rolling, class Cohesion>
   void pair_contact(const Law& law, const Tangential& tangential, const Rolling& rolling, const Cohesion& cohesion,
                     std::size_t k, ForceSink<D>& sink, ContactCounters& counters,
@@ -213,6 +229,8 @@ private:
   double gate_travel_left_ = 0.0, wall_travel_since_rebuild_ = 0.0;
   bool patch_grid_stale_ = false;
   std::uint64_t wall_candidates_revision_ = ~std::uint64_t{0};
+
+  std::vector<std::pair<ParticleId, Vec<D>>> external_forces_;  // sorted by id
 
   ContactCounters counters_;
   Recording recording_ = Recording::none;

@@ -80,19 +80,21 @@ template <int D>
 void Engine<D>::set_up_moving_walls() {
   auto& patches = container_.patches;
   patch_motion_ = patch_motions(patches, settings_.wall_motions);
+  motions_.clear();
   for (const NamedMotion& named : settings_.wall_motions) motions_.push_back(named.motion);
   if (std::all_of(patch_motion_.begin(), patch_motion_.end(), [](int m) { return m < 0; })) motions_.clear();
   if (motions_.empty() && container_.gate() < 0) return;
-  for (const auto& patch : patches) {
-    wall_start_.push_back(patch.shape);
-    normal_start_.push_back(patch.plane_normal);
-  }
+  if (wall_start_.empty())  // once: the walls as built
+    for (const auto& patch : patches) {
+      wall_start_.push_back(patch.shape);
+      normal_start_.push_back(patch.plane_normal);
+    }
   motion_reach_.assign(motions_.size(), 0.0);
   for (std::size_t w = 0; w < patches.size(); ++w)
     if (const int m = patch_motion_[w]; m >= 0) {
       const WallMotion& motion = motions_[m];
       const Vec<D> centre = WallMotion::lead<D>(motion.centre);
-      for (const Vec<D>& x : std::visit([](const auto& s) { return corners(s); }, patches[w].shape)) {
+      for (const Vec<D>& x : std::visit([](const auto& s) { return corners(s); }, wall_start_[w])) {
         double distance;  // from the axis
         if constexpr (D == 3) distance = norm(cross(motion.axis, x - centre));
         else distance = norm(x - centre);
@@ -100,6 +102,40 @@ void Engine<D>::set_up_moving_walls() {
       }
     }
   place_moving_walls(time_);
+}
+
+template <int D>
+void Engine<D>::set_wall_motions(std::vector<NamedMotion> motions) {
+  const std::vector<NamedMotion> before = std::exchange(settings_.wall_motions, std::move(motions));
+  try {
+    set_up_moving_walls();
+  } catch (...) {  // a motion refused: the walls keep theirs
+    settings_.wall_motions = before;
+    set_up_moving_walls();
+    throw;
+  }
+  wall_travel_since_rebuild_ = std::numeric_limits<double>::infinity();  // a rebuild, whatever moved where
+}
+
+template <int D>
+void Engine<D>::translate_wall(const std::string& name, const Vec<D>& velocity) {
+  std::vector<NamedMotion> motions = settings_.wall_motions;
+  auto named = std::find_if(motions.begin(), motions.end(), [&](const NamedMotion& m) { return m.wall == name; });
+  WallMotion translation;
+  translation.kind = MotionKind::translation;
+  translation.start = time_;
+  for (int k = 0; k < D; ++k) translation.velocity[k] = velocity[k];
+  if (named != motions.end()) {
+    if (named->motion.kind == MotionKind::rotation || named->motion.kind == MotionKind::vibration)
+      throw InputError(fmt::format("the wall '{}' has a {} from its settings: only a translating or a still wall is "
+                                   "moved at a velocity",
+                                   name, kMotionKindNames[static_cast<int>(named->motion.kind)]));
+    translation.offset = named->motion.shift(time_);
+    named->motion = translation;
+  } else {
+    motions.push_back({name, translation});
+  }
+  set_wall_motions(std::move(motions));
 }
 
 template <int D>
@@ -461,6 +497,10 @@ template void Engine<2>::give_gate_velocity();
 template void Engine<3>::give_gate_velocity();
 template void Engine<2>::set_up_moving_walls();
 template void Engine<3>::set_up_moving_walls();
+template void Engine<2>::set_wall_motions(std::vector<NamedMotion>);
+template void Engine<3>::set_wall_motions(std::vector<NamedMotion>);
+template void Engine<2>::translate_wall(const std::string&, const Vec<2>&);
+template void Engine<3>::translate_wall(const std::string&, const Vec<3>&);
 template void Engine<2>::place_moving_walls(double);
 template void Engine<3>::place_moving_walls(double);
 template Container<2> Engine<2>::container_as_built() const;

@@ -136,11 +136,8 @@ BondNumbers bond_numbers(const Settings& s) {
           cohesion::largest_attraction(s.cohesion, s.wall_pair, (mirror ? 0.25 : 0.5) * d) / weight, d};
 }
 
-double time_step_limit(const Settings& s, std::string* detail) {
+double impact_speed(const Settings& s) {
   const int d = s.dimension;
-  const double smallest = s.sizes.smallest();
-  const double mass = d == 2 ? smallest * smallest : smallest * smallest * smallest;
-  const double effective_mass = 0.5 * mass;  // two of the smallest particles
   const double random_speed = std::sqrt(static_cast<double>(d)) * s.fill.random_speed;
   // The highest fall before the first impact: the insertion slab, the lattice's top layer,
   // or (particles from a file) the container's height.
@@ -164,8 +161,14 @@ double time_step_limit(const Settings& s, std::string* detail) {
       break;
   }
   // A moving wall meets a particle at its speed besides the particle's own.
-  const double impact_speed =
-      std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed + fastest_wall(s);
+  return std::sqrt(s.fill.initial_speed * s.fill.initial_speed + 2.0 * drop) + random_speed + fastest_wall(s);
+}
+
+double time_step_limit(const Settings& s, std::string* detail) {
+  const double smallest = s.sizes.smallest();
+  const double mass = s.dimension == 2 ? smallest * smallest : smallest * smallest * smallest;
+  const double effective_mass = 0.5 * mass;  // two of the smallest particles
+  const double impact_speed = hopperdem::impact_speed(s);
   const PairShape shape{smallest, 0.25 * smallest};
   return std::visit(
       [&](const auto& law) {

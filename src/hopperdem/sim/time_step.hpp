@@ -10,6 +10,10 @@ namespace hopperdem {
 // Height of the top layer of the en-masse lattice (fill.method = "lattice"), roughly.
 double lattice_top_height(const Settings& s);
 
+// The fastest impact the time step is made for: a fall from the filling's highest start
+// (fill.initial_speed at its top), the fill's random speed and the fastest moving wall's.
+double impact_speed(const Settings& settings);
+
 // Largest stable Δt for these settings (SPEC §5 and PHYSICS §4): stability_factor ·
 // √(m_eff/k_max), with k_max the stiffness at the larger of the design load and the
 // overlap an impact at the fastest expected speed reaches. `detail` receives how.
