@@ -2,11 +2,13 @@
 # on the path; scripts/setup.sh puts it there for Debian's /usr/bin/python3).
 # NO_EXTRAS: no link-time optimisation (the engine it links is not built for it; LTO only
 # lengthens the build) and no stripping; hidden symbols as pybind11 advises.
-pybind11_add_module(hopperdem_python NO_EXTRAS module.cpp)
+pybind11_add_module(hopperdem_python NO_EXTRAS module.cpp engine.cpp)
 set_target_properties(hopperdem_python PROPERTIES OUTPUT_NAME _core CXX_VISIBILITY_PRESET hidden
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hopperdem)
 target_link_libraries(hopperdem_python PRIVATE hopperdem_core)
-configure_file(hopperdem/__init__.py ${CMAKE_BINARY_DIR}/python/hopperdem/__init__.py COPYONLY)
+foreach(part __init__.py runs.py)
+  configure_file(hopperdem/${part} ${CMAKE_BINARY_DIR}/python/hopperdem/${part} COPYONLY)
+endforeach()
 
 if(HOPPERDEM_BUILD_TESTS)
   # One ctest entry per pytest file; they run the command line beside the module, and the
