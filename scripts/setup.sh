@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash scripts/install-packages.sh g++ cmake ninja-build pkg-config libtomlplusplus-dev libcli11-dev \
-  nlohmann-json3-dev libfmt-dev libhwy-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev python3-matplotlib python3-numpy \
+  nlohmann-json3-dev libfmt-dev libhwy-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev python3-matplotlib python3-numpy python3-pandas \
   libopenmpi-dev openmpi-bin libassimp-dev pybind11-dev python3-dev python3-pytest
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
