@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from conftest import SOURCE
 
@@ -53,3 +54,33 @@ def test_the_bed_picture_is_drawn(tmp_path):
     output = run_example("plot_bed.py", scenario, "--out", tmp_path / "bed")
     assert "wrote" in output
     assert (tmp_path / "bed" / "bed.png").stat().st_size > 20_000
+
+
+# The engine's examples, as they are (each well under a minute): what each promises.
+def test_the_indenter_meets_a_force_growing_with_depth(tmp_path):
+    output = run_example("indenter.py", "--out", tmp_path)
+    report = json.loads((tmp_path / "indenter.json").read_text())
+    depth, force = np.array(report["depth"]), np.array(report["force"])
+    assert force[0] == 0  # it starts clear of the bed
+    shallow, deep = force[(depth > 0) & (depth < 1)].mean(), force[depth > 2].mean()
+    assert 0 < shallow < deep and report["slope"] > 20  # the bed bears it more the deeper it goes
+    assert depth[-1] == pytest.approx(3.0, abs=0.05)
+    assert "wrote" in output and (tmp_path / "indenter.png").stat().st_size > 20_000
+
+
+def test_the_dropped_sphere_digs_a_crater_and_stops(tmp_path):
+    run_example("crater.py", "--out", tmp_path)
+    report = json.loads((tmp_path / "crater.json").read_text())
+    track = np.array(report["track"])
+    assert report["penetration"] > 0.5 and report["crater_depth"] > 0.3
+    assert abs(track[-1, 2]) < 0.5  # at rest, or nearly, in the crater it dug (from 15 at impact)
+    assert (tmp_path / "crater.png").stat().st_size > 20_000
+
+
+def test_the_shear_box_gives_a_friction_angle(tmp_path):
+    run_example("shear_box.py", "--out", tmp_path)
+    report = json.loads((tmp_path / "shear_box.json").read_text())
+    # discs of mu = 0.6: a bulk angle well below atan(0.6) = 31 degrees and well above none (2D
+    # discs roll: Rothenburg & Bathurst's 20-25 degrees)
+    assert 12 < report["phi_residual"] <= report["phi_peak"] < 31
+    assert (tmp_path / "shear_box.png").stat().st_size > 20_000
