@@ -137,8 +137,8 @@ def test_a_wall_moved_from_python_pushes_and_its_force_is_measured():
 
 
 def engine_with_everything():
-    """A bed, a fixed probe moving into it, an external force and a moving wall."""
-    engine = box_engine(**{"box.width": 4, "box.depth": 4})
+    """A bed, a fixed probe moving into it, an external force and a moving wall, on two threads."""
+    engine = hopperdem.Engine(hopperdem.Scenario.from_dict({**BOX, "box.width": 4, "box.depth": 4}), threads=2)
     rng = np.random.default_rng(7)
     lattice = np.array([[x, y, z] for x in (-1.2, 0, 1.2) for y in (-1.2, 0, 1.2) for z in (0.6, 1.8, 3.0)])
     ids = engine.add_particles(lattice + rng.uniform(-0.05, 0.05, lattice.shape), rng.uniform(0.9, 1.0, len(lattice)))
@@ -160,7 +160,7 @@ def test_checkpoint_and_load_go_on_bit_for_bit(tmp_path):
     resumed, probe = engine_with_everything()
     resumed.step(1500)
     resumed.checkpoint(tmp_path / "engine.bin")
-    loaded = hopperdem.Engine.load(tmp_path / "engine.bin", threads=2)
+    loaded = hopperdem.Engine.load(tmp_path / "engine.bin", threads=1)  # the others ran on two
     loaded.step(1500)
     assert state(loaded) == state(straight)
     assert loaded.step_count == 3000
