@@ -239,6 +239,15 @@ class PyEngine {
     return engine2_ ? f(std::as_const(*engine2_)) : f(std::as_const(*engine3_));
   }
 
+  // While one Python thread steps (the GIL released), another must neither change the engine
+  // nor look into the arrays it is changing.
+  void check_not_stepping(const char* what) const {
+    if (stepping_)
+      throw std::runtime_error(fmt::format("Engine.{}: the engine is stepping in another thread; look at it in a "
+                                           "callback or once step() has returned",
+                                           what));
+  }
+
 public:
   PyEngine(const PyScenario& scenario, std::optional<int> threads) : PyEngine(in_one_process(scenario.resolved()), threads) {}
 
@@ -270,6 +279,7 @@ public:
   }
 
   void checkpoint(const fs::path& path) {
+    check_not_stepping("checkpoint");
     io::CheckpointWriter file(path, dimension());
     io::ArchiveWriter archive([&](std::string_view piece) { file.append(piece); });
     std::string mark(io::kEngineCheckpointMark), version = HOPPERDEM_VERSION, settings = io::resolved_as_toml(scenario_),
@@ -289,11 +299,13 @@ public:
   py::array_t<std::uint64_t> add_particles(const py::object& position, const py::object& diameter,
                                            const py::object& velocity, const py::object& angular_velocity,
                                            const py::object& species, const py::object& fixed, double max_overlap) {
+    check_not_stepping("add_particles");
     views_.release();
     return with([&](auto& e) { return e.add(position, diameter, velocity, angular_velocity, species, fixed, max_overlap, next_id_); });
   }
 
   void remove_particles(const std::vector<ParticleId>& ids) {
+    check_not_stepping("remove_particles");
     views_.release();
     with([&](auto& e) {
       auto& engine = e.engine();
@@ -309,6 +321,7 @@ public:
   }
 
   void set_velocities(const std::vector<ParticleId>& ids, const py::object& velocity, const py::object& angular_velocity) {
+    check_not_stepping("set_velocities");
     views_.release();
     with([&](auto& e) {
       constexpr int D = std::remove_cvref_t<decltype(e.engine())>::kDimension;
@@ -341,6 +354,7 @@ public:
   }
 
   void set_external_forces(const std::vector<ParticleId>& ids, const py::object& forces) {
+    check_not_stepping("set_external_forces");
     with([&](auto& e) {
       constexpr int D = std::remove_cvref_t<decltype(e.engine())>::kDimension;
       e.slots(ids, "set_external_forces");  // every id held
@@ -357,6 +371,7 @@ public:
   }
 
   void move_wall(const std::string& name, const std::vector<double>& velocity) {
+    check_not_stepping("move_wall");
     with([&](auto& e) {
       constexpr int D = std::remove_cvref_t<decltype(e.engine())>::kDimension;
       if (velocity.size() != D)
@@ -374,6 +389,7 @@ public:
   }
 
   void open_gate() {
+    check_not_stepping("open_gate");
     with([](auto& e) {
       for (auto& patch : e.engine().container().patches)
         if (patch.is_gate) patch.active = false;
@@ -384,7 +400,7 @@ public:
   // of a step, the engine intact) and every `every` steps for the callback (False stops).
   void step(std::uint64_t n, const py::object& callback, std::uint64_t every) {
     if (every == 0) throw py::value_error("every must be at least 1");
-    if (stepping_) throw std::runtime_error("Engine.step: the engine is stepping in another thread");
+    check_not_stepping("step");
     views_.release();
     std::uint64_t done = 0;
     while (done < n) {
@@ -432,10 +448,12 @@ public:
   }
   template <class Field>
   py::object array(Field field, const char* dtype) {
+    check_not_stepping("its arrays");
     return with([&](auto& e) { return view(field(e.engine().particles()), dtype, true); });
   }
 
   py::object contacts() {
+    check_not_stepping("contacts");
     if (!record_all_)
       throw InputError("Engine.contacts: the contacts are listed only while engine.record_contacts is True (set it "
                        "before the steps whose contacts you want: listing them takes the one-at-a-time pass)");
@@ -451,6 +469,7 @@ public:
   // The force the particles exert on each wall (the patches of one name together), from the
   // last force pass.
   py::dict wall_forces() const {
+    check_not_stepping("wall_forces");
     return with([](const auto& e) {
       const auto& engine = e.engine();
       constexpr int D = std::remove_cvref_t<decltype(engine)>::kDimension;

@@ -200,3 +200,21 @@ def test_an_engine_checkpoint_is_not_a_run_checkpoint(tmp_path):
     engine.checkpoint(tmp_path / "engine.bin")
     with pytest.raises(hopperdem.CheckpointError, match="is a checkpoint of Python's hopperdem.Engine, not of a run"):
         hopperdem.Simulation.resume(tmp_path / "engine.bin")
+
+
+def test_another_thread_may_not_look_in_while_it_steps():
+    import threading
+    engine = box_engine()
+    engine.add_particles([[0, 0, 5]])
+    stepping = threading.Thread(target=engine.step, args=(20_000,))
+    stepping.start()
+    refused = 0
+    while stepping.is_alive() and refused == 0:
+        try:
+            engine.positions
+        except RuntimeError as error:
+            assert "stepping in another thread" in str(error)
+            refused += 1
+    stepping.join()
+    assert refused == 1
+    assert engine.step_count == 20_000
