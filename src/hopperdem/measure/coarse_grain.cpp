@@ -124,12 +124,26 @@ void CoarseGrainer<D>::add(const Particles<D>& p, const std::vector<ContactRecor
     }
   }
   // Each thread owns a band of cell layers (heights): a pixel's points share a height, so each
-  // pixel is summed by one thread, its terms in the same order for any thread count.
+  // pixel is summed by one thread, its terms in the same order for any thread count and any
+  // bands. The bands hold about equal numbers of particles and contacts: a bed fills the lower
+  // layers of its container only, and equal counts of layers left one thread the work.
   const int layers = grid_->layers();
   threads = std::clamp(threads, 1, layers);
+  std::vector<std::size_t> work(layers + 1, 0);  // work[l + 1]: the particles and contacts in layer l
+  for (std::size_t i = 0; i < p.size(); ++i) ++work[grid_->layer_of(p.position[i][D - 1]) + 1];
+  for (const auto& branch : branches)
+    if (branch.first != SIZE_MAX) ++work[grid_->layer_of(p.position[branch.first][D - 1]) + 1];
+  for (int l = 0; l < layers; ++l) work[l + 1] += work[l];
+  std::vector<int> band_start(threads + 1, layers);
+  band_start[0] = 0;
+  for (int band = 1; band < threads; ++band) {
+    const std::size_t share = work[layers] * band / threads;
+    band_start[band] = static_cast<int>(std::upper_bound(work.begin(), work.end(), share) - work.begin()) - 1;
+    band_start[band] = std::clamp(band_start[band], band_start[band - 1], layers);
+  }
 #pragma omp parallel for num_threads(threads) schedule(static, 1)
   for (int band = 0; band < threads; ++band) {
-    const std::pair<int, int> mine{layers * band / threads, layers * (band + 1) / threads};
+    const std::pair<int, int> mine{band_start[band], band_start[band + 1]};
     for (std::size_t i = 0; i < p.size(); ++i) {
       const bool fine = p.species[i] == fines_species_;
       for_images(p.position[i], p.position[i], [&](const Vec<D>& shift) {

@@ -19,6 +19,7 @@
 // axis the fields are periodic: every image of a particle's kernel and of a contact's branch
 // that reaches a sample point is summed there, and a pair across the seam has the nearest
 // images' branch.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -112,6 +113,10 @@ class SampleGrid {
 public:
   SampleGrid(double cutoff, std::vector<SamplePoint<D>> points);
   int layers() const { return cells_[D - 1]; }
+  // The layer a height lies in (clamped to the grid's).
+  int layer_of(double height) const {
+    return std::clamp(static_cast<int>((height - origin_[D - 1]) / cell_), 0, cells_[D - 1] - 1);
+  }
   // The points' bounding box.
   const Vec<D>& lower() const { return origin_; }
   const Vec<D>& upper() const { return upper_; }
