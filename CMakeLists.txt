@@ -62,6 +62,7 @@ endif()
 
 # The engine: everything but the command line.
 add_library(hopperdem_core
+  src/hopperdem/contact/contact_batch.cpp
   src/hopperdem/contact/pair_kernel.cpp
   src/hopperdem/contact/pair_kernel_mixed.cpp
   src/hopperdem/io/atomic_file.cpp

@@ -150,15 +150,17 @@ def test_checkpoint_and_resume_go_on_bit_for_bit(small_hopper, tmp_path):
 
 def test_the_gil_is_released_while_stepping(small_hopper):
     """Another Python thread runs all along: no gap in it as long as the stepping."""
-    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper).set("time.stop", 40).set("particles.count", 200))
-    worker = threading.Thread(target=sim.run_until, kwargs={"time": 8})
+    # long enough to tell (a fifth of a second), the gate shut all along
+    scenario = hopperdem.Scenario.load(small_hopper).update({"time.open": 90, "time.stop": 100, "particles.count": 200})
+    sim = hopperdem.Simulation(scenario)
+    worker = threading.Thread(target=sim.run_until, kwargs={"time": 40})
     stamps = [time.perf_counter()]
     worker.start()
     while worker.is_alive():
         stamps.append(time.perf_counter())
     worker.join()
     total = stamps[-1] - stamps[0]
-    assert sim.time == pytest.approx(8)
+    assert sim.time == pytest.approx(40)
     assert total > 0.2, "too short a run to tell"
     assert np.max(np.diff(stamps)) < 0.5 * total
 
@@ -266,7 +268,8 @@ def test_three_dimensions(tmp_path):
 
 
 def test_another_thread_cannot_look_in_while_it_steps(small_hopper):
-    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper).set("time.stop", 1000))
+    # the gate shut: the run cannot end (the hopper drained) before the looks
+    sim = hopperdem.Simulation(hopperdem.Scenario.load(small_hopper).update({"time.open": 900, "time.stop": 1000}))
     stop = threading.Event()
     worker = threading.Thread(target=sim.run, kwargs={"callback": lambda s: not stop.is_set(), "every": 500})
     worker.start()

@@ -201,6 +201,12 @@ void vector_contact_batch(ContactBatch<2>& batch, const NormalLaw& law, const Ta
 void vector_contact_batch(ContactBatch<3>& batch, const NormalLaw& law, const TangentialModel& tangential,
                           const RollingModel& rolling, const CohesionModel& cohesion, const MaterialPair& material,
                           const ContactConventions& conventions, double dt, ContactCounters& counters);
+// The same one contact at a time through contact_force (contact_batch.cpp), the reference.
+template <int D>
+void scalar_contact_batch(ContactBatch<D>& batch, const NormalLaw& law, const TangentialModel& tangential,
+                          const RollingModel& rolling, const CohesionModel& cohesion, const MaterialPair& material,
+                          const ContactConventions& conventions, double dt, ContactCounters& counters);
+
 // The instruction set the dispatch chose ("AVX3", "AVX2", ...).
 const char* vector_target();
 

@@ -328,8 +328,12 @@ private:
   bool moved_more_than(const Particles<D>& p, const std::vector<Vec<D>>& reference, double distance, int threads,
                        std::size_t n) const {
     double largest = 0.0;  // a reduction without an early exit, so that it vectorises
+    if (threads == 1) {  // no OpenMP team (in_parallel says why)
+      for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, norm2(p.position[i] - reference[i]));
+    } else {
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(max : largest)
-    for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, norm2(p.position[i] - reference[i]));
+      for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, norm2(p.position[i] - reference[i]));
+    }
     return largest > distance * distance;
   }
 

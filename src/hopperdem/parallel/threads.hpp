@@ -31,6 +31,35 @@ inline int thread_count() {
 #endif
 }
 
+// body() on `threads` OpenMP threads, and on one without a team at all: libgomp's team of one
+// still makes a futex call per region (1 to 4 microseconds on these machines), as long as a
+// small bed's whole step, and a step has some ten regions. Worksharing inside body (omp for)
+// then runs the whole range on the calling thread.
+template <class Body>
+void in_parallel(int threads, Body&& body) {
+#ifdef _OPENMP
+  if (threads > 1) {
+#pragma omp parallel num_threads(threads)
+    body();
+    return;
+  }
+#else
+  (void)threads;
+#endif
+  body();
+}
+
+// body(i) for every i in [0, n), each thread over a contiguous share (schedule(static)).
+template <class Body>
+void parallel_for(int threads, std::size_t n, Body&& body) {
+  if (threads <= 1) {
+    for (std::size_t i = 0; i < n; ++i) body(i);
+    return;
+  }
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) body(i);
+}
+
 // The parts joined in share order into `result`.
 template <class T>
 void join_in_order(const std::vector<std::vector<T>>& parts, std::vector<T>& result) {
@@ -45,8 +74,7 @@ template <class T, class Visit>
 void collect_in_order(std::size_t count, int threads, std::vector<std::vector<T>>& parts, std::vector<T>& result,
                       Visit&& visit) {
   parts.resize(static_cast<std::size_t>(threads));
-#pragma omp parallel num_threads(threads)
-  {
+  in_parallel(threads, [&] {
     // The part grows on this thread's stack: the parts' own ends share cache lines, and each
     // thread writing its end there slowed the other's search (false sharing).
     auto& part = parts[static_cast<std::size_t>(thread_index())];
@@ -55,7 +83,7 @@ void collect_in_order(std::size_t count, int threads, std::vector<std::vector<T>
 #pragma omp for schedule(static)
     for (std::size_t k = 0; k < count; ++k) visit(k, mine);
     part = std::move(mine);
-  }
+  });
   join_in_order(parts, result);
 }
 
@@ -65,8 +93,7 @@ template <class Keep>
 void select_in_order(std::size_t count, int threads, std::vector<std::vector<std::uint32_t>>& parts,
                      std::vector<std::uint32_t>& result, Keep&& keep) {
   parts.resize(static_cast<std::size_t>(threads));
-#pragma omp parallel num_threads(threads)
-  {
+  in_parallel(threads, [&] {
     const auto share = static_cast<std::size_t>(thread_index()), shares = static_cast<std::size_t>(thread_count());
     const std::size_t begin = count * share / shares, end = count * (share + 1) / shares;
     auto& mine = parts[share];
@@ -77,15 +104,17 @@ void select_in_order(std::size_t count, int threads, std::vector<std::vector<std
       kept += keep(k) ? 1 : 0;
     }
     mine.resize(kept);
-  }
+  });
   join_in_order(parts, result);
 }
 
-// The threads a run uses for `requested` (0: every core this process may use, shared with the
-// other MPI ranks on this machine unless mpirun bound each rank to its own cores).
+// The threads a run uses for `requested` (0: OMP_NUM_THREADS where it is set, as in any OpenMP
+// program, else every core this process may use, shared with the other MPI ranks on this machine
+// unless mpirun bound each rank to its own cores).
 inline int resolve_threads(int requested) {
 #ifdef _OPENMP
   if (requested > 0) return requested;
+  if (const char* set = std::getenv("OMP_NUM_THREADS"); set && std::atoi(set) > 0) return std::atoi(set);
   const int usable = omp_get_num_procs();
   if (usable < static_cast<int>(std::thread::hardware_concurrency())) return usable;  // bound by mpirun
   const char* local_ranks = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");

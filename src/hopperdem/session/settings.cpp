@@ -86,7 +86,7 @@ std::vector<SettingSpec> make_registry() {
       into(list("simulation.gravity", {}, {}, "g",
            "gravity vector (2 or 3 components); empty: g = 1 along -y (2D) or -z (3D)"), &Settings::gravity),
       into(integer("simulation.threads", 0, 0, 0, 1024, "",
-              "OpenMP threads; 0 = every core. Results are the same bytes on any count"), &Settings::threads),
+              "OpenMP threads; 0 = OMP_NUM_THREADS where set, else every core. Results are the same bytes on any count"), &Settings::threads),
       into(boolean("simulation.vector_pass", true,
               "particle-particle forces a SIMD vector of contacts at a time (AVX-512, AVX2, ... chosen at run time); "
               "the results are the same to the last bit as with false, one contact at a time (the reference)"), &Settings::vector_pass),

@@ -210,11 +210,10 @@ void Engine<D>::half_kick() {
   const double half_dt = 0.5 * settings_.step;
   Particles<D>& p = particles_;
   const std::size_t n = owned();  // ghosts move with their owners
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel_for(threads_, n, [&](std::size_t i) {
     p.velocity[i] += (half_dt * p.inverse_mass[i]) * p.force[i];
     p.angular_velocity[i] += (half_dt * p.inverse_inertia[i]) * p.torque[i];
-  }
+  });
 }
 
 template <int D>
@@ -233,19 +232,17 @@ void Engine<D>::drift() {
   const double dt = settings_.step;
   Particles<D>& p = particles_;
   const std::size_t n = owned();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) p.position[i] += dt * p.velocity[i];
+  parallel_for(threads_, n, [&](std::size_t i) { p.position[i] += dt * p.velocity[i]; });
 }
 
 template <int D>
 void Engine<D>::compute_forces() {
   Particles<D>& p = particles_;
   const std::size_t n = p.size();
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel_for(threads_, n, [&](std::size_t i) {
     p.force[i] = p.mass[i] * gravity_;
     p.torque[i] = Spin<D>{};
-  }
+  });
   for (std::size_t i = domain_.first_image(p); i < n; ++i) p.force[i] = Vec<D>{};  // an image's forces go to its particle
   for (auto& c : thread_counters_) c = {};
   records_.clear();
@@ -413,8 +410,9 @@ void Engine<D>::pair_forces(const Law& law, const Tangential& tangential, const 
   };
   if (vector) {
     particle_rows_.resize(n);
-#pragma omp parallel num_threads(threads_)
-    pack_rows(p, n * thread_index() / threads_, n * (thread_index() + 1) / threads_, particle_rows_.data());
+    in_parallel(threads_, [&] {
+      pack_rows(p, n * thread_index() / threads_, n * (thread_index() + 1) / threads_, particle_rows_.data());
+    });
   }
   if (threads_ == 1) {
     share(0, pairs, {p.force.data(), p.torque.data()}, thread_counters_[0], thread_records_[0]);

@@ -177,8 +177,8 @@ private:
   void pair_forces(const Law& law, const Tangential& tangential, const Rolling& rolling, const Cohesion& cohesion);
   void sort_particles();
   void wall_pass();
-  template <class Law, class Tangential, class Rolling, class Cohesion>
-  void wall_forces(const Law& law, const Tangential& tangential, const Rolling& rolling, const Cohesion& cohesion);
+  template <class Rolling, class Cohesion>
+  void wall_forces();
   void find_wall_candidates();
   void find_listed_wall_candidates();
   void check_health() const;

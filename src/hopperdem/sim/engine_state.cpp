@@ -240,12 +240,17 @@ void Engine<D>::check_health() const {
     const double speed2 = norm2(p.velocity[i]);
     return (speed2 <= limit2) & (speed2 < kInfinity) & (norm2(p.position[i]) < kInfinity);  // false for NaN
   };
+  // On one thread no OpenMP team (in_parallel says why).
   bool all_well = true;
+  if (threads_ == 1) {
+    for (std::size_t i = 0; i < n; ++i) all_well &= well(i);
+  } else {
 #pragma omp parallel for num_threads(threads_) schedule(static) reduction(&& : all_well)
-  for (std::size_t i = 0; i < n; ++i) all_well &= well(i);
+    for (std::size_t i = 0; i < n; ++i) all_well &= well(i);
+  }
   std::size_t fast = n, escaped = n;
   if (!all_well || check_walls) {
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(min : fast, escaped)
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(min : fast, escaped) if (threads_ > 1)
     for (std::size_t i = 0; i < n; ++i) {
       if (!well(i)) fast = std::min(fast, i);
       if (check_walls && !container_.contains(p.position[i], 0.25)) escaped = std::min(escaped, i);

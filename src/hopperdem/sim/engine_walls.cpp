@@ -5,8 +5,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
+#include <variant>
 
 #include "hopperdem/errors.hpp"
 
@@ -182,15 +184,13 @@ void Engine<D>::move_walls() {
   place_moving_walls(after);
 }
 
-// The wall pass, dispatched on the normal law and the tangential model once, not per contact.
+// The wall pass, dispatched on the rolling and cohesion models once, not per contact: they
+// decide which histories a contact keeps. The contacts themselves are computed a batch at a
+// time, each batch dispatched on all four slots.
 template <int D>
 void Engine<D>::wall_pass() {
-  std::visit(
-      [&]<class Law, class Tangential, class Rolling, class Cohesion>(const Law& law, const Tangential& tangential,
-                                                                      const Rolling& rolling, const Cohesion& cohesion) {
-        if constexpr (kCombines<Cohesion, Law>) wall_forces(law, tangential, rolling, cohesion);
-      },
-      settings_.law, settings_.tangential, settings_.rolling, settings_.cohesion);
+  std::visit([&]<class Rolling, class Cohesion>(const Rolling&, const Cohesion&) { wall_forces<Rolling, Cohesion>(); },
+             settings_.rolling, settings_.cohesion);
 }
 
 // Particle–wall contacts: the mirror-image particle of SPEC §4, one history per
@@ -198,9 +198,8 @@ void Engine<D>::wall_pass() {
 // and the history handed on when the nearest point moves to the neighbouring patch. Each
 // particle's contacts and histories are its own, so particles are independent.
 template <int D>
-template <class Law, class Tangential, class Rolling, class Cohesion>
-void Engine<D>::wall_forces(const Law& law, const Tangential& tangential, const Rolling& rolling,
-                            const Cohesion& cohesion) {
+template <class Rolling, class Cohesion>
+void Engine<D>::wall_forces() {
   struct Candidate {
     int patch;
     Vec<D> point;
@@ -212,7 +211,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential, const 
   const ContactConventions& conventions = settings_.conventions;
   const bool mirror = conventions.wall == WallModel::mirror;
   const double dt = settings_.step;
-  bool overfull = false;
+  std::atomic<bool> overfull{false};  // any thread's particle
   // The contacts are found particle by particle, computed a batch at a time (by the vector
   // kernel, or by contact_force one by one where it lacks the law or is switched off), then
   // added to their particles in order.
@@ -221,8 +220,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential, const 
   const bool listed = patches.size() > 64;  // candidates in lists, else in a bit mask
   const bool meshed = container_.kind == ContainerKind::mesh;
 
-#pragma omp parallel num_threads(threads_) reduction(|| : overfull)
-  {
+  in_parallel(threads_, [&] {
     const int t = thread_index();
     ContactCounters counters;  // on this thread's stack (no false sharing), merged below
     auto& records = thread_records_[t];
@@ -245,19 +243,11 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential, const 
       ContactBatch<D>& batch = batches[m];
       const auto& owners = owners_of[m];
       const MaterialPair& material = wall_materials_[m];
-      if (vector) {
-        vector_contact_batch(batch, settings_.law, settings_.tangential, settings_.rolling, settings_.cohesion,
-                             material, conventions, dt, counters);
-      } else {
-        for (std::size_t m = 0; m < batch.count; ++m) {
-          Vec<D> displacement = batch.get(batch.displacement, m);
-          Spin<D> spring = Rolling::kTorque ? batch.get_spin(batch.rolling_history, m) : Spin<D>{};
-          double bond = batch.bond[m];
-          const ContactResult<D> f = contact_force(law, tangential, rolling, cohesion, batch.geometry(m), displacement,
-                                                   spring, bond, material, dt, counters, conventions);
-          batch.set_result(m, f, displacement, spring, bond);
-        }
-      }
+      const EngineSettings& s = settings_;
+      if (vector)
+        vector_contact_batch(batch, s.law, s.tangential, s.rolling, s.cohesion, material, conventions, dt, counters);
+      else
+        scalar_contact_batch(batch, s.law, s.tangential, s.rolling, s.cohesion, material, conventions, dt, counters);
       for (std::size_t m = 0; m < batch.count; ++m) {
         const Owner& owner = owners[m];
         const std::size_t i = owner.particle;
@@ -282,8 +272,12 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential, const 
         if (recording_ != Recording::none)
           records.push_back({true, p.id[i], static_cast<std::uint64_t>(owner.patch), owner.point, normal, force,
                              batch.elastic_normal[m], tangential_force, displacement,
-                             tangential.displacement_limit(material, batch.cutoff[m] - batch.separation[m],
-                                                           batch.total_normal[m], batch.normal_stiffness[m])});
+                             std::visit(
+                                 [&](const auto& tangential) {
+                                   return tangential.displacement_limit(material, batch.cutoff[m] - batch.separation[m],
+                                                                        batch.total_normal[m], batch.normal_stiffness[m]);
+                                 },
+                                 settings_.tangential)});
       }
       batch.count = 0;
     };
@@ -358,7 +352,7 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential, const 
         });
       }
       if (found > WallHistory<D>::kCapacity) {
-        overfull = true;
+        overfull.store(true, std::memory_order_relaxed);
         found = WallHistory<D>::kCapacity;
       }
       WallHistory<D>& old = p.wall_history[i];
@@ -420,8 +414,8 @@ void Engine<D>::wall_forces(const Law& law, const Tangential& tangential, const 
     }
     for (std::size_t m = 0; m < materials; ++m) flush(m);
     thread_counters_[t].merge(counters);
-  }
-  if (domain_.comm().any(overfull))  // every rank stops, not only the one that found it
+  });
+  if (domain_.comm().any(overfull.load(std::memory_order_relaxed)))  // every rank stops, not only the one that found it
     throw SimulationError(fmt::format("t = {:.4f}: a particle touches more than {} wall patches at once", time_,
                                       WallHistory<D>::kCapacity));
 }
