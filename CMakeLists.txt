@@ -97,6 +97,16 @@ add_library(hopperdem_core
 )
 set_source_files_properties(src/hopperdem/contact/pair_kernel.cpp src/hopperdem/contact/pair_kernel_mixed.cpp PROPERTIES
   COMPILE_DEFINITIONS "${HOPPERDEM_HWY_TARGETS}" COMPILE_OPTIONS "${HOPPERDEM_KERNEL_OPTIONS}")
+# Precompiled: the libraries' headers that most files include. Parsed anew in each of some 80
+# files (JSON and gtest 1-2 s each, fmt, TOML, the standard library), they were a third of a
+# test's or a command's compile time. Not in the pair kernels: Highway compiles each once per
+# instruction set by including it again.
+set(HOPPERDEM_PRECOMPILED_HEADERS <algorithm> <array> <cmath> <cstdint> <filesystem> <fstream> <functional>
+    <iostream> <map> <memory> <numbers> <optional> <random> <stdexcept> <string> <string_view> <variant> <vector>
+    <fmt/format.h> <nlohmann/json.hpp>)
+target_precompile_headers(hopperdem_core PRIVATE ${HOPPERDEM_PRECOMPILED_HEADERS})
+set_source_files_properties(src/hopperdem/contact/pair_kernel.cpp src/hopperdem/contact/pair_kernel_mixed.cpp
+                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_include_directories(hopperdem_core PUBLIC src)
 # The Python module links it into a shared object.
 set_target_properties(hopperdem_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -135,6 +145,7 @@ add_executable(hopperdem
   app/clogging_study.cpp
 )
 target_link_libraries(hopperdem PRIVATE hopperdem_core CLI11::CLI11)
+target_precompile_headers(hopperdem PRIVATE ${HOPPERDEM_PRECOMPILED_HEADERS} <CLI/CLI.hpp>)
 # Where examples/ and scripts/ live when the binary is not inside the source tree.
 target_compile_definitions(hopperdem PRIVATE HOPPERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

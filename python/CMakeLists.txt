@@ -11,14 +11,14 @@ foreach(part __init__.py runs.py)
 endforeach()
 
 if(HOPPERDEM_BUILD_TESTS)
-  # One ctest entry per pytest file; they run the command line beside the module, and the
-  # threads of both, so they take the "cores" lock as the command-line tests do.
+  # One ctest entry per pytest file, on one thread as the command-line tests (tests/CMakeLists.txt);
+  # the longest of the suite, so they start first.
   file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
   foreach(test_file ${python_tests})
     get_filename_component(name ${test_file} NAME_WE)
     add_test(NAME Python.${name}
              COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
-    set_tests_properties(Python.${name} PROPERTIES RESOURCE_LOCK cores ENVIRONMENT
-      "PYTHONPATH=${CMAKE_BINARY_DIR}/python;HOPPERDEM_BINARY=$<TARGET_FILE:hopperdem>;HOPPERDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    set_tests_properties(Python.${name} PROPERTIES COST 10 ENVIRONMENT
+      "OMP_NUM_THREADS=1;PYTHONPATH=${CMAKE_BINARY_DIR}/python;HOPPERDEM_BINARY=$<TARGET_FILE:hopperdem>;HOPPERDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endforeach()
 endif()

@@ -31,16 +31,25 @@ add_executable(hopperdem_tests
   test_reproducibility.cpp
 )
 target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)
+# The tests' own code at -O1: it builds scenes and compares; what it tests is the library,
+# optimised as users get it. A quarter off each test file's compile (the same bits: no fused or
+# reassociated arithmetic at any level).
+target_compile_options(hopperdem_tests PRIVATE -O1)
+target_precompile_headers(hopperdem_tests PRIVATE ${HOPPERDEM_PRECOMPILED_HEADERS} <gtest/gtest.h>)
 set_source_files_properties(test_vector_pass.cpp test_mixed_precision.cpp PROPERTIES COMPILE_DEFINITIONS "${HOPPERDEM_HWY_TARGETS}")  # the pass's targets
 target_compile_definitions(hopperdem_tests PRIVATE HOPPERDEM_EXAMPLES="${PROJECT_SOURCE_DIR}/examples")
 # ctest runs tests side by side. Threads that wait at a barrier for a thread of another test
-# wait for a whole time slice, so the tests that run several threads (and the command-line
-# tests: the program uses every core) take the lock "cores" and run one at a time.
+# wait for a whole time slice, so the tests that run several threads take the lock "cores" and
+# run one at a time; every other test runs one thread (OMP_NUM_THREADS=1, which a scenario's
+# simulation.threads = 0 reads: the command line's and Python's tests too). COST: the longest
+# start first, so that none is left to run alone at the end.
 # Validation/*: the slow runs of the validation label (ctest -L validation), which .ci/run adds
 # to the fast suite.
 set(HOPPERDEM_THREADED_TESTS "Threads.*:*TwoThreads*:Fast/Reproducible.*")
+# The rest run side by side, one thread each (a scenario's simulation.threads = 0 reads
+# OMP_NUM_THREADS): two tests of two threads each on two cores waited on each other's barriers.
 gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${HOPPERDEM_THREADED_TESTS}:Validation/*"
-                     TEST_LIST hopperdem_serial_tests)
+                     TEST_LIST hopperdem_serial_tests PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
 gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${HOPPERDEM_THREADED_TESTS}"
                      TEST_LIST hopperdem_threaded_tests PROPERTIES RESOURCE_LOCK cores)
 gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Validation/*"
@@ -48,9 +57,10 @@ gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Validatio
 
 add_executable(hopperdem_cli_tests test_cli.cpp)
 target_link_libraries(hopperdem_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_options(hopperdem_cli_tests PRIVATE -O1)
 target_compile_definitions(hopperdem_cli_tests PRIVATE HOPPERDEM_BINARY="$<TARGET_FILE:hopperdem>")
 add_dependencies(hopperdem_cli_tests hopperdem)
-gtest_discover_tests(hopperdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK cores)
+gtest_discover_tests(hopperdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 COST 3)
 
 # The contact force built with fused multiply-adds, as -march=native and aarch64 builds are:
 # its own executable, so that no plain instantiation of the templates replaces the fused one.
@@ -76,14 +86,23 @@ add_test(NAME Architecture.LowerFolderNeverIncludesAHigherOne
 add_test(NAME Docs.SettingsReferenceIsCurrent
          COMMAND bash -c "$<TARGET_FILE:hopperdem> settings | diff -u ${CMAKE_SOURCE_DIR}/docs/settings.md -")
 
-# The plotting script (Debian's /usr/bin/python3 with python3-matplotlib).
-add_test(NAME PlotScript.AllFiguresFromSyntheticRuns COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.sh)
+# The plotting script (Debian's /usr/bin/python3 with python3-matplotlib): each synthetic run
+# folder's figures a test of its own, so that they run side by side (40 s in one).
+foreach(case "2" "3" "2 --flat" "3 --flat" "3 --mesh" "2 --flat --arch cohesive" "3 --arch clog")
+  string(REPLACE " --" "_" name "${case}")
+  string(REPLACE " " "_" name "${name}")
+  add_test(NAME PlotScript.AllFiguresFromSyntheticRun_${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.sh figures "${case}")
+  set_tests_properties(PlotScript.AllFiguresFromSyntheticRun_${name} PROPERTIES COST 5)
+endforeach()
+add_test(NAME PlotScript.SparseFolderArchesSweepsAndFifoIndex COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_plot.sh others)
+set_tests_properties(PlotScript.SparseFolderArchesSweepsAndFifoIndex PROPERTIES COST 5)
 
 # The ranks' tests: their own main (MPI), run under mpirun on 1 to 4 ranks (oversubscribed on
 # this 2-core machine), one at a time.
 if(MPI_CXX_FOUND)
   add_executable(hopperdem_mpi_tests test_mpi.cpp)
   target_link_libraries(hopperdem_mpi_tests PRIVATE hopperdem_core GTest::gtest)
+  target_compile_options(hopperdem_mpi_tests PRIVATE -O1)
   foreach(ranks 1 2 3 4)
     add_test(NAME Ranks.OnRanks${ranks}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} --oversubscribe --allow-run-as-root

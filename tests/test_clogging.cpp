@@ -41,7 +41,9 @@ TEST(Clogging, AHandPlacedArchIsFoundAndMovedToTheTop) {
   const auto& p = sim.particles();
   ASSERT_EQ(p.size(), 4u);
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.id[i] != 0) EXPECT_GT(norm(p.position[i]), 0.5 * s.hopper.orifice + s.clogging.arch_margin);
+    if (p.id[i] != 0) {
+      EXPECT_GT(norm(p.position[i]), 0.5 * s.hopper.orifice + s.clogging.arch_margin);
+    }
   EXPECT_EQ(sim.inserted(), 4u);  // moved, not inserted again
   EXPECT_EQ(sim.particles_inside(), 4u);
 }
@@ -73,7 +75,9 @@ TEST(Clogging, ABedAtRestAwayFromTheOutletIsNotAClog) {
   ASSERT_EQ(sim.particles().size(), 3u);
   const double reach = 0.5 * s.hopper.orifice + s.clogging.arch_margin;
   for (std::size_t i = 0; i < 3; ++i)  // the first stayed in the arch's reach: the test is of the ball
-    if (sim.particles().id[i] == 1) EXPECT_LT(norm(sim.particles().position[i]), reach);
+    if (sim.particles().id[i] == 1) {
+      EXPECT_LT(norm(sim.particles().position[i]), reach);
+    }
 }
 
 TEST(Clogging, AFreelyFlowingHopperNeverClogs) {
@@ -88,7 +92,9 @@ TEST(Clogging, AFreelyFlowingHopperNeverClogs) {
   // What is left rests on the base beside the opening (the flat bottom's dead zone), not over it.
   const auto& p = sim.particles();
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (!p.discharged[i]) EXPECT_GT(std::abs(p.position[i][0]), 0.5 * s.hopper.orifice) << "particle " << p.id[i];
+    if (!p.discharged[i]) {
+      EXPECT_GT(std::abs(p.position[i][0]), 0.5 * s.hopper.orifice) << "particle " << p.id[i];
+    }
 }
 
 TEST(Clogging, ARunThatClogsResumesBitForBit) {

@@ -44,11 +44,14 @@ inline void expect_same_run_outputs(const std::filesystem::path& expected, const
     EXPECT_TRUE(read_file(entry.path()) == read_file(expected / relative)) << relative << " differs";
   }
   EXPECT_GT(files, 3u);
-  if (complete)
+  if (complete) {
     for (const auto& entry : fs::recursive_directory_iterator(expected)) {
       const fs::path relative = fs::relative(entry.path(), expected);
-      if (entry.is_regular_file() && compared(relative)) EXPECT_TRUE(fs::exists(actual / relative)) << relative << " is missing";
+      if (entry.is_regular_file() && compared(relative)) {
+        EXPECT_TRUE(fs::exists(actual / relative)) << relative << " is missing";
+      }
     }
+  }
   auto a = nlohmann::json::parse(read_file(expected / "summary.json"));
   auto b = nlohmann::json::parse(read_file(actual / "summary.json"));
   for (auto* s : {&a, &b}) {

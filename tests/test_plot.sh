@@ -2,6 +2,8 @@
 # The plotting script on synthetic run folders (2D and 3D, converging and flat bottoms, a mesh):
 # every figure is written and non-empty; a folder with only the summary still plots what it
 # can; the first-in-first-out index on orders whose rank correlation is known.
+# `test_plot.sh figures "3 --flat"` plots one synthetic folder (one ctest entry each, so that
+# they run side by side), `test_plot.sh others` the rest; no argument runs everything.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 python=/usr/bin/python3
@@ -9,15 +11,28 @@ work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 figures=(discharge wall_stress_static wall_stress_dynamic cross_sections displacement_vectors slice_load dt_histogram
          solid_fraction residence_time layers fields_static fields_dynamic flow_pattern segregation repose drum)
-for case in "2" "3" "2 --flat" "3 --flat" "3 --mesh" "2 --flat --arch cohesive" "3 --arch clog"; do
-  set -- $case
-  dir="$work/run_$(echo "$case" | tr -d " -")"  # run_2, run_3flat, run_3archclog, ...
-  "$python" "$here/plot_fixture.py" "$dir" --dimension "$@" >/dev/null
-  "$python" "$here/../scripts/plot_run.py" "$dir" >/dev/null
-  for f in "${figures[@]}"; do
-    [ -s "$dir/plots/$f.png" ] || { echo "missing $f.png for dimension $case"; exit 1; }
+cases=("2" "3" "2 --flat" "3 --flat" "3 --mesh" "2 --flat --arch cohesive" "3 --arch clog")
+part="${1:-all}"
+if [ "$part" = figures ]; then cases=("$2"); fi
+folder() { echo "$work/run_$(echo "$1" | tr -d " -")"; }  # run_2, run_3flat, run_3archclog, ...
+if [ "$part" != others ]; then
+  for case in "${cases[@]}"; do
+    dir="$(folder "$case")"
+    set -- $case
+    "$python" "$here/plot_fixture.py" "$dir" --dimension "$@" >/dev/null
+    "$python" "$here/../scripts/plot_run.py" "$dir" >/dev/null
+    for f in "${figures[@]}"; do
+      [ -s "$dir/plots/$f.png" ] || { echo "missing $f.png for dimension $case"; exit 1; }
+    done
   done
-done
+  if [ "$part" = figures ]; then echo "plot script: all figures written for dimension $case"; exit 0; fi
+else  # the folders the checks below read, without their figures
+  for case in "2" "2 --flat --arch cohesive" "3 --arch clog"; do
+    dir="$(folder "$case")"
+    set -- $case
+    "$python" "$here/plot_fixture.py" "$dir" --dimension "$@" >/dev/null
+  done
+fi
 sparse="$work/sparse"
 mkdir -p "$sparse"
 cp "$work/run_2/summary.json" "$work/run_2/timeseries.csv" "$sparse/"
@@ -111,4 +126,4 @@ assert plot_run.fifo_index([1, 2, 3, 4], [40, 30, 20, 10]) == -1.0
 assert abs(plot_run.fifo_index([1, 2, 3, 4], [2, 1, 4, 3]) - 0.6) < 1e-12  # every rank off by one
 assert math.isnan(plot_run.fifo_index([1], [5]))
 PY
-echo "plot script: all figures written"
+echo "plot script: the sparse folder, the arches, the sweeps and the FIFO index"

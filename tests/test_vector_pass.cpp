@@ -62,10 +62,11 @@ void expect_same_bits(const Case& c, int threads = 1) {
   EXPECT_TRUE(same_bits(fast.neighbors().contact_rolling(), reference.neighbors().contact_rolling())) << c.name;
   const bool rolling_history = std::holds_alternative<EpsdRolling>(c.rolling);
   EXPECT_EQ(fast.neighbors().contact_rolling().empty(), !rolling_history) << c.name;
-  if (rolling_history)  // the springs were wound: the histories compared are not all zero
+  if (rolling_history) {  // the springs were wound: the histories compared are not all zero
     EXPECT_TRUE(std::any_of(fast.neighbors().contact_rolling().begin(), fast.neighbors().contact_rolling().end(),
                             [](const Spin<D>& m) { return spin_norm2(m) > 0.0; }))
         << c.name;
+  }
   EXPECT_TRUE(same_bits(fast.neighbors().contact_bond(), reference.neighbors().contact_bond())) << c.name;
   const bool bonds = !std::holds_alternative<NoCohesion>(c.cohesion);
   EXPECT_EQ(fast.neighbors().contact_bond().empty(), !bonds) << c.name;
