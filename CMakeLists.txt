@@ -28,6 +28,10 @@ if(HOPPERDEM_MPI)
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # & and | on bools in the neighbour search are on purpose: branchless (neighbor_list.hpp).
+  add_compile_options(-Wno-bitwise-instead-of-logical)
+endif()
 # sqrt as one instruction: no errno to set (the results are the same, correctly rounded).
 add_compile_options(-fno-math-errno)
 # No fused multiply-adds unless the code asks: g++ fuses a*b + c by default wherever the target

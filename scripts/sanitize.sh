@@ -18,10 +18,10 @@ for step in "${steps[@]}"; do
     bash scripts/setup.sh --packages-only  # the packages the normal build needs
     bash scripts/install-packages.sh clang libclang-rt-14-dev libomp-14-dev
     # Without MPI: OpenMPI's own allocations would fill LeakSanitizer's report (the ranks' tests
-    # run in the normal build). -O1 with line tables only: what the sanitizers' reports need (a
-    # line per frame), at half the compile time of RelWithDebInfo's -O2 -g.
+    # run in the normal build). Line tables only: what the sanitizers' reports need (a
+    # line per frame). Not -O1: clang 14 took over 16 minutes on each pair kernel at -O1.
     cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-      "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
+      "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" \
       -DHOPPERDEM_SANITIZE=ON -DHOPPERDEM_FUZZ=ON -DHOPPERDEM_BUILD_BENCHMARKS=OFF -DHOPPERDEM_MPI=OFF >/dev/null
     cmake --build build-sanitize
     ;;
