@@ -28,13 +28,14 @@ for step in "${steps[@]}"; do
   test)
     # Left to the normal build's run (the fast suite) are the tests that repeat whole runs, under
     # the sanitizers 5 to 50 s each, whose every code path a shorter test runs sanitized:
-    # resumes from many checkpoints or every phase (Resume.InterruptedAgainAndAgain* and
-    # CommandLine.* resume once each), the thread-count sweeps (Threads.*3D and the two-thread
-    # tests stay), a drum turned for many turns (Drum.* shorter tests stay), the plotting script
-    # (Python only).
+    # resumes from many checkpoints or every phase of each model (the 2D and 3D hoppers'
+    # Dimensions/Resume.InterruptedAgainAndAgain* and CommandLine.* resume once each; the
+    # fuzzer reads damaged checkpoints), the same bytes on 1 to 4 threads (Threads.*3D and the
+    # two-thread tests stay), a drum turned for many turns (Drum.* shorter tests stay), the
+    # plotting script (Python only).
     echo "== the fast test suite under ASan + UBSan"
     ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" -LE validation \
-      -E 'ResumedFromAnyInstant|SignalCheckpointsAndResume|KilledRunResumes|Resume.InEachPhase|ResultsIndependentOfThreadCount2D|OneToFourThreads/MeshSlidingGate|Drum.ATurningBedLeansWithTheRotation|^PlotScript\.'
+      -E 'ResumedFromAnyInstant|SignalCheckpointsAndResume|KilledRunResumes|Resume.InEachPhase|^(Mesh|Periodic|Chute|MovingWalls|Cohesion|Mixed|Rolling)/Resume\.|ResultsIndependentOfThreadCount2D|^Fast/Reproducible\.|Drum.ATurningBedLeansWithTheRotation|^PlotScript\.'
     ;;
   fuzz)
     seconds="${FUZZ_SECONDS:-20}"

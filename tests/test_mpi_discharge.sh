@@ -16,25 +16,45 @@ quiet=(--quiet --no-plot --set simulation.threads=1 --set output.snapshot_interv
 status=0
 # scenario, the discharge's time step (from a file, the time-step check allows for a fall from
 # the hopper's top: below the examples' 0.001), seeds
+# The one-process runs (one thread each) two at a time, one a core; the ranks' runs alone.
+pids=()
+in_pairs() {  # runs "$@" in the background, waiting first while two are running
+  while [ "$(jobs -rp | wc -l)" -ge 2 ]; do wait -n || true; done
+  "$@" &
+  pids+=($!)
+}
+wait_all() {  # each run started by in_pairs, any failure failing the test
+  local pid
+  for pid in "${pids[@]}"; do wait "$pid" || { echo "a one-process run failed"; exit 1; }; done
+  pids=()
+}
 for case in "paper-2d-ff 0.0005 1 2 3 4" "paper-3d-ff 0.00075 1"; do
   read -r scenario step seeds <<<"$case"
   toml="$examples/$scenario.toml"
   open=$(sed -n 's/^open *= *\([0-9.]*\).*/\1/p' "$toml")
   stop=$(sed -n 's/^stop *= *\([0-9.]*\).*/\1/p' "$toml")
   for seed in $seeds; do
-    fill="$work/$scenario-$seed-fill"
-    "$binary" run "$toml" --out "$fill" "${quiet[@]}" --set simulation.seed="$seed" \
+    in_pairs "$binary" run "$toml" --out "$work/$scenario-$seed-fill" "${quiet[@]}" --set simulation.seed="$seed" \
       --set time.stop="$($python -c "print($open + 0.01)")" >/dev/null
+  done
+  wait_all
+  discharge_of() {  # the discharge's settings for one seed's bed
+    local fill="$work/$scenario-$1-fill"
+    local static
     static=$(awk -F, '$4 == "static" {print $5}' "$fill/snapshots.csv")
     discharge=("${quiet[@]}" --set output.snapshot_csv=false --set fill.method=file --set particles.file="$fill/$static"
                --set time.open=0 --set time.stop="$($python -c "print($stop - $open)")" --set time.step="$step")
-    for ranks in 1 2 4; do
-      if [ "$ranks" -eq 1 ]; then
-        "$binary" run "$toml" --out "$work/$scenario-$seed-$ranks" "${discharge[@]}" >/dev/null
-      else
-        OMP_NUM_THREADS=1 "$mpiexec" -np "$ranks" --oversubscribe --allow-run-as-root "$binary" run "$toml" \
-          --out "$work/$scenario-$seed-$ranks" "${discharge[@]}" >/dev/null
-      fi
+  }
+  for seed in $seeds; do
+    discharge_of "$seed"
+    in_pairs "$binary" run "$toml" --out "$work/$scenario-$seed-1" "${discharge[@]}" >/dev/null
+  done
+  wait_all
+  for seed in $seeds; do
+    discharge_of "$seed"
+    for ranks in 2 4; do
+      OMP_NUM_THREADS=1 "$mpiexec" -np "$ranks" --oversubscribe --allow-run-as-root "$binary" run "$toml" \
+        --out "$work/$scenario-$seed-$ranks" "${discharge[@]}" >/dev/null
     done
   done
   $python - "$work" "$scenario" $seeds <<'PY' || status=1
