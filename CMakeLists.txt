@@ -150,6 +150,10 @@ add_executable(hopperdem
 )
 target_link_libraries(hopperdem PRIVATE hopperdem_core CLI11::CLI11)
 target_precompile_headers(hopperdem PRIVATE ${HOPPERDEM_PRECOMPILED_HEADERS} <CLI/CLI.hpp>)
+# The command line's own code at -O1: it parses options and runs scenarios; the engine it calls
+# is the library's, at -O2. CLI11 (a header-only 2.1) compiles its virtual functions into each
+# file that makes a CLI::App, and -O1 takes 35-40 % off each of these 18 files.
+target_compile_options(hopperdem PRIVATE -O1)
 # Where examples/ and scripts/ live when the binary is not inside the source tree.
 target_compile_definitions(hopperdem PRIVATE HOPPERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
