@@ -437,6 +437,9 @@ def main() -> None:
     summary["flow_pattern"] = {
         "verdict": "funnel flow" if flat else "mass flow", "outlet_speed": 1.8, "stagnant_speed_fraction": 0.05,
         "stagnant_fraction": 0.1 if flat else 0.0, "dead_zone_height": 3.0 if flat else 0.0,
+        "stagnant_wall_fraction": 0.15 if flat else 0.0,
+        "stagnant_wall": [{"side": 1, "from": [hopper.diameter / 2 - 0.25, 0.25], "to": [hopper.diameter / 2 - 0.25, 3.0],
+                           "length": 2.75}] if flat else [],
         "boundary_angle": 56.3 if flat else None, "rose_tanaka_beta": 45.0,
         "mass_flow_index": [{"height": 5.0, "index": 0.6}, {"height": 10.0, "index": 0.9}],
         "internal_friction_angle": 25.0, "internal_friction_angle_source": "measured",

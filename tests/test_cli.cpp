@@ -322,6 +322,8 @@ TEST_F(CommandLine, RunWritesEveryOutput) {
   EXPECT_EQ(summary["fields"]["grid"], "plane");
   EXPECT_GT(summary["fields"]["samples"]["dynamic"].get<int>(), 0);
   EXPECT_TRUE(summary["flow_pattern"]["verdict"].is_string()) << summary.dump(2);
+  EXPECT_NE(r.output.find("flow pattern     " + summary["flow_pattern"]["verdict"].get<std::string>()), std::string::npos)
+      << r.output;  // the verdict on the report too (issue 41)
   EXPECT_EQ(summary["particles"]["inserted"], 60);
   EXPECT_EQ(summary["particles"]["inserted"].get<int>(),
             summary["particles"]["discharged"].get<int>() + summary["particles"]["remaining"].get<int>());
@@ -331,6 +333,26 @@ TEST_F(CommandLine, RunWritesEveryOutput) {
   EXPECT_EQ(record["seed"], 7);
   EXPECT_EQ(record["settings"]["simulation"]["seed"], 7);
   EXPECT_TRUE(fs::exists(out / "snapshots" / "snapshot_00001.vtp"));
+}
+
+// A run stopped soon after the gate opened: the bed mostly inside is a warning in summary.json
+// and on the report, as is a coefficient of a model the run does not use (issue 41).
+TEST_F(CommandLine, RunCutShortWarnsOnTheReport) {
+  const fs::path out = dir_ / "out";
+  const Result r = run("run " + scenario("").string() + " --out " + out.string() +
+                       " --no-plot --set time.stop=4.3 --set contact.rolling_friction=0.3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  bool inside = false, unused = false;
+  for (const auto& w : summary["warnings"]) {
+    inside = inside || w.get<std::string>().find("still inside") != std::string::npos;
+    unused = unused || w.get<std::string>().find("contact.rolling_friction = 0.3 is read only with") != std::string::npos;
+  }
+  EXPECT_TRUE(inside) << summary["warnings"].dump();
+  EXPECT_TRUE(unused) << summary["warnings"].dump();  // the scenario's own, kept with the run's
+  const Result checked = run("check " + scenario("").string() + " --set contact.rolling_friction=0.3");
+  EXPECT_NE(checked.output.find("# warning: "), std::string::npos) << checked.output;
+  EXPECT_NE(r.output.find("warning          the run ended at time.stop = 4.3 with"), std::string::npos) << r.output;
 }
 
 // A sweep over three orifices: one run each, sweep.csv with a row per run, Beverloo fitted

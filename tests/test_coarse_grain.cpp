@@ -565,6 +565,57 @@ TEST(FieldMap, FlowPatternReadsADeadZoneItsAngleAndTheVerdict) {
   EXPECT_EQ(f.verdict, "mass flow");
   EXPECT_FALSE(f.boundary_angle.has_value());
   EXPECT_EQ(f.stagnant_fraction, 0.0);
+  EXPECT_TRUE(f.stagnant_wall.empty());
+  // Nothing flowing (a gate never opened): every speed at rest, the outlet's too. Not "mass
+  // flow" (every pixel as fast as a still outlet), but no flow.
+  for (double& v : speed) v = 1e-5;
+  image.arrays[1].values = speed;
+  f = flow_pattern(image, s, 0.8);
+  EXPECT_EQ(f.verdict, "no flow");
+  EXPECT_TRUE(f.stagnant_wall.empty());
+}
+
+// A 30° cone's map (axisymmetric) whose bed rests on the wall halfway up the cone, z = 6 to 12,
+// moving below (near the outlet) and above: funnel flow, though the wall moves at the bed's
+// bottom, where the old search from the bottom up stopped. The stretch is where it was put,
+// and its share of the wall's length is the cone's 6/cos 30° over the whole wall's.
+TEST(FieldMap, FlowPatternFindsADeadZoneHalfwayUpACone) {
+  Settings s;
+  s.dimension = 3;
+  s.hopper = {20.0, 6.0, 30.0, 30.0};
+  const Container<3> c = build_hopper<3>(s.hopper);
+  FieldImage image;
+  image.grid = field_grid_geometry(s.fields, FieldGrid::axisymmetric, c);
+  const FieldGridGeometry& g = image.grid;
+  const double degree = std::numbers::pi / 180.0;
+  const double tan_alpha = std::tan(30.0 * degree), transition = 7.0 / tan_alpha, top = 20.0;
+  std::vector<double> solid(g.pixels(), 0.0), speed(g.pixels(), 0.0), friction(g.pixels(), 0.5);
+  auto wall_at = [&](double z) { return z < transition ? 3.0 + z * tan_alpha : 10.0; };
+  auto fill = [&](double band_low, double band_high) {
+    for (int k = 0; k < g.rows; ++k)
+      for (int i = 0; i < g.columns; ++i) {
+        const std::size_t px = k * g.columns + i;
+        const double r = g.lateral(i), z = g.height(k);
+        solid[px] = z > 0 && z < top && r < wall_at(z) ? 0.8 : 0.0;
+        const bool dead = z > band_low && z < band_high && r > wall_at(z) - 1.5;
+        speed[px] = solid[px] == 0 ? 0.0 : dead ? 1e-4 : z < 1.0 && r < 3.0 ? 2.0 : 0.5;
+      }
+    image.arrays = {{"solid_fraction", 1, solid}, {"speed", 1, speed}, {"mobilised_friction", 1, friction}};
+  };
+  fill(6.0, 12.0);
+  FlowPattern f = flow_pattern(image, s, 0.8);
+  EXPECT_EQ(f.verdict, "funnel flow");
+  ASSERT_EQ(f.stagnant_wall.size(), 1u);
+  EXPECT_NEAR(f.stagnant_wall[0].from_height, 6.0, 0.5);
+  EXPECT_NEAR(f.stagnant_wall[0].to_height, 12.0, 0.5);
+  EXPECT_NEAR(f.stagnant_wall[0].from_lateral, wall_at(6.0), 0.5);
+  const double cone_wall = transition / std::cos(30.0 * degree), wall = cone_wall + (top - transition);
+  EXPECT_NEAR(f.stagnant_wall_fraction, (6.0 / std::cos(30.0 * degree)) / wall, 0.05);
+  EXPECT_NEAR(f.dead_zone_height, 12.0, 0.5);
+  // A stagnant stretch shorter than a particle is noise, not a dead zone.
+  fill(6.0, 6.6);
+  f = flow_pattern(image, s, 0.8);
+  EXPECT_EQ(f.verdict, "mass flow");
 }
 
 }  // namespace

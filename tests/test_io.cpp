@@ -571,5 +571,39 @@ TEST_F(IoTest, AnalyticContainersWriteTheirWalls) {
   EXPECT_EQ(box.upper, (std::array<double, 3>{3.0, 2.0, 5.0}));
 }
 
+// The scenario's text refused with a message that holds every piece.
+void expect_refused(const std::string& text, const std::vector<std::string>& pieces) {
+  try {
+    parse_scenario(text, "slip.toml", {});
+    ADD_FAILURE() << "no InputError for:\n" << text;
+  } catch (const InputError& error) {
+    for (const std::string& piece : pieces) EXPECT_NE(std::string(error.what()).find(piece), std::string::npos) << error.what();
+  }
+}
+
+// Slips a new user makes (issue 41): a length in metres where sigma is meant, and a model's
+// coefficients given without the model, which nothing would read.
+TEST(ScenarioSlips, AnOutletNarrowerThanAParticleIsRefused) {
+  expect_refused("[hopper]\norifice = 0.006\n", {"hopper.orifice = 0.006 is narrower than the smallest particle",
+                                                  "lengths are in sigma"});
+  EXPECT_NO_THROW(parse_scenario("[hopper]\norifice = 1.5\n", "slip.toml", {}));
+}
+TEST(ScenarioSlips, CoefficientsWithoutTheirModelAreWarnedOf) {
+  auto warnings = [](const std::string& text) { return parse_scenario(text, "slip.toml", {}).warnings; };
+  EXPECT_EQ(warnings("[contact]\nrolling_friction = 0.3\n"),
+            std::vector<std::string>{"slip.toml: contact.rolling_friction = 0.3 is read only with contact.rolling = "
+                                     "\"constant\" or \"epsd\": this run does not use it"});
+  EXPECT_NE(warnings("[contact]\nrolling = \"constant\"\nrolling_friction = 0.1\nrolling_stiffness = 2\n").at(0).find(
+                "contact.rolling_stiffness = 2 is read only with contact.rolling = \"epsd\""),
+            std::string::npos);
+  EXPECT_NE(warnings("[contact]\nwall_surface_energy = 1\n").at(0).find("read only with contact.cohesion = \"jkr\""),
+            std::string::npos);
+  EXPECT_NE(warnings("[contact]\nlaw = \"hertz\"\ncohesion = \"jkr\"\nsurface_energy = 1\nbridge_volume = 0.01\n")
+                .at(0)
+                .find("contact.bridge_volume = 0.01 is read only with contact.cohesion = \"liquid_bridge\""),
+            std::string::npos);
+  EXPECT_TRUE(warnings("[contact]\nrolling = \"epsd\"\nrolling_friction = 0.1\nrolling_stiffness = 2\n").empty());
+}
+
 }  // namespace
 }  // namespace hopperdem::io

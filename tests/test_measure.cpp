@@ -142,6 +142,15 @@ TEST(DischargeRate, LeastSquaresOverTheWindow) {
   EXPECT_NEAR(r.rate, 50.0, 1e-6);
   EXPECT_NEAR(r.window_start, 51.0, 1e-12);
   EXPECT_NEAR(r.window_end, 50.0 + 0.01 * 169, 1e-9);  // the 170th particle brings 85
+  EXPECT_TRUE(r.reached_end);
+  // The same flow cut by time.stop after 150 particles (75 of the 100 units): a slope still, but
+  // its window ended with the run, which the summary warns of.
+  times.resize(150);
+  masses.resize(150);
+  const DischargeRate cut = mean_discharge_rate(times, masses, 49.0, 2.0, 0.85, 100.0);
+  ASSERT_TRUE(cut.valid);
+  EXPECT_NEAR(cut.rate, 50.0, 1e-6);
+  EXPECT_FALSE(cut.reached_end);
 }
 
 TEST(BeverlooFit, RecoversTheConstants) {

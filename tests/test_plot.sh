@@ -63,6 +63,12 @@ for folder, kind in (("run_2flatarchcohesive", "cohesive arch"), ("run_3archclog
         else:
             assert any(label.startswith(kind) and "span 6.20σ" in label and "crown 2.40σ" in label for label in found), \
                 f"{folder} {plot.__name__}: no '{kind}' line: {labels(plot(run))}"
+# The wall the verdict counts stagnant is drawn in funnel flow, and a mass-flow map with
+# nothing labelled has no legend (an empty box before).
+funnel = plot_flow_pattern(Run(work / "run_2flatarchcohesive", json.loads((work / "run_2flatarchcohesive" / "summary.json").read_text())))
+assert any(label.startswith("stagnant wall (15 %)") for label in labels(funnel)), labels(funnel)
+mass = plot_flow_pattern(Run(work / "run_2", json.loads((work / "run_2" / "summary.json").read_text())))
+assert mass.axes[0].get_legend() is None, "an empty legend on a mass-flow map"
 PY
 # A sweep over the orifice and a cohesion setting (issue 28), as `hopperdem sweep` writes it: B_c
 # bracketed at each Bo by the largest orifice that arched and the smallest that flowed, the line

@@ -33,6 +33,7 @@ Command declare_check(CLI::App& app) {
                      scenario.memory.describe(), format_bytes(machine_memory()))
               << "# run: " << scenario.cost.describe() << " at this machine's speed\n";
     if (scenario.cost.past_a_day()) std::cout << "# warning: " << io::run_cost_warning(scenario) << "\n";
+    for (const std::string& warning : scenario.warnings) std::cout << "# warning: " << warning << "\n";
     if (!std::holds_alternative<NoCohesion>(scenario.settings.cohesion)) {
       const BondNumbers bo = bond_numbers(scenario.settings);
       std::cout << fmt::format("# cohesion: {}, Bond number Bo = F_max/(m g) {:.4g} for a pair of the mean diameter "

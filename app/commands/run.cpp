@@ -27,6 +27,7 @@ Command declare_run(CLI::App& app) {
     if (context.comm.rank() == 0) {
       if (options.progress) std::cerr << "run: " << scenario.cost.describe() << "\n";
       if (scenario.cost.past_a_day()) std::cerr << "warning: " << io::run_cost_warning(scenario) << "\n";
+      for (const std::string& warning : scenario.warnings) std::cerr << "warning: " << warning << "\n";
     }
     options.output_directory = given->output_directory;
     options.overrides = given->overrides;

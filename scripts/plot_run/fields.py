@@ -121,13 +121,23 @@ def plot_flow_pattern(run: Run):
             left, right = geometry.boundary_from_orifice(run, angle, top)
             for line, name in ((left, None), (right, f"{label} {angle:.0f}°")):
                 ax.plot(line[:, 0], line[:, 1], color=colour, linestyle=style, linewidth=1.2, label=name)
+    # What the verdict counts: the stretches of wall along which the bed rests (both halves of
+    # an axisymmetric map's section).
+    mirrored = run.get("fields", "grid") == "axisymmetric"
+    for k, stretch in enumerate(pattern.get("stagnant_wall", [])):
+        (x0, z0), (x1, z1) = stretch["from"], stretch["to"]
+        for sign in ((1, -1) if mirrored else (1,)):
+            ax.plot([sign * x0, sign * x1], [z0, z1], color="tab:red", linewidth=4, alpha=0.8, solid_capstyle="butt",
+                    label=(f"stagnant wall ({100 * pattern.get('stagnant_wall_fraction', 0):.0f} %)"
+                           if k == 0 and sign == 1 else None))
     draw_hopper(ax, run, top)
     draw_arch(ax, run)  # the arch that stopped the flow, when one did
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(min(0.0, extent[2]), top)
     ax.set_xlabel("lateral [σ]")
     ax.set_ylabel(HEIGHT_AXIS)
-    ax.legend(fontsize="x-small", loc="upper right")
+    if ax.get_legend_handles_labels()[0]:  # nothing labelled in mass flow: no empty box
+        ax.legend(fontsize="x-small", loc="upper right")
     ax.set_title(f"|v| / outlet's ({pattern['outlet_speed']:.2f}); white: {threshold:g}, "
                  f"stagnant {100 * pattern['stagnant_fraction']:.1f} %", fontsize="small")
     fig.colorbar(image, ax=ax, label="|v| / |v_outlet|", shrink=0.7)

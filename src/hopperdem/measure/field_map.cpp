@@ -1,5 +1,7 @@
 #include "hopperdem/measure/field_map.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <numbers>
 #include <stdexcept>
@@ -234,15 +236,20 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
     f.internal_friction_angle = s.fields.internal_friction_angle;
     f.measured_internal_friction = false;
   }
-  // The dead zone, per side (r ≥ 0 only when axisymmetric): going up from the bed's lowest
-  // row, the rows whose outermost bed pixel (against the wall) is stagnant. Its boundary angle
-  // is that of the line from the orifice's edge to where the dead zone ends on the wall.
+  // The wall, per side (r ≥ 0 only when axisymmetric): each row's outermost bed pixel, from the
+  // bed's lowest row to its top, is against the wall (a cone's, or a flat bottom's corner). Runs
+  // of stagnant wall pixels a particle long or more are where the bed rests on the wall, anywhere
+  // along it: Jenike's funnel flow. Each pixel's share of the wall's length is the distance to
+  // the row's below.
   int sides = 0;
-  double dead_height = 0, angle = 0;
+  double dead_height = 0, angle = 0, wall_length = 0, stagnant_length = 0;
   for (const int side : axisymmetric ? std::vector<int>{1} : std::vector<int>{-1, 1}) {
     ++sides;
-    double top = 0, wall = 0;
-    bool started = false;
+    struct WallPixel {
+      double lateral, height, length;
+      bool still;
+    };
+    std::vector<WallPixel> wall;
     for (int k = 0; k <= top_row; ++k) {
       int outer = -1;
       for (int i = 0; i < g.columns; ++i) {
@@ -251,15 +258,36 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
             (outer < 0 || std::abs(x) > std::abs(g.lateral(outer))))
           outer = i;
       }
-      if (outer < 0 && !started) continue;
-      started = true;
-      if (outer < 0 || speed[pixel(outer, k)] >= slow) break;  // its wall pixel moves
-      top = g.height(k) + 0.5 * g.spacing;
-      wall = std::abs(g.lateral(outer)) + 0.5 * g.spacing;
+      if (outer < 0) continue;
+      const double x = std::abs(g.lateral(outer)), z = g.height(k);
+      const double length = wall.empty() ? g.spacing : std::hypot(x - wall.back().lateral, z - wall.back().height);
+      wall.push_back({x, z, length, speed[pixel(outer, k)] < slow});
+      wall_length += length;
     }
-    dead_height += top;
-    if (top > 0 && wall > half_orifice) angle += std::atan2(top, wall - half_orifice) / kDegree;
+    bool lowest = true;
+    for (std::size_t a = 0; a < wall.size();) {
+      if (!wall[a].still) {
+        ++a;
+        continue;
+      }
+      std::size_t b = a;
+      double length = 0;
+      for (; b < wall.size() && wall[b].still; ++b) length += wall[b].length;
+      if (length >= 1.0) {
+        f.stagnant_wall.push_back({side, side * wall[a].lateral, wall[a].height - 0.5 * g.spacing,
+                                   side * wall[b - 1].lateral, wall[b - 1].height + 0.5 * g.spacing, length});
+        stagnant_length += length;
+        if (lowest) {
+          const double top = wall[b - 1].height + 0.5 * g.spacing, out = wall[b - 1].lateral + 0.5 * g.spacing;
+          dead_height += top;
+          if (out > half_orifice) angle += std::atan2(top, out - half_orifice) / kDegree;
+          lowest = false;
+        }
+      }
+      a = b;
+    }
   }
+  f.stagnant_wall_fraction = wall_length > 0 ? stagnant_length / wall_length : 0.0;
   f.dead_zone_height = dead_height / sides;
   if (angle > 0) f.boundary_angle = angle / sides;
   // Mass-flow index at a quarter, half and three quarters of the bed's height: the speed of
@@ -277,16 +305,39 @@ FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk
         f.mass_flow_index.emplace_back(g.height(k), speed[pixel(wall, k)] / speed[pixel(axis, k)]);
     }
   // Jenike's distinction: in mass flow all of the bed moves, in funnel flow some rests against
-  // the wall. A dead zone one particle tall makes it funnel flow.
-  f.verdict = f.dead_zone_height >= 1.0 ? "funnel flow" : "mass flow";
+  // the wall (a stretch a particle long); with the outlet at rest, neither.
+  f.verdict = !(f.outlet_speed >= kNoFlowOutletSpeed) ? "no flow"
+              : f.stagnant_wall.empty()               ? "mass flow"
+                                                      : "funnel flow";
+  if (f.verdict == "no flow") {  // a pattern of noise: nothing is stagnant relative to a still outlet
+    f.stagnant_wall.clear();
+    f.stagnant_wall_fraction = f.dead_zone_height = 0;
+    f.boundary_angle.reset();
+  }
   return f;
 }
+
+namespace {
+
+nlohmann::ordered_json json_stagnant_wall(const std::vector<StagnantWall>& stretches) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (const StagnantWall& w : stretches)
+    out.push_back({{"side", w.side},
+                   {"from", {w.from_lateral, w.from_height}},
+                   {"to", {w.to_lateral, w.to_height}},
+                   {"length", w.length}});
+  return out;
+}
+
+}  // namespace
 
 nlohmann::ordered_json flow_pattern_summary(const FlowPattern& f, const Settings& s, int dimension, bool axisymmetric) {
   nlohmann::ordered_json out = {{"verdict", f.verdict},
                                 {"outlet_speed", f.outlet_speed},
                                 {"stagnant_speed_fraction", s.fields.stagnant_fraction},
                                 {"stagnant_fraction", f.stagnant_fraction},
+                                {"stagnant_wall_fraction", f.stagnant_wall_fraction},
+                                {"stagnant_wall", json_stagnant_wall(f.stagnant_wall)},
                                 {"dead_zone_height", f.dead_zone_height},
                                 {"boundary_angle", f.boundary_angle ? nlohmann::ordered_json(*f.boundary_angle) : nullptr},
                                 {"rose_tanaka_beta", s.rose_tanaka_beta}};
@@ -295,6 +346,11 @@ nlohmann::ordered_json flow_pattern_summary(const FlowPattern& f, const Settings
   out["internal_friction_angle"] = f.internal_friction_angle;
   out["internal_friction_angle_source"] = f.measured_internal_friction ? "measured" : "set";
   out["wall_friction_angle"] = wall_angle;
+  out["note"] = fmt::format(
+      "stagnant: a pixel's mean speed below stagnant_speed_fraction of the outlet's; verdict: funnel flow where "
+      "the bed rests on the wall (stagnant_wall: runs of each row's outermost bed pixel, a particle long or more; "
+      "from and to: (lateral, height)), no flow where the outlet's speed is below {} sqrt(g sigma)",
+      kNoFlowOutletSpeed);
   // A cohesive bed's stress ratio may reach 1 (a measured δ of 90°): Jenike's closed form has no boundary there.
   if (dimension == 3 && axisymmetric && s.container == ContainerKind::hopper && f.internal_friction_angle > 0 &&
       f.internal_friction_angle < 90) {

@@ -65,17 +65,33 @@ struct FieldImage {
 template <int D>
 FieldImage derive_fields(const FieldGridGeometry& grid, const CoarseGrainer<D>& grainer);
 
+// A stretch of the wall along which the bed rests: from its lowest wall pixel's (lateral,
+// height) to its highest, its length along the wall, and the side (-1 left, 1 right; 1 is the
+// wall of an axisymmetric map).
+struct StagnantWall {
+  int side = 1;
+  double from_lateral = 0, from_height = 0, to_lateral = 0, to_height = 0, length = 0;
+};
+
+// Below this outlet speed (sqrt(g sigma)) nothing flowed: a grain there moves one diameter in
+// a hundred time units.
+inline constexpr double kNoFlowOutletSpeed = 0.01;
+
 // The flow pattern of a discharging window (summary.json "flow_pattern").
 struct FlowPattern {
   double outlet_speed = 0;
   double stagnant_fraction = 0;       // of the bed's volume (area in 2D)
-  double dead_zone_height = 0;  // how far up the wall, from the bed's bottom, it rests (mean over the sides)
-  std::optional<double> boundary_angle;  // from the horizontal: the orifice's edge to the dead zone's top
+  // The wall pixels (each row's outermost bed pixel, per side) where the bed rests: the stretches
+  // at least one particle long, and their share of the wall's length in the bed.
+  std::vector<StagnantWall> stagnant_wall;
+  double stagnant_wall_fraction = 0;
+  double dead_zone_height = 0;  // the top of the lowest stagnant stretch (mean over the sides; 0 for a side without)
+  std::optional<double> boundary_angle;  // from the horizontal: the orifice's edge to that top
   std::vector<std::pair<double, double>> mass_flow_index;  // (height, wall speed / axis speed)
   double internal_friction_angle = 0;  // δ, set, or measured: the 90th percentile of the flowing bed's
                                        // mobilised friction (σ1 − σ3)/(σ1 + σ3) = sin δ where it yields
   bool measured_internal_friction = true;
-  std::string verdict;  // "mass flow" or "funnel flow"
+  std::string verdict;  // "mass flow", "funnel flow" (a stagnant stretch on the wall) or "no flow"
 };
 
 FlowPattern flow_pattern(const FieldImage& image, const Settings& s, double bulk_solid_fraction);

@@ -182,6 +182,34 @@ void check_cohesion(const Settings& s, const std::string& law, const std::string
 
 }  // namespace
 
+std::vector<std::string> unused_model_keys(const Settings& s) {
+  struct Key {
+    const char* name;
+    double value;
+    bool read;
+    const char* model;
+  };
+  const bool rolling = !std::holds_alternative<NoRolling>(s.rolling), epsd = std::holds_alternative<EpsdRolling>(s.rolling);
+  const bool jkr = std::holds_alternative<JkrCohesion>(s.cohesion), bridge = std::holds_alternative<LiquidBridge>(s.cohesion);
+  const MaterialPair& p = s.particle_pair;
+  const MaterialPair& w = s.wall_pair;
+  const char* any_rolling = "contact.rolling = \"constant\" or \"epsd\"";
+  std::vector<std::string> unused;
+  for (const Key& key : {Key{"contact.rolling_friction", p.rolling_friction, rolling, any_rolling},
+                         Key{"contact.wall_rolling_friction", w.rolling_friction, rolling, any_rolling},
+                         Key{"contact.rolling_stiffness", p.rolling_stiffness, epsd, "contact.rolling = \"epsd\""},
+                         Key{"contact.wall_rolling_stiffness", w.rolling_stiffness, epsd, "contact.rolling = \"epsd\""},
+                         Key{"contact.surface_energy", p.surface_energy, jkr, "contact.cohesion = \"jkr\""},
+                         Key{"contact.wall_surface_energy", w.surface_energy, jkr, "contact.cohesion = \"jkr\""},
+                         Key{"contact.bridge_volume", p.bridge_volume, bridge, "contact.cohesion = \"liquid_bridge\""},
+                         Key{"contact.wall_bridge_volume", w.bridge_volume, bridge, "contact.cohesion = \"liquid_bridge\""},
+                         Key{"contact.surface_tension", p.surface_tension, bridge, "contact.cohesion = \"liquid_bridge\""},
+                         Key{"contact.wall_surface_tension", w.surface_tension, bridge, "contact.cohesion = \"liquid_bridge\""}})
+    if (key.value > 0.0 && !key.read)
+      unused.push_back(fmt::format("{} = {} is read only with {}: this run does not use it", key.name, key.value, key.model));
+  return unused;
+}
+
 Settings build_settings(const std::map<std::string, SettingValue>& v, const std::string& source,
                         const std::filesystem::path& base_directory, const std::vector<MeshSurfaceSpec>& meshes,
                         const std::vector<SurfaceMaterialSpec>& materials, const std::vector<NamedMotion>& box_motions,
@@ -204,6 +232,12 @@ Settings build_settings(const std::map<std::string, SettingValue>& v, const std:
     if (s.hopper.orifice >= s.hopper.diameter)
       fail(source, fmt::format("hopper.orifice = {} must be smaller than hopper.diameter = {} (B < D)",
                                s.hopper.orifice, s.hopper.diameter));
+    // A unit slip (0.006 for "6 mm") reads as an outlet of a hundredth of a grain: lengths are in
+    // sigma, the largest diameter, and no grain passes an outlet narrower than the smallest.
+    if (s.hopper.orifice < s.sizes.smallest())
+      fail(source, fmt::format("hopper.orifice = {} is narrower than the smallest particle ({:.4g} sigma): lengths "
+                               "are in sigma, the largest diameter (an outlet of 6 particles is hopper.orifice = 6)",
+                               s.hopper.orifice, s.sizes.smallest()));
     const double transition = hopper_geometry(s.hopper, 3).transition_height;
     if (transition >= s.hopper.height)
       fail(source, fmt::format("hopper.height = {} must exceed the converging section's height {:.4g} "

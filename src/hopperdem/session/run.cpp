@@ -1,6 +1,7 @@
 #include "hopperdem/session/run.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -323,7 +324,7 @@ private:
   }
 
   json summary_as(const std::string& status) const {
-    return run_summary(scenario_.settings, sim_, measurements_, {status, directory_, resumed_at_, elapsed()});
+    return run_summary(scenario_.settings, sim_, measurements_, {status, directory_, resumed_at_, elapsed(), scenario_.warnings});
   }
 
   const io::Scenario& scenario_;
@@ -495,7 +496,7 @@ std::string repose_line(const json& r) {
   return fmt::format("{} degrees (sd {} over {} flanks; left {}, right {}), {}", angle(r["angle_mean"]),
                      angle(r["angle_spread"]), flanks, angle(r["angle_left"]), angle(r["angle_right"]),
                      r["free_standing"].get<bool>()
-                         ? std::string("free-standing")
+                         ? std::string(warnings.empty() ? "free-standing" : "free-standing, with warnings (below)")
                          : "not free-standing: " + (warnings.empty() ? std::string() : warnings[0].get<std::string>()));
 }
 
@@ -539,6 +540,23 @@ std::string stages_line(const json& performance) {
                      wall > 0 ? 100.0 * outside / wall : 0.0);
 }
 
+// The flow pattern in a line: the verdict, where the bed rests on the wall, and Jenike's.
+std::string flow_pattern_line(const json& f) {
+  std::string out = f["verdict"].get<std::string>();
+  if (out == "no flow") return out + fmt::format(" (the outlet's mean speed {:.3g})", f["outlet_speed"].get<double>());
+  std::vector<std::string> where;
+  for (const auto& w : f["stagnant_wall"])
+    where.push_back(fmt::format("{}z {:.1f} to {:.1f}", w["side"].get<int>() < 0 ? "left " : "",
+                                w["from"][1].get<double>(), w["to"][1].get<double>()));
+  out += fmt::format(": {:.0f} % of the wall stagnant{}, {:.0f} % of the bed", 100 * f["stagnant_wall_fraction"].get<double>(),
+                     where.empty() ? std::string() : fmt::format(" ({})", fmt::join(where, ", ")),
+                     100 * f["stagnant_fraction"].get<double>());
+  if (f.contains("jenike"))
+    out += fmt::format("; Jenike's boundary: {} (critical half-angle {:.1f} degrees)",
+                       f["jenike"]["verdict"].get<std::string>(), f["jenike"]["critical_half_angle"].get<double>());
+  return out;
+}
+
 // The arch that stopped the flow in a line.
 std::string arch_line(const json& a) {
   return fmt::format("{} at t = {:.2f} (flow stopped at {:.2f}): {} particles, span {:.3g} sigma, crown {:.3g} sigma over "
@@ -572,8 +590,9 @@ std::string format_report(const json& summary) {
       p["remaining"].get<std::uint64_t>(), summary["performance"]["particle_steps_per_second"].get<double>(),
       summary["performance"]["wall_seconds"].get<double>(), summary["performance"]["steps"].get<std::uint64_t>());
   out += "stages           " + stages_line(summary["performance"]) + "\n";
-  for (const auto& line : summary["log"])
-    if (line.get<std::string>().find("warning") != std::string::npos) out += "note             " + line.get<std::string>() + "\n";
+  if (summary.contains("flow_pattern")) out += "flow pattern     " + flow_pattern_line(summary["flow_pattern"]) + "\n";
+  if (summary.contains("warnings"))
+    for (const auto& line : summary["warnings"]) out += "warning          " + line.get<std::string>() + "\n";
   return out;
 }
 

@@ -43,6 +43,7 @@ struct RunOptions {
 // t_open has left (or the last event).
 struct DischargeRate {
   bool valid = false;
+  bool reached_end = false;  // the window closed at its share of the mass, not at the run's end
   double rate = 0, window_start = 0, window_end = 0;
   std::size_t events = 0;
 };

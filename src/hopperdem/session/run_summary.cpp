@@ -31,7 +31,10 @@ DischargeRate mean_discharge_rate(const std::vector<double>& times, const std::v
     sum_tt += times[k] * times[k];
     sum_tm += times[k] * cumulative;
     result.window_end = times[k];
-    if (cumulative >= end_fraction * mass_at_open) break;
+    if (cumulative >= end_fraction * mass_at_open) {
+      result.reached_end = true;
+      break;
+    }
   }
   result.events = n;
   const double denominator = n * sum_tt - sum_t * sum_t;
@@ -58,6 +61,33 @@ json container_summary(const Settings& s) {
     if (s.mesh_surfaces[k].gate) c["gate"] = k;
   }
   return c;
+}
+
+// Every warning of the run in one list, for summary.json and the report: the scenario's, the log's, the
+// measurements' own ("repose: ..."), and what a discharge that ended too early leaves.
+json run_warnings(const json& summary, const DischargeRate& rate, const Settings& s, bool arched,
+                  const std::vector<std::string>& input_warnings) {
+  json warnings = input_warnings;
+  for (const auto& line : summary["log"]) {
+    const std::string text = line.get<std::string>();
+    if (const auto at = text.find("warning: "); at != std::string::npos) warnings.push_back(text.substr(at + 9));
+  }
+  for (const char* block : {"repose", "drum", "chute", "flow_pattern"})
+    if (summary.contains(block) && summary[block].contains("warnings"))
+      for (const auto& w : summary[block]["warnings"]) warnings.push_back(fmt::format("{}: {}", block, w.get<std::string>()));
+  const bool discharges = !summary.contains("repose") && !summary.contains("drum") && !summary.contains("chute");
+  if (!discharges || summary["status"] != "finished" || arched) return warnings;
+  const auto& p = summary["particles"];
+  const double inserted = p["inserted"].get<double>(), remaining = p["remaining"].get<double>();
+  if (rate.valid && !rate.reached_end)
+    warnings.push_back(fmt::format("the rate's window ended with the run at time.stop = {:g}, before {} of the mass "
+                                   "inside at t_open had left: raise time.stop, or set time.stop = \"drained\"",
+                                   s.stop, s.rate_end_fraction));
+  if (inserted > 0 && remaining > 0.5 * inserted)
+    warnings.push_back(fmt::format("the run ended at time.stop = {:g} with {:.0f} of {:.0f} particles ({:.0f} %) still "
+                                   "inside: raise time.stop, or set time.stop = \"drained\"",
+                                   s.stop, remaining, inserted, 100.0 * remaining / inserted));
+  return warnings;
 }
 
 }  // namespace
@@ -244,6 +274,7 @@ json run_summary(const Settings& s, const Simulation<D>& sim, const RunMeasureme
   summary["performance"]["busy_note"] =
       "each rank's seconds in the engine's stages: neighbours (with the ghost exchange), forces, integration";
   summary["log"] = sim.log();
+  summary["warnings"] = run_warnings(summary, rate, s, sim.arch().has_value(), context.input_warnings);
   return summary;
 }
 

@@ -16,6 +16,7 @@ struct SummaryContext {
   std::filesystem::path directory;    // the output folder (the resume command names it)
   std::vector<double> resumed_at;     // simulated times this run was resumed at
   double wall_seconds = 0;            // wall-clock time of every session so far
+  std::vector<std::string> input_warnings;  // the scenario's (io::Scenario::warnings)
 };
 
 // The free-flowing critical outlet ratio B/d above which grains no longer clog (the mean

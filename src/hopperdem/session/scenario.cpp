@@ -592,6 +592,7 @@ Scenario scenario_from_table(toml::table root, const std::string& source, const 
   }
   scenario.settings = build_settings(values, source, base_directory, scenario.mesh_surfaces, scenario.mesh_materials,
                                      scenario.box_motions, scenario.mesh_motions);
+  for (std::string& unused : unused_model_keys(scenario.settings)) scenario.warnings.push_back(source + ": " + unused);
 
   scenario.time_step_limit = time_step_limit(scenario.settings, &scenario.time_step_detail);
   if (scenario.settings.step > scenario.time_step_limit)

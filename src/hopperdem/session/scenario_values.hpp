@@ -75,4 +75,8 @@ Settings build_settings(const SettingValues& values, const std::string& source,
                         const std::vector<SurfaceMaterialSpec>& materials, const std::vector<NamedMotion>& box_motions,
                         const std::vector<NamedMotion>& mesh_motions);
 
+// A model's coefficients given while another model (or none) is chosen, which nothing reads:
+// warned of, not refused, so that a scenario may switch a model off and on with its keys kept.
+std::vector<std::string> unused_model_keys(const Settings& s);
+
 }  // namespace hopperdem::io
