@@ -487,6 +487,30 @@ TEST(Mesh, GradualAndLatticeFillingPlaceParticlesInsideTheMesh) {
   }
 }
 
+// Gradual filling of the analytic cone, steep to flat: each new particle clear of every wall's
+// reach along the wall's normal. A horizontal margin put a 60° cone's particles 0.2 sigma into
+// its wall (at 45°, 0.08), and a run of the CI law blew up filling (issue 41's cone sweep).
+TEST(Filling, GradualFillingKeepsClearOfAConesWallAlongItsNormal) {
+  for (const double half_angle : {30.0, 45.0, 60.0}) {
+    Settings s = scenes::small_hopper(3);
+    s.hopper.half_angle = half_angle;
+    Simulation<3> sim(s);
+    std::set<ParticleId> seen;
+    double closest = INFINITY;
+    auto check_new = [&] {
+      const Particles<3>& p = sim.particles();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (seen.insert(p.id[i]).second)
+          for (const auto& patch : sim.container().patches)
+            closest = std::min(closest, norm(patch.nearest(p.position[i]) - p.position[i]) -
+                                            0.5 * sim.engine().cutoff_ratio() * p.diameter[i]);
+    };
+    for (check_new(); sim.phase() == Phase::fill; check_new()) sim.step();
+    EXPECT_GT(seen.size(), 0u);
+    EXPECT_GE(closest, -1e-9) << half_angle << " degrees: a particle placed inside a wall's reach";
+  }
+}
+
 // --- STL files ---
 
 namespace fs = std::filesystem;

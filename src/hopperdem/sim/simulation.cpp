@@ -334,7 +334,12 @@ bool Simulation<D>::random_point_in_slab(double low, double high, double diamete
       x[k] = half * (2.0 * unit(random_) - 1.0);
     }
   } else {
-    const double half = std::min(engine_.container().half_width_at(low) - margin, feed);
+    // The walls' reach is along their normal: against a converging wall at alpha from the
+    // vertical, margin / cos(alpha) across (a horizontal margin let a 60° cone's new particles
+    // start 0.2 sigma deep in its wall, and blow up).
+    const ContainerGeometry& g = engine_.container().geometry;
+    const double across = low < g.transition_height ? margin / std::cos(g.half_angle * std::numbers::pi / 180.0) : margin;
+    const double half = std::min(engine_.container().half_width_at(low) - across, feed);
     if (half <= 0.0) return false;
     if constexpr (D == 2) {
       x[0] = half * (2.0 * unit(random_) - 1.0);
