@@ -333,6 +333,30 @@ TEST_F(CommandLine, RunWritesEveryOutput) {
   EXPECT_EQ(record["seed"], 7);
   EXPECT_EQ(record["settings"]["simulation"]["seed"], 7);
   EXPECT_TRUE(fs::exists(out / "snapshots" / "snapshot_00001.vtp"));
+  // run.log: the run's notes and its report, as a sweep's child logs are (issue 41).
+  const std::string log = read_file(out / "run.log");
+  EXPECT_NE(log.find("filling complete"), std::string::npos) << log;
+  EXPECT_NE(log.find("discharge rate   "), std::string::npos) << log;
+  // timeseries.csv ends with one row at t_stop, not two (issue 41).
+  std::vector<std::string> rows;
+  std::ifstream series(out / "timeseries.csv");
+  for (std::string line; std::getline(series, line);) rows.push_back(line);
+  ASSERT_GE(rows.size(), 3u);
+  EXPECT_NE(rows[rows.size() - 1], rows[rows.size() - 2]);
+}
+
+// snapshots.csv's "fill" snapshot is taken while filling: 20 discs at 40 a time unit are in by
+// t = 0.5, and t_open / 2 = 2 found the bed settling (issue 41).
+TEST_F(CommandLine, TheFillSnapshotIsTakenWhileFilling) {
+  const fs::path out = dir_ / "out";
+  const Result r = run("run " + scenario("").string() + " --out " + out.string() +
+                       " --no-plot --set particles.count=20 --set time.stop=5");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream index(out / "snapshots.csv");
+  std::string labelled;
+  for (std::string line; std::getline(index, line);)
+    if (line.find(",fill,snapshots/") != std::string::npos) labelled = line;
+  EXPECT_NE(labelled.find(",fill,fill,"), std::string::npos) << "the fill snapshot, in another phase: " << labelled;
 }
 
 // A run stopped soon after the gate opened: the bed mostly inside is a warning in summary.json

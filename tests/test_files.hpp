@@ -29,12 +29,13 @@ inline std::filesystem::path own_test_directory() {
 
 // Two runs' outputs byte for byte: every file `actual` holds is in `expected` with the same
 // bytes (and, when `complete`, the other way round), and summary.json's contents but for
-// wall-clock figures, the resume's time and the thread count.
+// wall-clock figures, the resume's time and the thread count. Not run.log: its report has the
+// wall-clock speed, and a resumed run's says where it was interrupted.
 inline void expect_same_run_outputs(const std::filesystem::path& expected, const std::filesystem::path& actual,
                                     bool complete) {
   namespace fs = std::filesystem;
   auto compared = [](const fs::path& relative) {
-    return relative != "summary.json" && relative != "run.json" && relative != "checkpoint.bin";
+    return relative != "summary.json" && relative != "run.json" && relative != "checkpoint.bin" && relative != "run.log";
   };
   std::size_t files = 0;
   for (const auto& entry : fs::recursive_directory_iterator(actual)) {

@@ -487,6 +487,33 @@ TEST(Mesh, GradualAndLatticeFillingPlaceParticlesInsideTheMesh) {
   }
 }
 
+// The analytic hopper's forces per wall (issue 41: summary.json listed only "gate", the whole
+// hopper's force under the gate's name): a bed at rest on the cone, the gate shut, puts its
+// weight on the gate and the cone together, and nothing on the cylinder above it.
+TEST(WallStress, AnAnalyticHoppersForcesComeWallByWall) {
+  Settings s = scenes::small_hopper(3);
+  s.hopper = {8.0, 4.0, 30.0, 20.0};
+  s.fill.method = FillMethod::none;
+  s.count = 0;
+  Simulation<3> sim(s);
+  double weight = 0;
+  for (int i = -1; i <= 1; ++i)
+    for (int j = -1; j <= 1; ++j) sim.add_particle(at(1.1 * i, 1.1 * j, 0.6), Vec3{}, Vec3{}, 1.0);
+  for (double m : sim.particles().mass) weight += m;
+  sim.run_until(5.0);  // settled on the gate and the cone
+  WallStress<3> stress(sim.container(), 1.0);
+  sim.record_contacts(Simulation<3>::Recording::walls);
+  for (int step = 0; step < 200; ++step) {
+    sim.step();
+    stress.add(sim.contact_records());
+  }
+  ASSERT_EQ(stress.surface_names(), (std::vector<std::string>{"gate", "cone", "cylinder"}));
+  EXPECT_NEAR(stress.surface_force(0)[2] + stress.surface_force(1)[2], -weight, 1e-3 * weight);
+  EXPECT_LT(stress.surface_force(0)[2], 0.0);  // on the gate
+  EXPECT_LT(stress.surface_force(1)[2], 0.0);  // and on the cone
+  EXPECT_EQ(norm(stress.surface_force(2)), 0.0);
+}
+
 // Gradual filling of the analytic cone, steep to flat: each new particle clear of every wall's
 // reach along the wall's normal. A horizontal margin put a 60° cone's particles 0.2 sigma into
 // its wall (at 45°, 0.08), and a run of the CI law blew up filling (issue 41's cone sweep).

@@ -62,7 +62,7 @@ int finish_run(const nlohmann::ordered_json& summary, const RunOptions& options,
     return 128 + (stop_signal ? stop_signal : SIGINT);
   }
   std::cout << format_report(summary)
-            << fmt::format("outputs          {}/ (summary.json, timeseries.csv, discharge.csv, particles.pvd)\n",
+            << fmt::format("outputs          {}/ (summary.json, run.log, timeseries.csv, discharge.csv, particles.pvd)\n",
                            folder);
   if (!flags.no_plot && context.comm.rank() == 0) {
     std::string message;

@@ -43,14 +43,14 @@ def test_tables_hold_the_rows_the_run_counted(run_folder):
 def test_binary_snapshots_read_as_their_csv_twins(run_folder):
     """The .vtp (base64 binary) and the .csv of each snapshot are written apart: the same particles."""
     snapshots = hopperdem.read_run(run_folder).snapshots
-    assert len(snapshots) == 6 and list(snapshots.times) == [0, 2, 4, 6, 8, 9]
+    assert len(snapshots) == 7 and list(snapshots.times) == [0, 0.75, 2, 4, 6, 8, 9]  # 0.75: mid-filling
     for i in range(len(snapshots)):
         binary = _snapshot_vtp(run_folder / "snapshots" / f"snapshot_{i:05}.vtp", 2)
         text = pandas.read_csv(run_folder / "snapshots" / f"snapshot_{i:05}.csv")
         assert list(binary.columns) == list(text.columns)
         assert np.array_equal(binary[["id", "species"]], text[["id", "species"]])
         assert np.allclose(binary.to_numpy(), text.to_numpy(), rtol=1e-12, atol=1e-300)  # the CSV's 15 digits
-    assert snapshots.at(4.1).equals(snapshots[2])
+    assert snapshots.at(4.1).equals(snapshots[3])  # t = 4
     assert len(snapshots.contacts(2)) > 0
 
 

@@ -69,7 +69,7 @@ def test_arrays_are_the_engines_state(small_hopper, tmp_path):
     assert p.position.shape == (n, 2) and p.velocity.shape == (n, 2) and p.angular_velocity.shape == (n,)
     assert p.id.dtype == np.uint64 and p.diameter.dtype == np.float64 and p.species.dtype == np.int32
     # the snapshot CSV prints each double so that it reads back exactly
-    with open(tmp_path / "snapshots" / "snapshot_00001.csv") as f:
+    with open(tmp_path / "snapshots" / "snapshot_00002.csv") as f:  # 00001: the fill snapshot at t = 0.75
         rows = list(csv.DictReader(f))
     assert len(rows) == n
     assert np.array_equal(p.id, [int(r["id"]) for r in rows])

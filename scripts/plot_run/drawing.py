@@ -14,7 +14,7 @@ from matplotlib.patches import Circle
 from . import geometry
 from .reader import Run, Table
 
-LABEL_COLOURS = {"fill": "tab:blue", "static": "tab:orange", "discharge": "tab:green"}
+LABEL_COLOURS = {"fill": "tab:blue", "settle": "tab:purple", "static": "tab:orange", "discharge": "tab:green"}
 TIME_AXIS = "time [√(σ/g)]"
 HEIGHT_AXIS = "height [σ]"
 RATE_AXIS = "W [m/√(σ/g)]"

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-LABELS = ("fill", "static", "discharge")
+LABELS = ("fill", "settle", "static", "discharge")
 
 
 class Missing(Exception):

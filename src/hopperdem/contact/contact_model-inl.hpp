@@ -312,7 +312,7 @@ inline VSpin<D> rolling_torque(const ConstantRolling&, VSpin<D>&, const RollingL
   return scaled(c.rolling, Lanes::neg(coefficient));
 }
 
-// Model C, the elastic–plastic spring–dashpot (Ai et al. 2011; LIGGGHTS epsd2): the spring's
+// Model C, the elastic–plastic spring–dashpot (Ai et al. 2011; LIGGGHTS epsd): the spring's
 // torque M_k, kept per contact and turned with it, grows by −k_r ω_r Δt and is capped at
 // μ_r R_r F_n (full mobilisation: it then rolls at that torque, and the dashpot is off, Ai's
 // f = 0); below the cap the dashpot adds −C_r ω_r, C_r = 2 η_r √(I_r k_r), limited to I_r/Δt

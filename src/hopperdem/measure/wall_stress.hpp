@@ -33,14 +33,24 @@ public:
   };
 
   WallStress(const Container<D>& container, double element_size) {
+    // The forces are summed per surface: a mesh's surface (its triangles together), or each
+    // patch of an analytic container, which are all one surface (gate, cone, cylinder).
     for (const auto& patch : container.patches) {
       const auto s = static_cast<std::size_t>(patch.surface);
-      if (s >= surface_names_.size()) surface_names_.resize(s + 1), surface_sums_.resize(s + 1);
-      if (surface_names_[s].empty()) surface_names_[s] = patch.is_gate ? "gate" : patch.name;
-      patch_surface_.push_back(patch.surface);
+      if (s >= triangle_surface_names_.size()) triangle_surface_names_.resize(s + 1);
+      if (triangle_surface_names_[s].empty()) triangle_surface_names_[s] = patch.is_gate ? "gate" : patch.name;
     }
+    for (const auto& patch : container.patches) {
+      bool triangle = false;
+      if constexpr (D == 3) triangle = std::holds_alternative<Triangle>(patch.shape);
+      const std::string name = triangle ? triangle_surface_names_[patch.surface] : patch.name;
+      const auto found = std::find(surface_names_.begin(), surface_names_.end(), name);
+      patch_surface_.push_back(static_cast<int>(found - surface_names_.begin()));
+      if (found == surface_names_.end()) surface_names_.push_back(name);
+    }
+    surface_sums_.resize(surface_names_.size());
     frames_.resize(container.patches.size());  // the gate keeps count = 0: not measured
-    std::vector<int> triangles_of_surface(surface_names_.size(), 0);
+    std::vector<int> triangles_of_surface(triangle_surface_names_.size(), 0);
     for (std::size_t p = 0; p < container.patches.size(); ++p) {
       const WallPatch<D>& patch = container.patches[p];
       if (patch.is_gate) continue;
@@ -48,7 +58,7 @@ public:
         if (const auto* t = std::get_if<Triangle>(&patch.shape)) {  // a mesh's: one element each
           frames_[p] = triangle_frame(*t, patch.plane_normal, static_cast<int>(elements_.size()));
           const Bounds<3> box = t->bounds();
-          elements_.push_back({static_cast<int>(p), surface_names_[patch.surface], triangles_of_surface[patch.surface]++,
+          elements_.push_back({static_cast<int>(p), triangle_surface_names_[patch.surface], triangles_of_surface[patch.surface]++,
                                box.lower[2], box.upper[2], 0.5 * norm(cross(t->b - t->a, t->c - t->a))});
           continue;
         }
@@ -196,8 +206,9 @@ private:
 
   std::vector<Frame> frames_;
   std::vector<Element> elements_;
-  std::vector<int> patch_surface_;  // by patch
+  std::vector<int> patch_surface_;  // by patch: its index in surface_names_
   std::vector<std::string> surface_names_;
+  std::vector<std::string> triangle_surface_names_;  // by Patch::surface
   std::vector<Vec<D>> surface_sums_;
   std::uint64_t steps_ = 0;
 };

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -52,7 +53,10 @@ public:
         measurements_(scenario.settings, sim_.container(), sim_.engine().container_as_built(), sim_.threads()) {
     const Settings& s = scenario.settings;
     // The paper's three states (Fig. 4): filling, the static bed at t_open, discharging.
-    labels_ = {{0.5 * s.open, "fill"},
+    // The "fill" snapshot halfway through the filling (count / rate for the gradual filling, not
+    // half of t_open: the 3D presets' bed was at rest by then); "settle" where nothing fills.
+    const bool fills = s.fill.method == FillMethod::gradual && s.fill.rate > 0;
+    labels_ = {{fills ? 0.5 * std::min(s.open, s.count / s.fill.rate) : 0.5 * s.open, fills ? "fill" : "settle"},
                {s.open, "static"},
                {s.open + 0.5 * (s.dynamic_window[0] + s.dynamic_window[1]), "discharge"}};
     std::set<double> times(s.snapshot_times.begin(), s.snapshot_times.end());
@@ -184,7 +188,7 @@ public:
   // The end's outputs, once advance has said the run is over.
   json finish() {
     if (show_progress_) std::fputs("\n", stderr);
-    write_timeseries_row();
+    if (last_row_time_ < sim_.time()) write_timeseries_row();  // the final row, unless the last step wrote it
     if (last_snapshot_time_ < sim_.time()) snapshot();  // the final state, unless just written
     write_outputs();
     std::error_code ignored;  // a finished run has nothing to resume
@@ -237,12 +241,14 @@ private:
   // Every output so far, each file whole and atomically replaced.
   void write_outputs() {
     if (!writer_) return;
+    write_run_log(nullptr);
     for (const CsvTable* table : {&timeseries_, &discharge_, &snapshot_index_csv_, &slices_}) table->write();
     io::write_file_atomically(directory_ / "wall_stress.csv", measurements_.wall_stress_csv());
     for (const auto& [window, image] : measurements_.field_images()) write_fields(directory_ / ("fields_" + window + ".vti"), image);
   }
 
   void write_timeseries_row() {
+    last_row_time_ = sim_.time();
     const auto c = sim_.engine().global_counters();
     timeseries_.row(fmt::format("{:.6g},{},{},{:.8g},{:.8g},{:.8g},{},{:.6g},{:.4g}", sim_.time(),
                                 phase_name(sim_.phase()), sim_.particles_inside(), sim_.discharged_mass(),
@@ -320,7 +326,20 @@ private:
       io::write_file_atomically(directory_ / "clogs.csv", csv);
     }
     io::write_file_atomically(directory_ / "summary.json", summary.dump(2) + "\n");
+    write_run_log(&summary);
     return summary;
+  }
+
+  // run.log: what the run has said so far (the scenario's warnings, the simulation's notes), and
+  // its report once it has one; rewritten with the outputs, so that a crash leaves it to the last.
+  void write_run_log(const json* summary) const {
+    std::string text = fmt::format("hopperdem {} run of {} into {}\n", HOPPERDEM_VERSION, scenario_.source,
+                                   directory_.string());
+    for (const std::string& warning : scenario_.warnings) text += "warning: " + warning + "\n";
+    for (const std::string& line : sim_.log()) text += line + "\n";
+    if (summary && (*summary)["status"] == "finished") text += "\n" + format_report(*summary);
+    else if (summary) text += fmt::format("\ninterrupted at t = {:.4f}: hopperdem resume {}\n", sim_.time(), directory_.string());
+    io::write_file_atomically(directory_ / "run.log", text);
   }
 
   json summary_as(const std::string& status) const {
@@ -340,6 +359,7 @@ private:
   std::vector<double> snapshot_times_;
   // where the outputs stand (saved in checkpoints)
   double next_row_ = 0;
+  double last_row_time_ = -std::numeric_limits<double>::infinity();  // of this session's last row (a resumed run's last step writes its own)
   std::size_t next_snapshot_ = 0, events_written_ = 0;
   int snapshot_index_ = 0;
   double last_snapshot_time_ = -1.0;

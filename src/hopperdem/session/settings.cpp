@@ -198,7 +198,7 @@ std::vector<SettingSpec> make_registry() {
              "rolling resistance, a torque against the contact's relative rolling, at most mu_r R_r F_n (R_r: R* of "
              "a pair, the radius on a wall; F_n as contact.coulomb_cap): none (the paper's contact), constant "
              "(Ai et al. 2011 model A: the constant torque, stopping but never reversing the rolling in a step), "
-             "or epsd (model C, LIGGGHTS epsd2: a spring k_r with a dashpot, the spring capped at the limit; its "
+             "or epsd (model C, LIGGGHTS epsd: a spring k_r with a dashpot, the spring capped at the limit; its "
              "torque is a contact history like delta_t)"), {NoRolling{}, ConstantRolling{}, EpsdRolling{}}, &Settings::rolling),
       into(non_negative("contact.rolling_friction", 0, 0, "",
                    "mu_r, particle-particle coefficient of rolling friction (of contact.rolling)"), &Settings::particle_pair, &MaterialPair::rolling_friction),
@@ -302,8 +302,8 @@ std::vector<SettingSpec> make_registry() {
               "keep filling after time.open: bursts go on at fill.rate, topping the hopper up to particles.count "
               "inside (a continuously fed hopper at a constant level)"), &Settings::fill, &FillSettings::feed),
       into(non_negative("fill.feed_width", 0, 0, "sigma",
-                   "a central feed: particles are inserted within this width about the axis (a disc of this "
-                   "diameter in 3D), pouring a heap; 0 = across the whole cross-section (SPEC). In a box, the "
+                   "a central feed: particles are inserted within this width about the axis (in 3D a disc of "
+                   "this diameter in the analytic hopper, a square of this side in a box or a mesh), pouring a heap; 0 = across the whole cross-section (SPEC). In a box, the "
                    "heap's angle of repose goes to summary.json (examples/repose/)"), &Settings::fill, &FillSettings::feed_width),
       into(positive("fill.bed_speed", 0.5, 0.5, "sqrt(g sigma)",
                "particles slower than this form the bed whose top the slab follows (and a heap's surface, "
