@@ -58,7 +58,8 @@ gtest_discover_tests(hopperdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Validatio
 add_executable(hopperdem_cli_tests test_cli.cpp)
 target_link_libraries(hopperdem_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_options(hopperdem_cli_tests PRIVATE -O1)
-target_compile_definitions(hopperdem_cli_tests PRIVATE HOPPERDEM_BINARY="$<TARGET_FILE:hopperdem>")
+target_compile_definitions(hopperdem_cli_tests PRIVATE HOPPERDEM_BINARY="$<TARGET_FILE:hopperdem>"
+                           HOPPERDEM_EXAMPLES="${PROJECT_SOURCE_DIR}/examples")
 add_dependencies(hopperdem_cli_tests hopperdem)
 gtest_discover_tests(hopperdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1 COST 3)
 

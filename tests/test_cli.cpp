@@ -18,6 +18,7 @@
 #include <vector>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -357,6 +358,27 @@ TEST_F(CommandLine, TheFillSnapshotIsTakenWhileFilling) {
   for (std::string line; std::getline(index, line);)
     if (line.find(",fill,snapshots/") != std::string::npos) labelled = line;
   EXPECT_NE(labelled.find(",fill,fill,"), std::string::npos) << "the fill snapshot, in another phase: " << labelled;
+}
+
+// The SI preset (a steel cone and 4 mm pellets, issue 41), cut small: check prints its settings
+// in SI, and the run's summary.json and report give the rate in kg/s, its phases in s.
+TEST_F(CommandLine, TheSiPresetReportsItsRateInKilogramsPerSecond) {
+  const std::string preset = std::string(HOPPERDEM_EXAMPLES) + "/si/pellet-silo.toml";
+  const std::string small = " --set particles.count=400 --set time.open=0.3 --set time.stop=0.8";
+  const Result checked = run("check " + preset + small);
+  ASSERT_EQ(checked.exit_code, 0) << checked.output;
+  EXPECT_NE(checked.output.find("#   hopper.orifice = 0.024 m"), std::string::npos) << checked.output;
+  EXPECT_NE(checked.output.find("orifice = 6\n"), std::string::npos) << checked.output;  // 24 mm over sigma = 4 mm
+  const fs::path out = dir_ / "si";
+  const Result r = run("run " + preset + small + " --no-plot --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  const auto& si = summary["si"];
+  ASSERT_TRUE(si["discharge_rate_kg_per_s"].is_number()) << summary.dump(2);
+  const double m = 900 * std::numbers::pi / 6 * 0.004 * 0.004 * 0.004, tau = std::sqrt(0.004 / 9.81);
+  EXPECT_NEAR(si["discharge_rate_kg_per_s"].get<double>(), summary["discharge"]["mean_rate"].get<double>() * m / tau, 1e-12);
+  EXPECT_NEAR(si["phases_s"]["open"].get<double>(), 0.3, 1e-12);
+  EXPECT_NE(r.output.find(" kg/s) over t = "), std::string::npos) << r.output;
 }
 
 // A run stopped soon after the gate opened: the bed mostly inside is a warning in summary.json

@@ -14,12 +14,14 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -603,6 +605,40 @@ TEST(ScenarioSlips, CoefficientsWithoutTheirModelAreWarnedOf) {
                 .find("contact.bridge_volume = 0.01 is read only with contact.cohesion = \"liquid_bridge\""),
             std::string::npos);
   EXPECT_TRUE(warnings("[contact]\nrolling = \"epsd\"\nrolling_friction = 0.1\nrolling_stiffness = 2\n").empty());
+}
+
+// A scenario written in SI (units.system = "SI") resolves to the settings of the same scenario
+// written in reduced units: sigma = 4 mm, 1000 kg/m^3, g = 9.81 m/s^2 (issue 41).
+TEST(PhysicalUnits, AScenarioInSiResolvesAsTheSameInReducedUnits) {
+  const double d = 0.004, g = 9.81, tau = std::sqrt(d / g);
+  const double mass = 1000 * std::numbers::pi / 6 * d * d * d, stress = mass * g / (d * d);
+  const std::string units = "[units]\ndiameter = 0.004\ndensity = 1000\n";
+  const Scenario reduced = parse_scenario(
+      units + "[hopper]\ndiameter = 20\norifice = 6\nheight = 40\n[contact]\nlaw = \"hertz\"\n[contact.hertz]\n"
+              "modulus = 50000\n[time]\nstep = 0.001\nopen = 25\nstop = 45\n[fill]\nrate = 300\ninitial_speed = 4\n",
+      "reduced.toml", {});
+  const Scenario si = parse_scenario(
+      units + "system = \"SI\"\n" +
+          fmt::format("[hopper]\ndiameter = 0.08\norifice = 0.024\nheight = 0.16\n[contact]\nlaw = \"hertz\"\n"
+                      "[contact.hertz]\nmodulus = {:.17g}\n[time]\nstep = {:.17g}\nopen = {:.17g}\nstop = {:.17g}\n"
+                      "[fill]\nrate = {:.17g}\ninitial_speed = {:.17g}\n",
+                      50000 * stress, 0.001 * tau, 25 * tau, 45 * tau, 300 / tau, 4 * d / tau),
+      "si.toml", {});
+  EXPECT_TRUE(si.si_input);
+  ASSERT_EQ(reduced.resolved.size(), si.resolved.size());
+  for (std::size_t k = 0; k < si.resolved.size(); ++k) {
+    const auto& [key, value] = si.resolved[k];
+    if (const auto* x = std::get_if<double>(&value))
+      EXPECT_NEAR(*x, std::get<double>(reduced.resolved[k].second), 1e-12 * std::abs(*x)) << key;
+    else
+      EXPECT_TRUE(value == reduced.resolved[k].second) << key;  // units.system: "reduced" once resolved
+  }
+  EXPECT_NEAR(si.settings.hopper.orifice, 6.0, 1e-12);
+  EXPECT_NEAR(si.settings.units.mass(), mass, 1e-18);
+  // Without the scales, or in 2D, refused with what is missing.
+  expect_refused("[units]\nsystem = \"SI\"\n", {"units.system = \"SI\" needs units.diameter"});
+  expect_refused("[simulation]\ndimension = 2\n[units]\nsystem = \"SI\"\ndiameter = 0.004\ndensity = 1000\n",
+                 {"is for spheres"});
 }
 
 }  // namespace

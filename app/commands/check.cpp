@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "hopperdem/session/units.hpp"
 #include "hopperdem/session/scenario.hpp"
 #include "hopperdem/session/memory.hpp"
 #include "hopperdem/sim/time_step.hpp"
@@ -34,6 +35,19 @@ Command declare_check(CLI::App& app) {
               << "# run: " << scenario.cost.describe() << " at this machine's speed\n";
     if (scenario.cost.past_a_day()) std::cout << "# warning: " << io::run_cost_warning(scenario) << "\n";
     for (const std::string& warning : scenario.warnings) std::cout << "# warning: " << warning << "\n";
+    if (const PhysicalUnits& u = scenario.settings.units; u.given()) {
+      std::cout << fmt::format("# units: {} (sigma = {:g} m, m = {:.4g} kg, sqrt(sigma/g) = {:.4g} s, mg = {:.4g} N, "
+                               "mg/sigma^2 = {:.4g} Pa); in SI:\n",
+                               scenario.si_input ? "written in SI, resolved above to reduced units"
+                                                 : "reduced, with SI scales for the outputs",
+                               u.diameter, u.mass(), u.time(), u.force(), u.stress());
+      const auto& registry = io::setting_registry();  // the order of scenario.resolved
+      for (std::size_t k = 0; k < scenario.resolved.size(); ++k) {
+        const auto unit = si_unit(registry[k].unit, u);
+        if (const auto* x = std::get_if<double>(&scenario.resolved[k].second); unit && x)
+          std::cout << fmt::format("#   {} = {:.6g} {}\n", scenario.resolved[k].first, *x * unit->per_reduced, unit->name);
+      }
+    }
     if (!std::holds_alternative<NoCohesion>(scenario.settings.cohesion)) {
       const BondNumbers bo = bond_numbers(scenario.settings);
       std::cout << fmt::format("# cohesion: {}, Bond number Bo = F_max/(m g) {:.4g} for a pair of the mean diameter "

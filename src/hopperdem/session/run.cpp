@@ -593,10 +593,13 @@ std::string arch_line(const json& a) {
 std::string format_report(const json& summary) {
   const auto& d = summary["discharge"];
   const auto& p = summary["particles"];
+  const json* si = summary.contains("si") ? &summary["si"] : nullptr;
   std::string rate = d["mean_rate"].is_number()
-                         ? fmt::format("{:.4g} m/sqrt(sigma/g) over t = {:.2f} to {:.2f} ({} particles)",
-                                       d["mean_rate"].get<double>(), d["window"]["start"].get<double>(),
-                                       d["window"]["end"].get<double>(), d["window"]["events"].get<std::size_t>())
+                         ? fmt::format("{:.4g} m/sqrt(sigma/g){} over t = {:.2f} to {:.2f} ({} particles)",
+                                       d["mean_rate"].get<double>(),
+                                       si ? fmt::format(" ({:.4g} kg/s)", (*si)["discharge_rate_kg_per_s"].get<double>()) : "",
+                                       d["window"]["start"].get<double>(), d["window"]["end"].get<double>(),
+                                       d["window"]["events"].get<std::size_t>())
                          : std::string("not measured (too few particles left in the window)");
   std::string out = summary.contains("repose") ? "angle of repose  " + repose_line(summary["repose"]) + "\n"
                     : summary.contains("drum")   ? "drum's angle     " + drum_line(summary["drum"]) + "\n"

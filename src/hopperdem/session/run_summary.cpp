@@ -63,6 +63,30 @@ json container_summary(const Settings& s) {
   return c;
 }
 
+// A scenario with physical scales (units.*): its main results in SI beside the reduced ones.
+json si_summary(const json& summary, const PhysicalUnits& u) {
+  json si = {{"scales", {{"sigma_m", u.diameter},
+                         {"mass_kg", u.mass()},
+                         {"time_s", u.time()},
+                         {"velocity_m_per_s", u.diameter / u.time()},
+                         {"force_N", u.force()},
+                         {"stress_Pa", u.stress()},
+                         {"note", "one reduced unit in SI: sigma the largest diameter, m the mass of a sphere of diameter "
+                                  "sigma at units.density, sqrt(sigma/g), sqrt(g sigma), mg, mg/sigma^2"}}}};
+  const json& rate = summary["discharge"]["mean_rate"];
+  si["discharge_rate_kg_per_s"] = rate.is_number() ? json(rate.get<double>() * u.mass_rate()) : json(nullptr);
+  si["discharged_mass_kg"] = summary["discharge"]["discharged_mass"].get<double>() * u.mass();
+  if (summary.contains("theory") && summary["theory"].contains("beverloo"))
+    si["beverloo_rate_kg_per_s"] = summary["theory"]["beverloo"]["rate"].get<double>() * u.mass_rate();
+  for (const auto& [phase, t] : summary["phases"].items())
+    if (t.is_number()) si["phases_s"][phase] = t.get<double>() * u.time();
+  if (summary.contains("wall_stress"))
+    for (const auto& [window, w] : summary["wall_stress"].items())
+      if (w.is_object() && w.contains("mean_normal_stress"))
+        si["wall_mean_normal_stress_Pa"][window] = w["mean_normal_stress"].get<double>() * u.stress();
+  return si;
+}
+
 // Every warning of the run in one list, for summary.json and the report: the scenario's, the log's, the
 // measurements' own ("repose: ..."), and what a discharge that ended too early leaves.
 json run_warnings(const json& summary, const DischargeRate& rate, const Settings& s, bool arched,
@@ -273,6 +297,7 @@ json run_summary(const Settings& s, const Simulation<D>& sim, const RunMeasureme
   summary["performance"]["busy_seconds_per_rank"] = busy;
   summary["performance"]["busy_note"] =
       "each rank's seconds in the engine's stages: neighbours (with the ghost exchange), forces, integration";
+  if (s.units.given()) summary["si"] = si_summary(summary, s.units);
   summary["log"] = sim.log();
   summary["warnings"] = run_warnings(summary, rate, s, sim.arch().has_value(), context.input_warnings);
   return summary;

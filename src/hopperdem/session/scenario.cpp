@@ -1,5 +1,6 @@
 // Loading a scenario: TOML → checked against the registry → resolved values → Settings.
 #include "hopperdem/session/scenario.hpp"
+#include "hopperdem/session/units.hpp"
 #include "hopperdem/session/run_files.hpp"
 #include "hopperdem/session/scenario_table.hpp"
 #include "hopperdem/session/scenario_values.hpp"
@@ -544,6 +545,38 @@ Scenario parse_scenario(std::string_view text, const std::string& source, const 
   return scenario_from_table(std::move(root), source, overrides, base_directory, override_names);
 }
 
+namespace {
+
+// A scenario written in SI (units.system = "SI"): every number given with a unit, divided by
+// that unit's SI size (units.diameter, units.density, units.gravity), becomes the reduced value
+// the engine runs on; the resolved scenario says "reduced" (a resumed run reads it as is) and
+// keeps the scales, which put the outputs back into SI.
+void to_reduced_units(std::map<std::string, SettingValue>& values,
+                      const std::map<std::string, const toml::node*>& leaves, int dimension, const std::string& source) {
+  if (dimension != 3)
+    fail(source, "units.system = \"SI\" is for spheres (simulation.dimension = 3): a disc's mass has no SI "
+                 "measure without a thickness");
+  PhysicalUnits u;
+  u.diameter = std::get<double>(values.at("units.diameter"));
+  u.density = std::get<double>(values.at("units.density"));
+  u.gravity = std::get<double>(values.at("units.gravity"));
+  if (!(u.diameter > 0) || !(u.density > 0))
+    fail(source, fmt::format("units.system = \"SI\" needs units.diameter (sigma in m, the largest diameter; here "
+                             "{}) and units.density (kg/m^3; here {})",
+                             u.diameter, u.density));
+  for (const auto& spec : setting_registry()) {
+    const auto unit = si_unit(spec.unit, u);
+    if (!unit || !leaves.contains(spec.key)) continue;  // defaults are reduced already
+    SettingValue& value = values.at(spec.key);
+    if (auto* x = std::get_if<double>(&value)) *x /= unit->per_reduced;
+    else if (auto* list = std::get_if<std::vector<double>>(&value))
+      for (double& v : *list) v /= unit->per_reduced;
+  }
+  values["units.system"] = std::string("reduced");
+}
+
+}  // namespace
+
 Scenario scenario_from_table(toml::table root, const std::string& source, const std::vector<std::string>& overrides,
                              const std::filesystem::path& base_directory,
                              const std::vector<std::string>& override_names) {
@@ -585,11 +618,12 @@ Scenario scenario_from_table(toml::table root, const std::string& source, const 
   std::map<std::string, SettingValue> values;
   for (const auto& spec : setting_registry()) {
     auto it = leaves.find(spec.key);
-    SettingValue value = it != leaves.end() ? convert(spec, *it->second, at(spec.key, *it->second))
-                                            : (dimension == 2 ? spec.default_2d : spec.default_3d);
-    values[spec.key] = value;
-    scenario.resolved.emplace_back(spec.key, std::move(value));
+    values[spec.key] = it != leaves.end() ? convert(spec, *it->second, at(spec.key, *it->second))
+                                          : (dimension == 2 ? spec.default_2d : spec.default_3d);
   }
+  scenario.si_input = std::get<std::string>(values.at("units.system")) == "SI";
+  if (scenario.si_input) to_reduced_units(values, leaves, dimension, source);
+  for (const auto& spec : setting_registry()) scenario.resolved.emplace_back(spec.key, values.at(spec.key));
   scenario.settings = build_settings(values, source, base_directory, scenario.mesh_surfaces, scenario.mesh_materials,
                                      scenario.box_motions, scenario.mesh_motions);
   for (std::string& unused : unused_model_keys(scenario.settings)) scenario.warnings.push_back(source + ": " + unused);

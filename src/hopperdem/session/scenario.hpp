@@ -69,6 +69,7 @@ struct Scenario {
   std::string time_step_detail;
   MemoryEstimate memory;  // what the run will hold; checked against the machine's memory
   RunCost cost;           // how long it will take at this machine's speed
+  bool si_input = false;  // written in SI (units.system = "SI"); `resolved` holds the reduced values
   std::vector<std::string> warnings;  // what is valid but likely a slip (check and run print them; summary.json's "warnings")
 };
 

@@ -1,4 +1,5 @@
 #pragma once
+#include <cmath>
 // Everything a run needs, as plain data, in four parts by who reads them. Filled and validated
 // from a scenario file by session/scenario (whose registry holds each setting's key path, unit,
 // meaning, default and field); tests and benchmarks may fill it directly.
@@ -158,7 +159,23 @@ struct ExperimentSettings {
 };
 
 // The outputs' (session/run.*).
+// The physical scales of a scenario written in SI (issue 41; units.*): sigma's length, the
+// particles' density and g. The engine runs in reduced units (SPEC §1: sigma, m = the mass of a
+// sphere of diameter sigma, g); these turn its outputs back into SI. diameter 0: none given.
+struct PhysicalUnits {
+  double diameter = 0;   // m
+  double density = 0;    // kg/m^3
+  double gravity = 9.81; // m/s^2
+  bool given() const { return diameter > 0; }
+  double mass() const { return density * 3.14159265358979323846 / 6.0 * diameter * diameter * diameter; }  // kg
+  double time() const { return std::sqrt(diameter / gravity); }   // s
+  double force() const { return mass() * gravity; }                // N
+  double stress() const { return force() / (diameter * diameter); }  // Pa
+  double mass_rate() const { return mass() / time(); }             // kg/s
+};
+
 struct OutputSettings {
+  PhysicalUnits units;
   double timeseries_interval = 0.1;
   std::vector<double> snapshot_times;
   double snapshot_interval = 0.0;  // 0: only the listed times
