@@ -6,6 +6,7 @@ pybind11_add_module(hopperdem_python NO_EXTRAS module.cpp engine.cpp)
 set_target_properties(hopperdem_python PROPERTIES OUTPUT_NAME _core CXX_VISIBILITY_PRESET hidden
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/hopperdem)
 target_link_libraries(hopperdem_python PRIVATE hopperdem_core)
+target_compile_definitions(hopperdem_python PRIVATE HOPPERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The bindings at -O1, as the command line: they convert arguments and call the library (-O2).
 target_compile_options(hopperdem_python PRIVATE -O1)
 foreach(part __init__.py runs.py)

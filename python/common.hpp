@@ -7,6 +7,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
@@ -139,7 +140,7 @@ public:
     overrides_.push_back(key + "=" + toml_text(value, key, name));
     names_.push_back(name);
     try {
-      resolve();
+      resolve_blaming(names_.size() - 1);
     } catch (...) {
       overrides_.pop_back();
       names_.pop_back();
@@ -154,7 +155,7 @@ public:
     const std::size_t before = overrides_.size();
     try {
       add_overrides(values, "");
-      resolve();
+      resolve_blaming(before);
     } catch (...) {
       overrides_.resize(before);
       names_.resize(before);
@@ -189,6 +190,21 @@ private:
   void resolve() {
     resolved_ = text_ ? io::parse_scenario(*text_, source_, overrides_, base_, names_)
                       : io::scenario_from_table(table_, source_, overrides_, base_, names_);
+  }
+  // Resolves with the changes from names_[first] on; a cross-check they fail (an orifice wider
+  // than the hopper) is named by those changes, not by the scenario's file, which is as it was.
+  void resolve_blaming(std::size_t first) {
+    try {
+      resolve();
+    } catch (const InputError& e) {
+      const std::string message = e.what();
+      for (std::size_t k = first; k < names_.size(); ++k)
+        if (message.find(names_[k]) != std::string::npos) throw;  // it names its change already
+      std::vector<std::string> changes(names_.begin() + static_cast<std::ptrdiff_t>(first), names_.end());
+      const std::string prefix = source_ + ": ";
+      throw InputError(fmt::format("{} refused: {} (the scenario: {})", fmt::join(changes, ", "),
+                                   message.starts_with(prefix) ? message.substr(prefix.size()) : message, source_));
+    }
   }
 
   std::string source_;

@@ -297,6 +297,7 @@ PYBIND11_MODULE(_core, m) {
   using namespace hopperdem::python;
   m.doc() = "hopperdem: discrete element simulation of the filling and discharge of hoppers (docs/python.md)";
   m.attr("__version__") = HOPPERDEM_VERSION;
+  m.attr("__source_dir__") = HOPPERDEM_SOURCE_DIR;  // the checkout this module was built from
 
   const py::object input_error = py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
   py::register_exception<CheckpointError>(m, "CheckpointError", input_error);

@@ -635,6 +635,10 @@ TEST(PhysicalUnits, AScenarioInSiResolvesAsTheSameInReducedUnits) {
   }
   EXPECT_NEAR(si.settings.hopper.orifice, 6.0, 1e-12);
   EXPECT_NEAR(si.settings.units.mass(), mass, 1e-18);
+  // The resolved scenario (run.json's, a checkpoint's) reads back as it is: reduced, once.
+  const Scenario again = parse_scenario(resolved_as_toml(si), "resolved.toml", {});
+  EXPECT_FALSE(again.si_input);
+  EXPECT_TRUE(again.resolved == si.resolved);
   // Without the scales, or in 2D, refused with what is missing.
   expect_refused("[units]\nsystem = \"SI\"\n", {"units.system = \"SI\" needs units.diameter"});
   expect_refused("[simulation]\ndimension = 2\n[units]\nsystem = \"SI\"\ndiameter = 0.004\ndensity = 1000\n",

@@ -12,7 +12,26 @@
 The API and the examples are in docs/python.md.
 """
 from ._core import (CheckpointError, Engine, InputError, OutputError, ParticleArrays, Scenario, Simulation,
-                    SimulationError, __version__, fit_beverloo, particle_density)
+                    SimulationError, __source_dir__, __version__, fit_beverloo, particle_density)
+
+
+def _warn_if_another_checkout():
+    """scripts/setup.sh puts its own build on Python's path: imported from inside another
+    checkout, this module is not that checkout's code, which is said rather than left silent."""
+    import os
+    import warnings
+    from pathlib import Path
+    here = Path.cwd().resolve()
+    for folder in (here, *here.parents):
+        if (folder / "scripts" / "setup.sh").is_file() and (folder / "src" / "hopperdem").is_dir():
+            if folder != Path(__source_dir__).resolve() and not os.environ.get("HOPPERDEM_QUIET_IMPORT"):
+                warnings.warn(f"hopperdem: this module is the build of {__source_dir__}, not of the checkout "
+                              f"you are in ({folder}); `bash scripts/setup.sh` there makes it that checkout's",
+                              stacklevel=3)
+            return
+
+
+_warn_if_another_checkout()
 
 
 def read_run(folder):

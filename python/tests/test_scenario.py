@@ -1,4 +1,6 @@
 """Scenarios from Python: the command line's checks and messages, raised as hopperdem.InputError."""
+import os
+
 import numpy as np
 import pytest
 
@@ -83,6 +85,12 @@ def test_a_refused_update_changes_nothing(small_hopper):
     before = (s.toml, list(s.overrides))
     with pytest.raises(hopperdem.InputError, match="hopper.orifice = 8 must be smaller than hopper.diameter = 7"):
         s.update({"hopper.orifice": 8, "hopper.diameter": 7})
+    # a cross-check the change fails names the change, not the scenario's file (issue 41)
+    with pytest.raises(hopperdem.InputError, match=r"^Scenario.update\(\{'hopper.orifice': 25\}\) refused: "
+                                                   r"hopper.orifice = 25 must be smaller"):
+        s.update({"hopper.orifice": 25})
+    with pytest.raises(hopperdem.InputError, match=r"^Scenario.set\('hopper.orifice', 25\) refused: "):
+        s.copy().set("hopper.orifice", 25)
     with pytest.raises(hopperdem.InputError, match=r"Scenario.update\(\{'hopper.orifice': -3\}\)"):
         s.update({"hopper.diameter": 12, "hopper.orifice": -3})
     with pytest.raises(hopperdem.InputError, match="key 1 under 'hopper' is a int, not a string"):
@@ -123,3 +131,20 @@ def test_a_mesh_scenario_read_by_tomllib_is_the_files(tmp_path):
     assert hopperdem.Scenario.from_dict(settings, base_directory=path.parent).toml == hopperdem.Scenario.load(path).toml
     with pytest.raises(hopperdem.InputError, match="cannot read STL file '.*paper-3d-mf/walls.stl'"):
         hopperdem.Scenario.from_dict(settings, base_directory=tmp_path)
+
+
+def test_import_from_another_checkout_says_whose_build_it_is(tmp_path):
+    """`import hopperdem` inside another checkout than the one built says so (issue 41)."""
+    import subprocess
+    import sys
+    other = tmp_path / "other-checkout"
+    (other / "scripts").mkdir(parents=True)
+    (other / "scripts" / "setup.sh").write_text("")
+    (other / "src" / "hopperdem").mkdir(parents=True)
+    env = {**os.environ, "PYTHONWARNINGS": "default"}
+    env.pop("HOPPERDEM_QUIET_IMPORT", None)
+    elsewhere = subprocess.run([sys.executable, "-c", "import hopperdem"], cwd=other, env=env, capture_output=True, text=True)
+    assert "not of the checkout you are in" in elsewhere.stderr, elsewhere.stderr
+    at_home = subprocess.run([sys.executable, "-c", "import hopperdem"], cwd=hopperdem.__source_dir__, env=env,
+                             capture_output=True, text=True)
+    assert "not of the checkout" not in at_home.stderr, at_home.stderr

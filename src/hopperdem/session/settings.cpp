@@ -81,16 +81,6 @@ SettingSpec into_choice(SettingSpec spec, std::vector<Value> values, Path... pat
 std::vector<SettingSpec> make_registry() {
   return {
       into(integer("simulation.dimension", 3, 3, 2, 3, "", "2 for discs, 3 for spheres"), &Settings::dimension),
-      choice("units.system", "reduced", {"reduced", "SI"},
-             "the units the scenario's numbers are written in: reduced (SPEC section 1: sigma the largest diameter, "
-             "m the mass of a sphere of diameter sigma, g), or SI (m, kg, s; each key's unit below read as its SI "
-             "unit: sigma as m, sqrt(sigma/g) as s, mg as N, mg/sigma^2 as Pa, ...), resolved to reduced units with "
-             "units.diameter, units.density and units.gravity (3D only)"),
-      into(non_negative("units.diameter", 0, 0, "m",
-                        "sigma in metres, the largest particle diameter (units.system = \"SI\"; given with reduced "
-                        "units, it turns the outputs into SI beside them)"), &Settings::units, &PhysicalUnits::diameter),
-      into(non_negative("units.density", 0, 0, "kg/m^3", "the particles' density"), &Settings::units, &PhysicalUnits::density),
-      into(positive("units.gravity", 9.81, 9.81, "m/s^2", "g"), &Settings::units, &PhysicalUnits::gravity),
       into(integer("simulation.seed", 1, 1, 0, 9.2e18, "",
               "seed of the random generator (insertion, velocities, sizes)"), &Settings::seed),
       into(list("simulation.gravity", {}, {}, "g",
@@ -423,6 +413,16 @@ std::vector<SettingSpec> make_registry() {
               "with each CSV snapshot, its contacts: point, F_N, |F_t|, delta_t and delta_t/delta_max"), &Settings::contact_csv),
       into(positive("output.progress_interval", 0.5, 0.5, "s (wall clock)",
                "time between progress-line updates on a terminal"), &Settings::progress_interval),
+      choice("units.system", "reduced", {"reduced", "SI"},
+             "the units the scenario's numbers are written in: reduced (SPEC section 1: sigma the largest diameter, "
+             "m the mass of a sphere of diameter sigma, g), or SI (m, kg, s; each key's unit below read as its SI "
+             "unit: sigma as m, sqrt(sigma/g) as s, mg as N, mg/sigma^2 as Pa, ...), resolved to reduced units with "
+             "units.diameter, units.density and units.gravity (3D only)"),
+      into(non_negative("units.diameter", 0, 0, "m",
+                        "sigma in metres, the largest particle diameter (units.system = \"SI\"; given with reduced "
+                        "units, it turns the outputs into SI beside them)"), &Settings::units, &PhysicalUnits::diameter),
+      into(non_negative("units.density", 0, 0, "kg/m^3", "the particles' density"), &Settings::units, &PhysicalUnits::density),
+      into(positive("units.gravity", 9.81, 9.81, "m/s^2", "g"), &Settings::units, &PhysicalUnits::gravity),
   };
 }
 
