@@ -334,6 +334,10 @@ TEST_F(CommandLine, RunWritesEveryOutput) {
   EXPECT_EQ(record["seed"], 7);
   EXPECT_EQ(record["settings"]["simulation"]["seed"], 7);
   EXPECT_TRUE(fs::exists(out / "snapshots" / "snapshot_00001.vtp"));
+  // Each particle's coordination and contact normal force in the snapshots, for ParaView.
+  const std::string vtp = read_file(out / "snapshots" / "snapshot_00001.vtp");
+  EXPECT_NE(vtp.find("Name=\"coordination\""), std::string::npos);
+  EXPECT_NE(vtp.find("Name=\"contact_normal_force\""), std::string::npos);
   // run.log: the run's notes and its report, as a sweep's child logs are (issue 41).
   const std::string log = read_file(out / "run.log");
   EXPECT_NE(log.find("filling complete"), std::string::npos) << log;

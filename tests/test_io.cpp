@@ -32,6 +32,7 @@
 #include "hopperdem/session/scenario.hpp"
 #include "hopperdem/io/vtk.hpp"
 #include "hopperdem/session/run.hpp"
+#include "hopperdem/session/run_files.hpp"
 #include "test_files.hpp"
 
 namespace hopperdem::io {
@@ -571,6 +572,25 @@ TEST_F(IoTest, AnalyticContainersWriteTheirWalls) {
   EXPECT_GE(box.polys, 10u);
   EXPECT_EQ(box.lower, (std::array<double, 3>{-3.0, -2.0, 0.0}));
   EXPECT_EQ(box.upper, (std::array<double, 3>{3.0, 2.0, 5.0}));
+}
+
+// A snapshot's coordination and contact normal force from a step's contact records: a pair's
+// contact counts for both particles, a wall's for its own (issue 41: ParaView colours by them).
+TEST(SnapshotLoads, EachParticlesContactsAndTheirNormalForces) {
+  hopperdem::Particles<2> p;
+  for (const ParticleId id : {5u, 7u, 9u}) p.add(id, Vec2{{0.0, 0.0}}, Vec2{}, {}, 1.0);
+  auto record = [](bool wall, ParticleId a, std::uint64_t b, double force) {
+    ContactRecord<2> r{};
+    r.wall = wall;
+    r.a = a;
+    r.b = b;
+    r.elastic_normal = force;
+    return r;
+  };
+  const ContactLoads loads = contact_loads(p, p.size(), {record(false, 5, 7, 2.0), record(true, 9, 3, 1.5),
+                                                         record(false, 7, 9, 3.0)});
+  EXPECT_EQ(loads.coordination, (std::vector<std::int32_t>{1, 2, 2}));
+  EXPECT_EQ(loads.normal_force, (std::vector<double>{2.0, 5.0, 4.5}));
 }
 
 // The scenario's text refused with a message that holds every piece.

@@ -50,7 +50,9 @@ void check_view(const SnapshotView& snapshot) {
       snapshot.velocity.size() != count * dimension ||
       snapshot.angular_velocity.size() != count * spin_components(snapshot.dimension) ||
       (!snapshot.fixed.empty() && snapshot.fixed.size() != count) ||
-      (!snapshot.image.empty() && snapshot.image.size() != 2 * count)) {
+      (!snapshot.image.empty() && snapshot.image.size() != 2 * count) ||
+      snapshot.coordination.size() != snapshot.contact_normal_force.size() ||
+      (!snapshot.coordination.empty() && snapshot.coordination.size() != count)) {
     throw std::invalid_argument("SnapshotView: array sizes do not match count and dimension");
   }
 }
@@ -153,6 +155,11 @@ void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot) 
   append_data_array(xml, "Float64", "radius", 1, doubles(snapshot.diameter, 0.5));
   append_data_array(xml, "Float64", "velocity", 3, vectors_3d(snapshot.velocity, count, dimension));
   append_data_array(xml, "Float64", "angular_velocity", 3, angular_velocity);
+  if (!snapshot.coordination.empty()) {
+    append_data_array(xml, "Int64", "coordination", 1,
+                      Words(snapshot.coordination.begin(), snapshot.coordination.end()));
+    append_data_array(xml, "Float64", "contact_normal_force", 1, doubles(snapshot.contact_normal_force, 1.0));
+  }
   xml += "      </PointData>\n      <Points>\n";
   append_data_array(xml, "Float64", "Points", 3, vectors_3d(snapshot.position, count, dimension));
   xml += "      </Points>\n      <Verts>\n";

@@ -26,6 +26,10 @@ struct SnapshotView {
   // each has crossed (a periodic container: two per particle, x then y).
   std::span<const char> fixed = {};
   std::span<const std::int32_t> image = {};
+  // Written to the .vtp when given, for ParaView to colour by: each particle's contacts (walls
+  // included) and the sum of their normal forces F_N.
+  std::span<const std::int32_t> coordination = {};
+  std::span<const double> contact_normal_force = {};
 };
 
 void write_vtp(const std::filesystem::path& path, const SnapshotView& snapshot);

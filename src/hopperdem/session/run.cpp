@@ -259,7 +259,12 @@ private:
   void snapshot() {
     const OutputState<D> state = sim_.output_state(true, true);
     const Particles<D>& p = state.particles();
-    const io::SnapshotView view = view_of(p, p.size(), sim_.container().periodic.any());
+    io::SnapshotView view = view_of(p, p.size(), sim_.container().periodic.any());
+    const ContactLoads loads = contact_loads(p, p.size(), state.contact_records());
+    if (!state.contact_records().empty()) {  // a snapshot step records them all
+      view.coordination = loads.coordination;
+      view.contact_normal_force = loads.normal_force;
+    }
     const int index = snapshot_index_++;
     last_snapshot_time_ = sim_.time();
     const std::string name = fmt::format("snapshot_{:05}", index);

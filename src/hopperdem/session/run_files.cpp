@@ -1,5 +1,7 @@
 #include "hopperdem/session/run_files.hpp"
 
+#include <unordered_map>
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -184,9 +186,30 @@ std::string contacts_csv(const std::vector<ContactRecord<D>>& records) {
 
 template void write_walls(const fs::path&, const Container<2>&, const Settings&);
 template void write_walls(const fs::path&, const Container<3>&, const Settings&);
+template <int D>
+ContactLoads contact_loads(const Particles<D>& p, std::size_t count, const std::vector<ContactRecord<D>>& records) {
+  ContactLoads loads{std::vector<std::int32_t>(count, 0), std::vector<double>(count, 0.0)};
+  std::unordered_map<ParticleId, std::size_t> index;
+  index.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) index.emplace(p.id[i], i);
+  auto add = [&](ParticleId id, double force) {
+    if (const auto found = index.find(id); found != index.end()) {
+      ++loads.coordination[found->second];
+      loads.normal_force[found->second] += force;
+    }
+  };
+  for (const auto& r : records) {
+    add(r.a, r.elastic_normal);
+    if (!r.wall) add(static_cast<ParticleId>(r.b), r.elastic_normal);
+  }
+  return loads;
+}
+
 template io::SnapshotView view_of(const Particles<2>&, std::size_t, bool);
 template io::SnapshotView view_of(const Particles<3>&, std::size_t, bool);
 template std::string contacts_csv(const std::vector<ContactRecord<2>>&);
 template std::string contacts_csv(const std::vector<ContactRecord<3>>&);
+template ContactLoads contact_loads(const Particles<2>&, std::size_t, const std::vector<ContactRecord<2>>&);
+template ContactLoads contact_loads(const Particles<3>&, std::size_t, const std::vector<ContactRecord<3>>&);
 
 }  // namespace hopperdem

@@ -57,4 +57,14 @@ io::SnapshotView view_of(const Particles<D>& p, std::size_t count, bool periodic
 template <int D>
 std::string contacts_csv(const std::vector<ContactRecord<D>>& records);
 
+// Each of the first `count` particles' contacts and the sum of their normal forces F_N, from a
+// step's contact records (a pair's counts for both; a wall's for its particle): the snapshot's
+// coordination and contact_normal_force, to colour by.
+struct ContactLoads {
+  std::vector<std::int32_t> coordination;
+  std::vector<double> normal_force;
+};
+template <int D>
+ContactLoads contact_loads(const Particles<D>& p, std::size_t count, const std::vector<ContactRecord<D>>& records);
+
 }  // namespace hopperdem
