@@ -526,16 +526,22 @@ TEST(FieldMap, RingsAverageTheAzimuthInTheirOwnBasis) {
     }
 }
 
+// An empty map of the analytic hopper `shape`, for made-up flow patterns.
+template <int D>
+FieldImage empty_map(Settings& s, const HopperShape& shape) {
+  s.dimension = D;
+  s.hopper = shape;
+  FieldImage image;
+  image.grid = field_grid_geometry(s.fields, D == 2 ? FieldGrid::plane : FieldGrid::axisymmetric, build_hopper<D>(shape));
+  image.dimension = D;
+  return image;
+}
+
 // The flow pattern of a made-up map of a flat-bottomed 2D hopper: a dead zone resting on the
 // base in each corner, bounded by a 45° line from the orifice's edge, moving material elsewhere.
 TEST(FieldMap, FlowPatternReadsADeadZoneItsAngleAndTheVerdict) {
   Settings s;
-  s.dimension = 2;
-  s.hopper = {20.0, 6.0, 90.0, 20.0};
-  const Container<2> c = build_hopper<2>(s.hopper);
-  FieldImage image;
-  image.grid = field_grid_geometry(s.fields, FieldGrid::plane, c);
-  image.dimension = 2;
+  FieldImage image = empty_map<2>(s, {20.0, 6.0, 90.0, 20.0});
   const FieldGridGeometry& g = image.grid;
   std::vector<double> solid(g.pixels(), 0.0), speed(g.pixels(), 0.0), friction(g.pixels(), 0.5);
   for (int k = 0; k < g.rows; ++k)
@@ -581,11 +587,7 @@ TEST(FieldMap, FlowPatternReadsADeadZoneItsAngleAndTheVerdict) {
 // and its share of the wall's length is the cone's 6/cos 30° over the whole wall's.
 TEST(FieldMap, FlowPatternFindsADeadZoneHalfwayUpACone) {
   Settings s;
-  s.dimension = 3;
-  s.hopper = {20.0, 6.0, 30.0, 30.0};
-  const Container<3> c = build_hopper<3>(s.hopper);
-  FieldImage image;
-  image.grid = field_grid_geometry(s.fields, FieldGrid::axisymmetric, c);
+  FieldImage image = empty_map<3>(s, {20.0, 6.0, 30.0, 30.0});
   const FieldGridGeometry& g = image.grid;
   const double degree = std::numbers::pi / 180.0;
   const double tan_alpha = std::tan(30.0 * degree), transition = 7.0 / tan_alpha, top = 20.0;
