@@ -105,11 +105,11 @@ json run_warnings(const json& summary, const DischargeRate& rate, const Settings
   const double inserted = p["inserted"].get<double>(), remaining = p["remaining"].get<double>();
   if (rate.valid && !rate.reached_end)
     warnings.push_back(fmt::format("the rate's window ended with the run at time.stop = {:g}, before {} of the mass "
-                                   "inside at t_open had left: raise time.stop, or set time.stop = \"drained\"",
+                                   "inside at t_open had left: raise time.stop (a run ends by itself once the hopper is empty)",
                                    s.stop, s.rate_end_fraction));
   if (inserted > 0 && remaining > 0.5 * inserted)
     warnings.push_back(fmt::format("the run ended at time.stop = {:g} with {:.0f} of {:.0f} particles ({:.0f} %) still "
-                                   "inside: raise time.stop, or set time.stop = \"drained\"",
+                                   "inside: raise time.stop (a run ends by itself once the hopper is empty)",
                                    s.stop, remaining, inserted, 100.0 * remaining / inserted));
   return warnings;
 }
