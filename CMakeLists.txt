@@ -154,6 +154,9 @@ target_precompile_headers(hopperdem PRIVATE ${HOPPERDEM_PRECOMPILED_HEADERS} <CL
 # is the library's, at -O2. CLI11 (a header-only 2.1) compiles its virtual functions into each
 # file that makes a CLI::App, and -O1 takes 35-40 % off each of these 18 files.
 target_compile_options(hopperdem PRIVATE -O1)
+# In batches of 6 files (a unity build): each file alone compiles CLI11 and the library's
+# templates again; 15 of them took 74 s of CPU one by one and 22.5 s in three batches.
+set_target_properties(hopperdem PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
 # Where examples/ and scripts/ live when the binary is not inside the source tree.
 target_compile_definitions(hopperdem PRIVATE HOPPERDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -21,7 +21,6 @@ extern char** environ;
 namespace hopperdem::app {
 
 namespace fs = std::filesystem;
-using json = nlohmann::json;
 
 void run_all(const std::vector<Job>& all, const ChildRunOptions& options, const fs::path& self,
              const fs::path& scenarios) {
@@ -91,7 +90,7 @@ Summaries load_summaries(const std::vector<Job>& jobs) {
   Summaries s;
   for (const auto& job : jobs) {
     std::ifstream in(job.directory / "summary.json");
-    json summary = json::parse(in, nullptr, false);
+    nlohmann::json summary = nlohmann::json::parse(in, nullptr, false);
     // An interrupted run's measurements are partial: its figure is reported as missing.
     if (summary.is_object() && summary.value("status", "") == "finished") s[job.spec.name] = std::move(summary);
   }
@@ -101,7 +100,7 @@ Summaries load_summaries(const std::vector<Job>& jobs) {
 std::optional<double> number(const Summaries& s, const std::string& run, const std::string& path) {
   auto it = s.find(run);
   if (it == s.end()) return std::nullopt;
-  const json* node = &it->second;
+  const nlohmann::json* node = &it->second;
   std::stringstream parts(path);
   for (std::string key; std::getline(parts, key, '.');) {
     if (!node->is_object() || !node->contains(key)) return std::nullopt;

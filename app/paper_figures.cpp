@@ -35,7 +35,6 @@ namespace {
 
 using Verdict = CheckRule::Verdict;
 
-constexpr const char* kRate = "discharge.mean_rate";
 constexpr const char* kValueForms =
     "a number, \"RUN:key.path\", { beverloo = \"RUN\" }, { ratio = [A, B] }, { difference = [A, B] } or "
     "{ beverloo_rate = { dimension, coefficient, solid_fraction, orifice, k, mean_diameter } }";

@@ -14,6 +14,8 @@
 
 namespace hopperdem::app {
 
+inline constexpr const char* kRate = "discharge.mean_rate";  // a run's rate in its summary.json
+
 // A row of a report's table.
 struct Check {
   std::string quantity;

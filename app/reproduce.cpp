@@ -49,8 +49,6 @@ bool plot_run(const fs::path& project, const fs::path& run_directory, std::strin
 
 namespace {
 
-const char* kRate = "discharge.mean_rate";
-
 // ------------------------------------------------------------------ the conventions study
 struct Variant {
   std::string name, what;

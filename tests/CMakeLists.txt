@@ -35,6 +35,7 @@ target_link_libraries(hopperdem_tests PRIVATE hopperdem_core GTest::gtest_main)
 # optimised as users get it. A quarter off each test file's compile (the same bits: no fused or
 # reassociated arithmetic at any level).
 target_compile_options(hopperdem_tests PRIVATE -O1)
+set_target_properties(hopperdem_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)  # as the command line's
 target_precompile_headers(hopperdem_tests PRIVATE ${HOPPERDEM_PRECOMPILED_HEADERS} <gtest/gtest.h>)
 set_source_files_properties(test_vector_pass.cpp test_mixed_precision.cpp PROPERTIES COMPILE_DEFINITIONS "${HOPPERDEM_HWY_TARGETS}")  # the pass's targets
 target_compile_definitions(hopperdem_tests PRIVATE HOPPERDEM_EXAMPLES="${PROJECT_SOURCE_DIR}/examples")

@@ -136,10 +136,7 @@ TEST_F(ArchRun, AHopperThatDrainsHasNoArchBlock) {
   EXPECT_EQ(format_report(summary).find("arch "), std::string::npos);
 }
 
-// Stops the run after `steps` steps, as a signal would.
-std::function<bool()> after_steps(std::uint64_t steps) {
-  return [steps, count = std::uint64_t{0}]() mutable { return ++count >= steps; };
-}
+using hopperdem::test_support::after_steps;
 
 TEST_F(ArchRun, ACheckpointBeforeTheArchResumesToTheSameSummary) {
   const io::Scenario scenario = clogging_example(1.75);

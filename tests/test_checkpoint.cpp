@@ -108,9 +108,7 @@ void expect_same_outputs(const fs::path& expected, const fs::path& actual) {
 }
 
 // Stops the run after `steps` more steps, as a signal would.
-std::function<bool()> after_steps(std::uint64_t steps) {
-  return [steps, count = std::uint64_t{0}]() mutable { return ++count >= steps; };
-}
+using hopperdem::test_support::after_steps;
 
 class Resume : public ::testing::TestWithParam<int> {
 protected:

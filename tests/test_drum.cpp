@@ -19,9 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kRadius = 10.0, kDiameter = 1.0;
+constexpr double kRadius = 10.0, kGrainDiameter = 1.0;
 
-double tangent(double degrees) { return std::tan(degrees * std::numbers::pi / 180.0); }
+using hopperdem::test_support::tangent;
 
 // A bed filling a drum of kRadius (its axis along y at height kRadius) below the plane
 // z = base + slope x: columns of touching spheres every 0.3 σ in x (not a divisor of the bins)
@@ -29,11 +29,11 @@ double tangent(double degrees) { return std::tan(degrees * std::numbers::pi / 18
 Particles<3> bed(double base, double slope) {
   Particles<3> p;
   for (int k = -33; k <= 33; ++k) {
-    const double x = 0.3 * k, reach = kRadius - 0.5 * kDiameter;
+    const double x = 0.3 * k, reach = kRadius - 0.5 * kGrainDiameter;
     if (std::abs(x) >= reach) continue;
     const double floor = kRadius - std::sqrt(reach * reach - x * x);  // the lowest centre inside the wall
-    for (double centre = base + slope * x - 0.5 * kDiameter; centre >= floor; centre -= kDiameter)
-      for (double y = -2.0; y <= 2.0; y += kDiameter) p.add(p.size(), Vec3{{x, y, centre}}, Vec3{}, Vec3{}, kDiameter);
+    for (double centre = base + slope * x - 0.5 * kGrainDiameter; centre >= floor; centre -= kGrainDiameter)
+      for (double y = -2.0; y <= 2.0; y += kGrainDiameter) p.add(p.size(), Vec3{{x, y, centre}}, Vec3{}, Vec3{}, kGrainDiameter);
   }
   return p;
 }
@@ -52,7 +52,7 @@ double fraction_below(double base, double slope) {
 // A turn about +y carries the bed up the −x side: a bed leaning with it rises towards −x.
 TEST(Drum, ABedLeaningWithTheRotationGivesItsAngle) {
   const double slope = -tangent(30.0);
-  const DrumSurface s = measure_drum_surface(bed(kRadius, slope), kRadius, 0.1, kDiameter);
+  const DrumSurface s = measure_drum_surface(bed(kRadius, slope), kRadius, 0.1, kGrainDiameter);
   ASSERT_TRUE(s.angle && s.slope && s.fill_fraction);
   EXPECT_NEAR(*s.angle, 30.0, 1.0);
   EXPECT_NEAR(*s.slope, slope, tangent(31.0) - tangent(30.0));
@@ -74,9 +74,9 @@ TEST(Drum, TheSurfaceCurlingAtTheWallIsLeftOutOfTheFit) {
   const double slope = -tangent(30.0);
   Particles<3> p = bed(kRadius, slope);
   for (double x = -kRadius + 0.6; x < -kRadius + 2.5; x += 0.3)
-    for (double lift = 0.5; lift < 3.0; lift += kDiameter)
-      p.add(p.size(), Vec3{{x, 0.0, kRadius + slope * x + lift}}, Vec3{}, Vec3{}, kDiameter);
-  const DrumSurface s = measure_drum_surface(p, kRadius, 0.1, kDiameter);
+    for (double lift = 0.5; lift < 3.0; lift += kGrainDiameter)
+      p.add(p.size(), Vec3{{x, 0.0, kRadius + slope * x + lift}}, Vec3{}, Vec3{}, kGrainDiameter);
+  const DrumSurface s = measure_drum_surface(p, kRadius, 0.1, kGrainDiameter);
   ASSERT_TRUE(s.angle);
   EXPECT_NEAR(*s.angle, 30.0, 1.0);
   EXPECT_GT(s.fit_low, -kRadius + 2.5);
@@ -87,12 +87,12 @@ TEST(Drum, TheSurfaceCurlingAtTheWallIsLeftOutOfTheFit) {
 TEST(Drum, ABedLeaningAgainstTheRotationGivesANegativeAngle) {
   const double slope = tangent(25.0), base = 0.8 * kRadius;
   const Particles<3> p = bed(base, slope);
-  const DrumSurface s = measure_drum_surface(p, kRadius, 0.1, kDiameter);
+  const DrumSurface s = measure_drum_surface(p, kRadius, 0.1, kGrainDiameter);
   ASSERT_TRUE(s.angle && s.fill_fraction);
   EXPECT_NEAR(*s.angle, -25.0, 1.0);
   EXPECT_NEAR(*s.fill_fraction, fraction_below(base, slope), 0.02);
   EXPECT_LT(*s.fill_fraction, 0.45);
-  const DrumSurface reversed = measure_drum_surface(p, kRadius, -0.1, kDiameter);
+  const DrumSurface reversed = measure_drum_surface(p, kRadius, -0.1, kGrainDiameter);
   ASSERT_TRUE(reversed.angle);
   EXPECT_NEAR(*reversed.angle, 25.0, 1.0);
   // The fit keeps to the middle of the bed's chord, which the wall shortens on the low side.
@@ -101,7 +101,7 @@ TEST(Drum, ABedLeaningAgainstTheRotationGivesANegativeAngle) {
 
 // No particle: no surface, no angle, and nothing that is not a number.
 TEST(Drum, AnEmptyDrumHasNoAngle) {
-  const DrumSurface s = measure_drum_surface(Particles<3>{}, kRadius, 0.1, kDiameter);
+  const DrumSurface s = measure_drum_surface(Particles<3>{}, kRadius, 0.1, kGrainDiameter);
   EXPECT_FALSE(s.angle || s.slope || s.fill_fraction);
   EXPECT_EQ(s.points, 0u);
   EXPECT_TRUE(s.x.empty());

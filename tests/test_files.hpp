@@ -4,12 +4,23 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
+#include <numbers>
 #include <string>
 
 namespace hopperdem::test_support {
+
+// Stops a run after `steps` steps, as a signal would (RunOptions::interrupted).
+inline std::function<bool()> after_steps(std::uint64_t steps) {
+  return [steps, count = std::uint64_t{0}]() mutable { return ++count >= steps; };
+}
+
+inline double tangent(double degrees) { return std::tan(degrees * std::numbers::pi / 180.0); }
 
 // The whole file, byte for byte ("" if it cannot be read).
 inline std::string read_file(const std::filesystem::path& path) {

@@ -14,7 +14,7 @@
 namespace hopperdem {
 namespace {
 
-constexpr double kDt = 1e-3;
+constexpr double kStep = 1e-3;
 
 // Driven at constant tangential speed v: F_t = −k_t v t − γ_t v while it sticks, then μ F_n,
 // with δ_t held where the spring gives μ F_n with the dashpot: k_t δ_t + γ_t v = μ F_n.
@@ -28,9 +28,9 @@ TEST(LinearSpring, StickThenSlipAtTheCoulombLimit) {
   ContactCounters counters;
   bool slid = false;
   for (int step = 1; step <= 200; ++step) {
-    const double t = step * kDt;
+    const double t = step * kStep;
     const Vec3 force =
-        linear_tangential_force(displacement, n, v, normal, normal, 500.0, mass, material, kDt, counters);
+        linear_tangential_force(displacement, n, v, normal, normal, 500.0, mass, material, kStep, counters);
     const double sticking = k_t * speed * t + gamma * speed;
     if (t < slip_time - 1e-9) {
       ASSERT_NEAR(force[0], -sticking, 1e-12) << "step " << step;
@@ -47,15 +47,15 @@ TEST(LinearSpring, StickThenSlipAtTheCoulombLimit) {
   // Reversing the drive unloads the spring elastically at once (no Mindlin curve): the first
   // step back moves the force by 2 γ v plus k_t v Δt.
   const Vec3 before = displacement;
-  const Vec3 back = linear_tangential_force(displacement, n, -v, normal, normal, 500.0, mass, material, kDt, counters);
-  EXPECT_NEAR(back[0], -k_t * (before[0] - speed * kDt) + gamma * speed, 1e-12);
+  const Vec3 back = linear_tangential_force(displacement, n, -v, normal, normal, 500.0, mass, material, kStep, counters);
+  EXPECT_NEAR(back[0], -k_t * (before[0] - speed * kStep) + gamma * speed, 1e-12);
 }
 
 TEST(LinearSpring, StiffnessDefaultsToTwoSeventhsOfTheNormal) {
   const MaterialPair material{10.0, 0.73, 0.0, 0.0};  // k_t = 0: 2/7 k_N
   Vec2 displacement{{0.01, 0.0}};
   ContactCounters counters;
-  const Vec2 force = linear_tangential_force(displacement, Vec2{{0, 1}}, Vec2{}, 1.0, 1.0, 700.0, 1.0, material, kDt,
+  const Vec2 force = linear_tangential_force(displacement, Vec2{{0, 1}}, Vec2{}, 1.0, 1.0, 700.0, 1.0, material, kStep,
                                              counters);
   EXPECT_NEAR(force[0], -200.0 * 0.01, 1e-12);
   EXPECT_NEAR(LinearTangential{}.displacement_limit(material, 0.0, 1.0, 700.0), 10.0 / 200.0, 1e-15);
@@ -67,7 +67,7 @@ TEST(LinearSpring, CoulombCapOnTheElasticPartConvention) {
   elastic_cap.coulomb_cap = CoulombCap::elastic;
   Vec2 displacement{{1.0, 0.0}};
   ContactCounters counters;
-  const Vec2 force = linear_tangential_force(displacement, Vec2{{0, 1}}, Vec2{}, 2.0, 3.0, 500.0, 1.0, material, kDt,
+  const Vec2 force = linear_tangential_force(displacement, Vec2{{0, 1}}, Vec2{}, 2.0, 3.0, 500.0, 1.0, material, kStep,
                                              counters, elastic_cap);
   EXPECT_NEAR(norm(force), 0.5 * 2.0, 1e-12);
   EXPECT_NEAR(displacement[0], 0.01, 1e-12);  // reset to μ F_N / k_t

@@ -8,13 +8,14 @@
 #include <numbers>
 
 #include "hopperdem/measure/repose.hpp"
+#include "test_files.hpp"
 
 namespace hopperdem {
 namespace {
 
 constexpr double kDiameter = 1.0;
 
-double tangent(double degrees) { return std::tan(degrees * std::numbers::pi / 180.0); }
+using hopperdem::test_support::tangent;
 
 // A column of touching particles from the floor up to a top at `top`.
 template <int D>
