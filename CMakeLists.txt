@@ -96,6 +96,7 @@ add_library(hopperdem_core
   src/hopperdem/session/memory.cpp
   src/hopperdem/session/run_cost.cpp
   src/hopperdem/session/run.cpp
+  src/hopperdem/session/run_report.cpp
   src/hopperdem/session/run_files.cpp
   src/hopperdem/session/run_summary.cpp
 )

@@ -1,5 +1,6 @@
 #pragma once
 #include <cmath>
+#include <numbers>
 // Everything a run needs, as plain data, in four parts by who reads them. Filled and validated
 // from a scenario file by session/scenario (whose registry holds each setting's key path, unit,
 // meaning, default and field); tests and benchmarks may fill it directly.
@@ -167,7 +168,7 @@ struct PhysicalUnits {
   double density = 0;    // kg/m^3
   double gravity = 9.81; // m/s^2
   bool given() const { return diameter > 0; }
-  double mass() const { return density * 3.14159265358979323846 / 6.0 * diameter * diameter * diameter; }  // kg
+  double mass() const { return density * std::numbers::pi / 6.0 * diameter * diameter * diameter; }  // kg
   double time() const { return std::sqrt(diameter / gravity); }   // s
   double force() const { return mass() * gravity; }                // N
   double stress() const { return force() / (diameter * diameter); }  // Pa
